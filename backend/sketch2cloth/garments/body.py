@@ -1,0 +1,59 @@
+"""A human body proxy with real proportions, in centimetres (y up from the floor, x to the left
+side, z to the front).
+
+Only what patterns need: heights of the landmarks, half-widths and half-depths of the torso at
+those heights, and the limbs as tapered cylinders. The numbers are those of an average adult
+(about 170 cm tall); :func:`sample_body` varies height and girth by a few percent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Body:
+    """Landmarks of the body proxy (cm)."""
+
+    neck_y: float = 151.0  # base of the neck at its side
+    shoulder_y: float = 146.0  # shoulder tip (acromion)
+    armpit_y: float = 129.0
+    waist_y: float = 106.0
+    hip_y: float = 92.0
+    crotch_y: float = 80.0
+    knee_y: float = 50.0
+    ankle_y: float = 8.0
+    neck_half_width: float = 6.5
+    shoulder_half_width: float = 20.0
+    chest_half_width: float = 16.5
+    waist_half_width: float = 14.0
+    hip_half_width: float = 18.0
+    chest_half_depth: float = 11.5
+    waist_half_depth: float = 10.0
+    hip_half_depth: float = 11.5
+    arm_length: float = 58.0  # shoulder tip to wrist
+    upper_arm_radius: float = 5.2
+    wrist_radius: float = 3.0
+    thigh_radius: float = 8.5
+    knee_radius: float = 5.6
+    ankle_radius: float = 4.2
+
+    def to_json(self) -> dict[str, float]:
+        return {f.name: round(float(getattr(self, f.name)), 4) for f in fields(self)}
+
+
+def sample_body(rng: np.random.Generator) -> Body:
+    """An average body scaled by about +-4% in height and +-8% in girth."""
+    base = Body()
+    height = rng.uniform(0.96, 1.04)
+    girth = rng.uniform(0.92, 1.10)
+    values = {}
+    for f in fields(base):
+        v = getattr(base, f.name)
+        if f.name.endswith("_y") or f.name == "arm_length":
+            values[f.name] = v * height
+        else:
+            values[f.name] = v * girth
+    return Body(**values)

@@ -1,0 +1,187 @@
+"""From a family and a seed to a finished garment sheet.
+
+Pattern (2D panels around the body) -> panel meshes -> depth from the Poisson profile, folds and
+wrinkles -> front panels at +z, back panels at -z -> stitched along the seams by shared vertices
+-> sag and droop -> seam creases relaxed -> normalised into the garment space of conventions.md.
+
+Front surfaces are graphs z = d(x, y) > 0 and back surfaces z = -d(x, y) < 0 over non-overlapping
+panel regions, so the sheet cannot intersect itself; what is open in the pattern is open in the
+sheet, so the boundary loops are right by construction.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from sketch2cloth.garments.body import Body, sample_body
+from sketch2cloth.garments.cloth import depth_factor, sample_detail, taubin_smooth, warp
+from sketch2cloth.garments.families import FAMILIES, Pattern, build_pattern, sample_params
+from sketch2cloth.garments.outline import is_simple, sample_outline, signed_area
+from sketch2cloth.garments.panels import PanelError, panel_depth, triangulate_panel, wrap_panel
+from sketch2cloth.geometry.normalize import normalize
+
+#: Faces the sheet is meshed with, before the few percent that stitching shares.
+TARGET_FACES = 14_000
+
+
+class GarmentError(ValueError):
+    """No valid garment could be made for these parameters."""
+
+
+@dataclass
+class Garment:
+    """A procedural garment in the normalised garment space.
+
+    Attributes:
+        vertices: (V, 3) float64, inside [-0.8, 0.8]^3.
+        faces: (F, 3) int64, consistently oriented (outward-ish normals on the front).
+        family: family name.
+        params: the design parameters.
+        seed: the seed it was made from.
+        expected_loops: boundary loops this garment must have.
+        body: the body proxy's measurements (cm).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    family: str
+    params: dict
+    seed: int
+    expected_loops: int
+    body: dict = field(default_factory=dict)
+
+    def metadata(self) -> dict:
+        """JSON-serialisable description (family, parameters, seed, topology)."""
+        return {
+            "family": self.family,
+            "seed": int(self.seed),
+            "params": {k: (round(v, 5) if isinstance(v, float) else v)
+                       for k, v in self.params.items()},
+            "expected_boundary_loops": int(self.expected_loops),
+            "body_cm": self.body,
+            "vertices": int(len(self.vertices)),
+            "faces": int(len(self.faces)),
+        }
+
+    def save(self, directory: str | Path, stem: str = "mesh") -> tuple[Path, Path]:
+        """Write ``stem.obj`` and ``stem.json`` into ``directory``; returns both paths."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        obj = directory / f"{stem}.obj"
+        meta = directory / f"{stem}.json"
+        write_obj(obj, self.vertices, self.faces)
+        meta.write_text(json.dumps(self.metadata(), indent=2))
+        return obj, meta
+
+
+def write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
+    """Plain OBJ: ``v x y z`` lines then 1-based ``f a b c`` lines."""
+    with open(path, "w") as f:
+        f.write("# Sketch2Cloth procedural garment\n")
+        np.savetxt(f, vertices, fmt="v %.6f %.6f %.6f")
+        np.savetxt(f, faces + 1, fmt="f %d %d %d")
+
+
+def _spacing(pattern: Pattern) -> float:
+    area = sum(abs(signed_area(sample_outline(p.segments, 2.0).points)) for p in pattern.panels)
+    # 3D area exceeds the flat panels' by roughly a third (the wrap around the body).
+    return float(np.sqrt(2.0 * area * 1.3 / (np.sqrt(3.0) / 2.0 * TARGET_FACES)))
+
+
+def _valid(pattern: Pattern) -> bool:
+    return all(is_simple(sample_outline(p.segments, 2.5).points) for p in pattern.panels)
+
+
+def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params: dict):
+    detail = sample_detail(rng, params["fold_amplitude"], params["wrinkle_amplitude"],
+                           params["sag_cm"], pattern.loose_width)
+    verts3, faces_all, stitched_all = [], [], []
+    offset = 0
+    for panel in pattern.panels:
+        mesh = triangulate_panel(sample_outline(panel.segments, spacing), spacing)
+        xy, d = wrap_panel(mesh, panel_depth(mesh))
+        d = d * panel.aspect(xy) * depth_factor(xy, detail, pattern.hang_top_y,
+                                                 pattern.hang_length)
+        moved = warp(xy, detail, pattern.hang_top_y, pattern.hang_length,
+                     pattern.sleeve_start_x, pattern.arm_dir)
+        verts3.append(np.column_stack([moved, panel.side * d]))
+        f = mesh.faces if panel.side > 0 else mesh.faces[:, [0, 2, 1]]
+        faces_all.append(f + offset)
+        stitched_all.append(mesh.stitched)
+        offset += len(xy)
+    v = np.concatenate(verts3)
+    faces = np.concatenate(faces_all)
+    stitched = np.concatenate(stitched_all)
+    return _stitch(v, faces, stitched, spacing)
+
+
+def _stitch(v: np.ndarray, faces: np.ndarray, stitched: np.ndarray, spacing: float):
+    """Merge the seam vertices that panels share (same position) into one vertex each."""
+    idx = np.flatnonzero(stitched)
+    tree = cKDTree(v[idx])
+    pairs = tree.query_pairs(1e-3 * spacing, output_type="ndarray")
+    remap = np.arange(len(v))
+    # Union by always pointing to the smallest index in a group (groups are pairs here).
+    for a, b in np.sort(idx[pairs], axis=1):
+        remap[b] = remap[a]
+    unmatched = stitched.copy()
+    unmatched[idx[pairs.ravel()]] = False
+    if unmatched.any():
+        raise PanelError(f"{int(unmatched.sum())} seam vertices have no partner panel")
+    faces = remap[faces]
+    used, inverse = np.unique(faces, return_inverse=True)
+    return v[used], inverse.reshape(faces.shape).astype(np.int64)
+
+
+def _boundary_vertices(faces: np.ndarray, n: int) -> np.ndarray:
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    uniq, counts = np.unique(e, axis=0, return_counts=True)
+    mask = np.zeros(n, dtype=bool)
+    mask[uniq[counts == 1].ravel()] = True
+    return mask
+
+
+def generate_garment(family: str, seed: int, params: dict | None = None,
+                     body: Body | None = None) -> Garment:
+    """Make one garment of ``family``; the same (family, seed) always gives the same mesh.
+
+    Args:
+        family: one of :data:`~sketch2cloth.garments.families.FAMILIES`.
+        seed: any non-negative integer.
+        params: design parameters to use instead of sampled ones (missing keys are sampled).
+        body: body proxy to use instead of a sampled one.
+    Raises:
+        GarmentError: for an unknown family, or parameters that give no valid pattern.
+    """
+    if family not in FAMILIES:
+        raise GarmentError(f"unknown garment family {family!r}; known: {sorted(FAMILIES)}")
+    rng = np.random.default_rng([int(seed), sorted(FAMILIES).index(family)])
+    body = body or sample_body(rng)
+    last_error = "no valid pattern"
+    for _attempt in range(25):
+        p = sample_params(family, rng)
+        if params:
+            p.update(params)
+        pattern = build_pattern(family, p, body)
+        if not _valid(pattern):
+            last_error = "the pattern's outline crosses itself"
+            if params:
+                break
+            continue
+        spacing = _spacing(pattern)
+        try:
+            v, f = _assemble(pattern, spacing, rng, p)
+        except PanelError as exc:
+            last_error = str(exc)
+            if params:
+                break
+            continue
+        v = taubin_smooth(v, f, _boundary_vertices(f, len(v)))
+        v, _, _ = normalize(v)
+        return Garment(v, f, family, p, int(seed), FAMILIES[family].loops(p), body.to_json())
+    raise GarmentError(f"could not make a {family} for seed {seed}: {last_error}")
