@@ -22,7 +22,13 @@ from sketch2cloth.garments.body import Body, sample_body
 from sketch2cloth.garments.cloth import depth_factor, sample_detail, taubin_smooth, warp
 from sketch2cloth.garments.families import FAMILIES, Pattern, build_pattern, sample_params
 from sketch2cloth.garments.outline import is_simple, sample_outline, signed_area
-from sketch2cloth.garments.panels import PanelError, panel_depth, triangulate_panel, wrap_panel
+from sketch2cloth.garments.panels import (
+    PanelError,
+    flipped_faces,
+    panel_depth,
+    triangulate_panel,
+    wrap_panel,
+)
 from sketch2cloth.geometry.normalize import normalize
 
 #: Faces the sheet is meshed with, before the few percent that stitching shares.
@@ -104,11 +110,21 @@ def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params
     offset = 0
     for panel in pattern.panels:
         mesh = triangulate_panel(sample_outline(panel.segments, spacing), spacing)
-        xy, d = wrap_panel(mesh, panel_depth(mesh))
+        d0 = panel_depth(mesh)
+        shift, d_wrapped = wrap_panel(mesh, d0)
+        # The sheet must stay a graph over its panel: back off the re-spacing where it
+        # would fold a triangle over, and give up on the pattern if even none does.
+        for lam in (1.0, 0.6, 0.3, 0.0):
+            xy = mesh.vertices + lam * shift
+            moved = warp(xy, detail, pattern.hang_top_y, pattern.hang_length,
+                         pattern.sleeve_start_x, pattern.arm_dir)
+            if flipped_faces(moved, mesh.faces) == 0:
+                break
+        else:
+            raise PanelError("the cloth detail folds the panel over itself")
+        d = d0 + lam * (d_wrapped - d0)
         d = d * panel.aspect(xy) * depth_factor(xy, detail, pattern.hang_top_y,
                                                  pattern.hang_length)
-        moved = warp(xy, detail, pattern.hang_top_y, pattern.hang_length,
-                     pattern.sleeve_start_x, pattern.arm_dir)
         verts3.append(np.column_stack([moved, panel.side * d]))
         f = mesh.faces if panel.side > 0 else mesh.faces[:, [0, 2, 1]]
         faces_all.append(f + offset)
@@ -140,9 +156,11 @@ def _stitch(v: np.ndarray, faces: np.ndarray, stitched: np.ndarray, spacing: flo
 
 def _boundary_vertices(faces: np.ndarray, n: int) -> np.ndarray:
     e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    uniq, counts = np.unique(e, axis=0, return_counts=True)
+    keys, counts = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
+    single = keys[counts == 1]
     mask = np.zeros(n, dtype=bool)
-    mask[uniq[counts == 1].ravel()] = True
+    mask[single // n] = True
+    mask[single % n] = True
     return mask
 
 

@@ -76,9 +76,15 @@ def triangulate_panel(outline: SampledOutline, spacing: float) -> PanelMesh:
     # Points on both sides of the outline, none within 0.6 spacing of it: every outline edge
     # (at most one spacing long) then has an empty diametral circle, so Delaunay keeps it, and
     # no outline sample lies on the convex hull, where collinear samples give sliver triangles.
+    # Outside, a band of two spacings is enough to keep the outline off the hull.
     grid = _hex_grid(boundary.min(0) - 3 * spacing, boundary.max(0) + 3 * spacing, spacing)
-    dist, _ = cKDTree(_dense_boundary(boundary, spacing / 8.0)).query(grid)
-    extra = grid[dist > 0.6 * spacing]
+    dist, _ = cKDTree(_dense_boundary(boundary, spacing / 8.0)).query(
+        grid, distance_upper_bound=2.5 * spacing)
+    near = np.isfinite(dist)
+    inside = points_in_poly(grid[~near], boundary)
+    keep = near & (dist > 0.6 * spacing)
+    keep[np.flatnonzero(~near)[inside]] = True
+    extra = grid[keep]
     stitched_b = outline.stitched.copy()
     for _attempt in range(4):
         pts = np.concatenate([boundary, extra])
@@ -107,28 +113,32 @@ def triangulate_panel(outline: SampledOutline, spacing: float) -> PanelMesh:
 
 
 def _edges(faces: np.ndarray) -> np.ndarray:
+    """All (3F, 2) directed edges of the faces."""
     return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+
+
+def _boundary_pairs(faces: np.ndarray, n_b: int) -> np.ndarray:
+    """Unique undirected edges (E, 2), low index first, whose two ends are outline samples."""
+    e = np.sort(_edges(faces), axis=1)
+    e = e[e[:, 1] < n_b]
+    return np.unique(e[:, 0] * n_b + e[:, 1])
 
 
 def _chords_between_seams(faces: np.ndarray, n_b: int, stitched: np.ndarray) -> np.ndarray:
     """Edges (E, 2) joining two seam samples that are not neighbours along the outline."""
-    e = np.sort(_edges(faces), axis=1)
-    e = np.unique(e, axis=0)
-    both = (e < n_b).all(axis=1)
-    e = e[both]
+    keys = _boundary_pairs(faces, n_b)
+    e = np.stack([keys // n_b, keys % n_b], axis=1)
     e = e[stitched[e[:, 0]] & stitched[e[:, 1]]]
     gap = e[:, 1] - e[:, 0]
     return e[(gap != 1) & (gap != n_b - 1)]
 
 
 def _check_boundary_edges(faces: np.ndarray, n_b: int) -> None:
-    e = np.sort(_edges(faces), axis=1)
-    have = set(map(tuple, np.unique(e, axis=0).tolist()))
     idx = np.arange(n_b)
     want = np.sort(np.stack([idx, (idx + 1) % n_b], axis=1), axis=1)
-    missing = [tuple(w) for w in want.tolist() if tuple(w) not in have]
-    if missing:
-        raise PanelError(f"{len(missing)} outline edges are not in the panel mesh; the outline "
+    missing = ~np.isin(want[:, 0] * n_b + want[:, 1], _boundary_pairs(faces, n_b))
+    if missing.any():
+        raise PanelError(f"{int(missing.sum())} outline edges are not in the panel mesh; the outline "
                          "is too thin or self-intersecting for this spacing")
     used = np.zeros(n_b, dtype=bool)
     used[faces[faces < n_b]] = True
@@ -203,7 +213,8 @@ def wrap_panel(panel: PanelMesh, depth: np.ndarray, names: np.ndarray | None = N
         panel: the flat panel.
         depth: (V,) sqrt(2 u) from :func:`panel_depth`.
     Returns:
-        xy: (V, 2) new flat positions; d: (V,) new depth (before the aspect ratio).
+        shift: (V, 2) displacement of the flat positions (smoothed, 0 on the seams);
+        d: (V,) the depth at the displaced positions (before the aspect ratio).
     """
     v = panel.vertices
     n_b = panel.n_boundary
@@ -228,6 +239,29 @@ def wrap_panel(panel: PanelMesh, depth: np.ndarray, names: np.ndarray | None = N
     tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
     on_b = direction[:n_b]
     direction[:n_b] = tangent * (on_b * tangent).sum(1, keepdims=True)
-    xy = v + shift[:, None] * direction
     new_d = np.where(active, w * np.cos(phi), d)
-    return xy, new_d
+    return smooth_field(panel, shift[:, None] * direction, panel.stitched), new_d
+
+
+def smooth_field(panel: PanelMesh, field: np.ndarray, pinned: np.ndarray,
+                 iterations: int = 3) -> np.ndarray:
+    """Average a per-vertex field (V, k) with its neighbours; ``pinned`` (V,) rows keep 0."""
+    n = len(panel.vertices)
+    f = panel.faces
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    e = np.concatenate([e, e[:, ::-1]])
+    adj = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
+    adj.data[:] = 1.0
+    adj = sp.diags(1.0 / np.asarray(adj.sum(axis=1)).ravel()) @ adj
+    out = np.where(pinned[:, None], 0.0, field)
+    for _ in range(iterations):
+        out = 0.5 * out + 0.5 * (adj @ out)
+        out[pinned] = 0.0
+    return out
+
+
+def flipped_faces(xy: np.ndarray, faces: np.ndarray) -> int:
+    """Number of triangles (F, 3) that are clockwise (or degenerate) at positions (V, 2)."""
+    a, b, c = xy[faces[:, 0]], xy[faces[:, 1]], xy[faces[:, 2]]
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    return int((cross <= 1e-9).sum())

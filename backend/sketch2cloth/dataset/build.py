@@ -1,0 +1,351 @@
+"""Building a training data set: garments, their UDF samples and their 36 contour sketches.
+
+Layout of a data set folder (all arrays are .npy, memory-mappable)::
+
+    DIR/dataset.json             recipe: seed, sample bands, views, image size, format version
+    DIR/split.json               {"train": [ids], "test": [ids]}, stable per garment id
+    DIR/garments/<id>/mesh.obj   the normalised garment
+    DIR/garments/<id>/meta.json  family, design parameters, topology, timings (written last)
+    DIR/garments/<id>/points.npy (120000, 3) float16, bands in the order near, mid, surface,
+                                 uniform (counts in dataset.json)
+    DIR/garments/<id>/udf.npy    (120000,) float16 exact distances of those points
+    DIR/garments/<id>/sketches.npy (36, 3, 256, 32) uint8: per view the outline, interior and
+                                 mask bitmaps, np.packbits along the last axis
+
+A garment is written into a temporary folder and renamed into place, so an interrupted build
+leaves no half-written garment and a restarted one skips what is finished. Garment ``i`` of a
+build depends only on (seed, i), so shards of an array job (``--shard i/n`` takes the garments
+with index = i mod n) together give exactly the single-machine build.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from sketch2cloth.dataset.samples import SampleSpec, sample_udf
+from sketch2cloth.garments.families import FAMILIES
+from sketch2cloth.garments.generate import generate_garment, write_obj
+from sketch2cloth.geometry.topology import mesh_stats
+
+FORMAT_VERSION = 1
+N_VIEWS = 36
+IMAGE_SIZE = 256
+#: Fraction of garments held out for testing (by a hash of the garment id).
+TEST_FRACTION = 0.1
+
+
+class DatasetError(ValueError):
+    """A data set folder or build request that cannot be used."""
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """What a data set folder was built with; a resumed build must match it."""
+
+    seed: int
+    samples: dict
+    views: int = N_VIEWS
+    image_size: int = IMAGE_SIZE
+    format_version: int = FORMAT_VERSION
+
+
+def garment_id(index: int) -> str:
+    """Id of procedural garment ``index``: its index and family, e.g. ``000003_skirt``."""
+    return f"{index:06d}_{family_of(index)}"
+
+
+def family_of(index: int) -> str:
+    """Families take turns, so any 8 consecutive garments cover all of them."""
+    names = list(FAMILIES)
+    return names[index % len(names)]
+
+
+def garment_seed(seed: int, index: int) -> int:
+    """A 32-bit seed for garment ``index`` of a build with ``seed``."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+
+
+def is_test(gid: str) -> bool:
+    """Stable split: the same garment id is always on the same side, whatever the build size."""
+    h = int.from_bytes(hashlib.sha1(gid.encode()).digest()[:4], "big")
+    return h % 1000 < TEST_FRACTION * 1000
+
+
+def parse_shard(text: str) -> tuple[int, int]:
+    """``"i/n"`` -> (i, n) with 0 <= i < n."""
+    try:
+        i, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise DatasetError(f"--shard must look like i/n (for example 0/4), got {text!r}") from None
+    if n < 1 or not 0 <= i < n:
+        raise DatasetError(f"--shard {text}: need 0 <= i < n")
+    return i, n
+
+
+# --------------------------------------------------------------------------------------------
+# One garment
+
+
+def render_garment_views(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(36, 3, 256, 32) uint8: packed outline, interior and mask bitmaps of the 36 views."""
+    from sketch2cloth.render.camera import training_cameras
+    from sketch2cloth.render.contours import render_views
+
+    views = render_views(vertices, faces, training_cameras(N_VIEWS))
+    return np.packbits(views, axis=-1)
+
+
+def unpack_views(packed: np.ndarray) -> np.ndarray:
+    """Inverse of the packing in :func:`render_garment_views`: (..., 256, 256) bool."""
+    return np.unpackbits(packed, axis=-1).astype(bool)
+
+
+def _write_garment(root: Path, gid: str, vertices: np.ndarray, faces: np.ndarray, meta: dict,
+                   rng: np.random.Generator, spec: SampleSpec) -> dict:
+    timings = {}
+    t = time.perf_counter()
+    samples = sample_udf(vertices, faces, rng, spec)
+    timings["udf_s"] = time.perf_counter() - t
+    t = time.perf_counter()
+    sketches = render_garment_views(vertices, faces)
+    timings["sketches_s"] = time.perf_counter() - t
+    t = time.perf_counter()
+    final = root / "garments" / gid
+    tmp = root / "garments" / f".tmp-{gid}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    write_obj(tmp / "mesh.obj", vertices, faces)
+    np.save(tmp / "points.npy", samples.points)
+    np.save(tmp / "udf.npy", samples.distances)
+    np.save(tmp / "sketches.npy", sketches)
+    timings["save_s"] = time.perf_counter() - t
+    meta = {**meta, "id": gid, "stats": mesh_stats(vertices, faces).to_json(),
+            "timings": {**meta.get("timings", {}), **{k: round(v, 4) for k, v in timings.items()}}}
+    (tmp / "meta.json").write_text(json.dumps(meta, indent=2))
+    if final.exists():  # a concurrent worker finished it first
+        shutil.rmtree(tmp)
+    else:
+        os.replace(tmp, final)
+    return meta
+
+
+def build_procedural(root: Path, index: int, seed: int, spec: SampleSpec) -> dict:
+    """Make, sample, render and store procedural garment ``index``; returns its metadata."""
+    t = time.perf_counter()
+    garment = generate_garment(family_of(index), garment_seed(seed, index))
+    meta = garment.metadata()
+    meta["source"] = "procedural"
+    meta["timings"] = {"garment_s": round(time.perf_counter() - t, 4)}
+    rng = np.random.default_rng([seed, index, 1])
+    return _write_garment(root, garment_id(index), garment.vertices, garment.faces, meta, rng,
+                          spec)
+
+
+def mesh_garment_id(path: Path) -> str:
+    """Id of an ingested mesh file: ``mesh_`` + its sanitised stem."""
+    stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in path.stem)
+    return f"mesh_{stem}"
+
+
+def build_from_mesh(root: Path, path: Path, up: str, seed: int, spec: SampleSpec) -> dict:
+    """Load, check, normalise, sample, render and store one real garment mesh."""
+    from sketch2cloth.dataset.ingest import load_garment_mesh
+
+    t = time.perf_counter()
+    vertices, faces = load_garment_mesh(path, up=up)
+    gid = mesh_garment_id(path)
+    meta = {"source": str(path), "family": guess_family(path.stem), "up": up,
+            "timings": {"load_s": round(time.perf_counter() - t, 4)}}
+    index = int.from_bytes(hashlib.sha1(gid.encode()).digest()[:4], "big")
+    rng = np.random.default_rng([seed, index, 2])
+    return _write_garment(root, gid, vertices, faces, meta, rng, spec)
+
+
+# Words in file names of the public garment data sets (Multi-Garment: TShirtNoCoat, ShirtNoCoat,
+# LongCoat, Pants, ShortPants; DeepFashion3D and GarmentCode: plain names), checked in order.
+_FAMILY_WORDS = (
+    ("dress", ("dress",)), ("skirt", ("skirt",)), ("shorts", ("shorts", "shortpants")),
+    ("tshirt", ("tshirt", "t-shirt", "tee", "shortsleeve")),
+    ("tank", ("tank", "vest", "sleeveless")), ("jacket", ("jacket", "coat")),
+    ("longsleeve", ("longsleeve", "sweater", "shirt")),
+    ("trousers", ("trousers", "pants", "jeans")),
+)
+
+
+def guess_family(name: str) -> str:
+    """Family from a file name (``TShirtNoCoat`` -> tshirt), ``unknown`` when nothing matches."""
+    low = name.lower().replace(" ", "").replace("nocoat", "")
+    for family, words in _FAMILY_WORDS:
+        if any(w in low for w in words):
+            return family
+    return "unknown"
+
+
+# --------------------------------------------------------------------------------------------
+# The whole build
+
+
+def _worker_init() -> None:
+    # One core per worker: numpy and libigl must not oversubscribe the machine.
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except ImportError:  # pragma: no cover - threadpoolctl comes with scipy's stack
+        pass
+
+
+def _run_job(job: tuple) -> tuple[str, dict | None, str | None]:
+    kind, root, arg, seed, spec_dict, up = job
+    spec = SampleSpec(**spec_dict)
+    try:
+        if kind == "procedural":
+            meta = build_procedural(Path(root), arg, seed, spec)
+        else:
+            meta = build_from_mesh(Path(root), Path(arg), up, seed, spec)
+        return meta["id"], meta, None
+    except ValueError as exc:  # bad input: reported, never fatal for the others
+        name = garment_id(arg) if kind == "procedural" else str(arg)
+        return name, None, f"{type(exc).__name__}: {exc}"
+
+
+def _check_recipe(root: Path, recipe: Recipe) -> None:
+    path = root / "dataset.json"
+    if path.exists():
+        old = json.loads(path.read_text())
+        for key, value in asdict(recipe).items():
+            if old.get(key) != value:
+                raise DatasetError(
+                    f"{root} was built with {key}={old.get(key)!r}, this build asks for "
+                    f"{value!r}; use another --out folder or the same settings")
+    else:
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(asdict(recipe), indent=2))
+        os.replace(tmp, path)
+
+
+def finished_ids(root: Path) -> set[str]:
+    """Ids of the garments whose folder is complete (meta.json present)."""
+    gdir = root / "garments"
+    if not gdir.is_dir():
+        return set()
+    return {p.parent.name for p in gdir.glob("*/meta.json") if not p.parent.name.startswith(".")}
+
+
+def write_split(root: Path) -> dict[str, list[str]]:
+    """(Re)write split.json over every finished garment; returns it."""
+    ids = sorted(finished_ids(root))
+    split = {"train": [i for i in ids if not is_test(i)], "test": [i for i in ids if is_test(i)]}
+    tmp = root / "split.json.tmp"
+    tmp.write_text(json.dumps(split, indent=1))
+    os.replace(tmp, root / "split.json")
+    return split
+
+
+def list_mesh_files(directory: Path) -> list[Path]:
+    """*.obj and *.ply files under ``directory`` (recursively, any letter case), sorted."""
+    if not directory.is_dir():
+        raise DatasetError(f"--meshes: not a folder: {directory}")
+    return sorted(p for p in directory.rglob("*") if p.suffix.lower() in (".obj", ".ply")
+                  and p.is_file())
+
+
+@dataclass
+class BuildReport:
+    """What a build did."""
+
+    made: int
+    skipped: int
+    failed: list[tuple[str, str]]
+    seconds: float
+    split: dict[str, list[str]]
+
+
+def build_dataset(
+    out: str | Path, count: int = 0, seed: int = 0, workers: int = 1,
+    shard: tuple[int, int] = (0, 1), meshes: str | Path | None = None, up: str = "y",
+    spec: SampleSpec | None = None, progress: bool = True,
+) -> BuildReport:
+    """Build (or resume) a data set folder.
+
+    Args:
+        out: the data set folder.
+        count: procedural garments 0..count-1 (those of this shard).
+        seed: the build's seed; garment i depends only on (seed, i).
+        workers: processes; 1 runs in this process.
+        shard: (i, n): take the garments whose index is i mod n (and every n-th mesh file).
+        meshes: a folder of real garment meshes to ingest as well.
+        up: the mesh files' up axis ("y" or "z").
+        spec: UDF sample band sizes.
+        progress: show a tqdm bar.
+    """
+    from tqdm import tqdm
+
+    root = Path(out)
+    spec = spec or SampleSpec()
+    if count < 0:
+        raise DatasetError("--count must be >= 0")
+    if workers < 1:
+        raise DatasetError("--workers must be >= 1")
+    if up not in ("y", "z"):
+        raise DatasetError("--up must be y or z")
+    if count == 0 and meshes is None:
+        raise DatasetError("nothing to build: give --count N and/or --meshes DIR")
+    i_shard, n_shard = shard
+    spec_dict = asdict(spec)
+    _check_recipe(root, Recipe(seed=seed, samples=spec_dict))
+    done = finished_ids(root)
+    jobs: list[tuple] = []
+    skipped = 0
+    for index in range(i_shard, count, n_shard):
+        if garment_id(index) in done:
+            skipped += 1
+        else:
+            jobs.append(("procedural", str(root), index, seed, spec_dict, up))
+    if meshes is not None:
+        for k, path in enumerate(list_mesh_files(Path(meshes))):
+            if k % n_shard != i_shard:
+                continue
+            if mesh_garment_id(path) in done:
+                skipped += 1
+            else:
+                jobs.append(("mesh", str(root), str(path), seed, spec_dict, up))
+
+    t0 = time.perf_counter()
+    failed: list[tuple[str, str]] = []
+    made = 0
+    results: Iterable[tuple[str, dict | None, str | None]]
+    pool = None
+    if workers > 1 and len(jobs) > 1:
+        pool = get_context("fork").Pool(workers, initializer=_worker_init)
+        results = pool.imap_unordered(_run_job, jobs, chunksize=1)
+    else:
+        results = map(_run_job, jobs)
+    bar = tqdm(total=len(jobs), unit="garment", disable=not progress, desc="building",
+               dynamic_ncols=True)
+    try:
+        for gid, _meta, error in results:
+            if error is None:
+                made += 1
+            else:
+                failed.append((gid, error))
+                bar.write(f"skipped {gid}: {error}")
+            bar.update(1)
+    finally:
+        bar.close()
+        if pool is not None:
+            pool.terminate()
+            pool.join()
+    split = write_split(root)
+    return BuildReport(made, skipped, failed, time.perf_counter() - t0, split)

@@ -1,0 +1,175 @@
+"""The data set builder: layout, resumability, sharding, ingestion of real meshes, the CLI."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sketch2cloth.cli import main
+from sketch2cloth.dataset.build import (
+    DatasetError,
+    build_dataset,
+    finished_ids,
+    garment_id,
+    guess_family,
+    is_test,
+    parse_shard,
+    unpack_views,
+)
+from sketch2cloth.dataset.samples import SampleSpec
+from sketch2cloth.garments.families import FAMILIES
+from sketch2cloth.garments.generate import generate_garment
+
+REAL_DEV = Path(__file__).resolve().parents[2] / "shared" / "data" / "real-dev"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ds") / "d"
+    report = build_dataset(root, count=4, seed=11, workers=2, progress=False)
+    return root, report
+
+
+def test_layout_and_contents(built):
+    root, report = built
+    assert report.made == 4 and not report.failed
+    ids = sorted(finished_ids(root))
+    assert ids == [garment_id(i) for i in range(4)]
+    recipe = json.loads((root / "dataset.json").read_text())
+    assert recipe["seed"] == 11 and recipe["views"] == 36
+    spec = SampleSpec()
+    for gid in ids:
+        g = root / "garments" / gid
+        meta = json.loads((g / "meta.json").read_text())
+        assert meta["family"] == gid.split("_", 1)[1]
+        assert meta["stats"]["boundary_loops"] == meta["expected_boundary_loops"]
+        points = np.load(g / "points.npy", mmap_mode="r")
+        udf = np.load(g / "udf.npy", mmap_mode="r")
+        assert points.shape == (spec.total, 3) and points.dtype == np.float16
+        assert udf.shape == (spec.total,) and udf.dtype == np.float16
+        assert np.abs(points).max() <= 1.0
+        # Bands in order: the near band is within 0.05, the surface band on the surface.
+        assert udf[: spec.near].max() <= 0.05 + 1e-3
+        surface = udf[spec.near + spec.mid : spec.near + spec.mid + spec.surface]
+        assert surface.max() < 1e-3
+        views = unpack_views(np.load(g / "sketches.npy"))
+        assert views.shape == (36, 3, 256, 256)
+        # Every one of the 36 views sees the garment: outline strokes and a silhouette.
+        assert views[:, 0].reshape(36, -1).sum(1).min() > 100
+        assert views[:, 2].reshape(36, -1).sum(1).min() > 500
+        assert not any(p.name.startswith(".tmp") for p in (root / "garments").iterdir())
+
+
+def test_split_is_stable_and_about_ninety_ten(built):
+    root, _ = built
+    split = json.loads((root / "split.json").read_text())
+    assert sorted(split["train"] + split["test"]) == sorted(finished_ids(root))
+    ids = [garment_id(i) for i in range(2000)]
+    frac = np.mean([is_test(i) for i in ids])
+    assert 0.07 < frac < 0.13
+    assert [is_test(i) for i in ids[:50]] == [is_test(i) for i in ids[:50]]
+
+
+def test_resume_skips_finished_and_ignores_partial_garments(built, tmp_path):
+    root, _ = built
+    copy = tmp_path / "copy"
+    shutil.copytree(root, copy)
+    # A killed build leaves at most a temporary folder behind; it is not a finished garment.
+    (copy / "garments" / ".tmp-000004_tshirt-999").mkdir()
+    shutil.rmtree(copy / "garments" / garment_id(2))
+    report = build_dataset(copy, count=5, seed=11, progress=False)
+    assert report.skipped == 3 and report.made == 2
+    assert sorted(finished_ids(copy)) == [garment_id(i) for i in range(5)]
+    # The rebuilt garment is bit-identical to the original.
+    for name in ("points.npy", "udf.npy", "sketches.npy"):
+        a = np.load(root / "garments" / garment_id(2) / name)
+        b = np.load(copy / "garments" / garment_id(2) / name)
+        assert np.array_equal(a, b), name
+
+
+def test_a_different_recipe_in_the_same_folder_is_refused(built):
+    root, _ = built
+    with pytest.raises(DatasetError, match="seed"):
+        build_dataset(root, count=4, seed=12, progress=False)
+
+
+def test_shards_together_make_the_single_build(built, tmp_path):
+    root, _ = built
+    shard_root = tmp_path / "sharded"
+    a = build_dataset(shard_root, count=4, seed=11, shard=(0, 2), progress=False)
+    b = build_dataset(shard_root, count=4, seed=11, shard=(1, 2), progress=False)
+    assert a.made == 2 and b.made == 2
+    assert finished_ids(shard_root) == finished_ids(root)
+    gid = garment_id(3)
+    assert np.array_equal(np.load(root / "garments" / gid / "udf.npy"),
+                          np.load(shard_root / "garments" / gid / "udf.npy"))
+
+
+def test_families_take_turns():
+    assert {garment_id(i).split("_", 1)[1] for i in range(len(FAMILIES))} == set(FAMILIES)
+
+
+def test_ingest_meshes_with_bad_files_reported(tmp_path):
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    generate_garment("skirt", 3).save(meshes, "my_skirt")
+    (meshes / "broken.obj").write_text("this is not a mesh\n")
+    (meshes / "notes.txt").write_text("ignored: not a mesh file\n")
+    if REAL_DEV.is_dir():
+        shutil.copy(REAL_DEV / "gpg_tee_sim.obj", meshes / "gpg_tee_sim.obj")
+    out = tmp_path / "out"
+    report = build_dataset(out, meshes=meshes, progress=False)
+    assert [name for name, _ in report.failed] == [str(meshes / "broken.obj")]
+    ids = finished_ids(out)
+    assert "mesh_my_skirt" in ids
+    meta = json.loads((out / "garments" / "mesh_my_skirt" / "meta.json").read_text())
+    assert meta["family"] == "skirt" and meta["stats"]["boundary_loops"] == 2
+    if REAL_DEV.is_dir():
+        assert "mesh_gpg_tee_sim" in ids
+        v = np.load(out / "garments" / "mesh_gpg_tee_sim" / "points.npy")
+        assert v.shape == (120_000, 3)
+
+
+def test_guess_family_from_file_names():
+    assert guess_family("garmentcode_t-shirt") == "tshirt"
+    assert guess_family("TShirtNoCoat") == "tshirt"
+    assert guess_family("ShortPants") == "shorts"
+    assert guess_family("ShirtNoCoat") == "longsleeve"
+    assert guess_family("LongCoat") == "jacket"
+    assert guess_family("LongPants") == "trousers"
+    assert guess_family("garmentcode_dress_fitted_circle") == "dress"
+    assert guess_family("scan_0042") == "unknown"
+
+
+def test_cli_build_and_errors(tmp_path, capsys):
+    out = tmp_path / "cli"
+    assert main(["dataset", "build", "--out", str(out), "--count", "1", "--quiet"]) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["made"] == 1 and line["garments_per_second"] > 0
+    assert main(["dataset", "build", "--out", str(out), "--count", "1", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out.strip())["already_done"] == 1
+    assert main(["dataset", "build", "--out", str(out), "--count", "2", "--shard", "2/2"]) == 2
+    assert "--shard" in capsys.readouterr().err
+    assert main(["dataset", "build", "--out", str(tmp_path / "x")]) == 2
+    assert "nothing to build" in capsys.readouterr().err
+
+
+def test_parse_shard():
+    assert parse_shard("3/8") == (3, 8)
+    for bad in ("8/8", "a/b", "1", "-1/2"):
+        with pytest.raises(DatasetError):
+            parse_shard(bad)
+
+
+def test_preview_contact_sheet(built, tmp_path):
+    import cv2
+
+    root, _ = built
+    png = tmp_path / "p.png"
+    assert main(["dataset", "preview", str(root), "--out", str(png), "--limit", "2"]) == 0
+    img = cv2.imread(str(png))
+    assert img is not None and img.shape[0] > 256 and (img < 128).any()

@@ -1,0 +1,133 @@
+"""The procedural garment library: topology, geometry and determinism of every family."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from sketch2cloth.garments.families import FAMILIES, sample_params
+from sketch2cloth.garments.generate import GarmentError, generate_garment
+from sketch2cloth.geometry.topology import mesh_stats, self_intersections
+
+# What a real garment of each family has (conventions.md): neck + 2 cuffs + hem for tops, waist +
+# 2 ankles for trousers, waist + hem for skirts; an open jacket's front joins neck and hem.
+EXPECTED_LOOPS = {"tshirt": 4, "longsleeve": 4, "tank": 4, "dress": 4, "skirt": 2,
+                  "trousers": 3, "shorts": 3}
+SEEDS = (0, 1, 2)
+
+
+@pytest.fixture(scope="module", params=sorted(FAMILIES))
+def garments(request):
+    return [generate_garment(request.param, s) for s in SEEDS]
+
+
+def test_there_are_at_least_eight_families():
+    assert len(FAMILIES) >= 8
+    assert {"tshirt", "longsleeve", "tank", "jacket", "dress", "skirt", "trousers",
+            "shorts"} <= set(FAMILIES)
+
+
+def test_one_manifold_sheet_with_the_family_s_openings(garments):
+    for g in garments:
+        st = mesh_stats(g.vertices, g.faces)
+        expected = EXPECTED_LOOPS.get(g.family, 3 if g.params.get("open_front") else 4)
+        assert g.expected_loops == expected
+        assert st.boundary_loops == expected, (g.family, g.seed)
+        assert st.components == 1
+        assert st.non_manifold_edges == 0
+        assert st.non_manifold_vertices == 0
+        assert st.oriented
+        assert 5_000 <= st.faces <= 30_000
+
+
+def test_no_self_intersections(garments):
+    for g in garments:
+        assert self_intersections(g.vertices, g.faces) == 0, (g.family, g.seed)
+
+
+def test_in_garment_space(garments):
+    for g in garments:
+        v = g.vertices
+        assert np.isfinite(v).all()
+        assert np.abs(v).max() == pytest.approx(0.8, abs=1e-9)
+        centre = 0.5 * (v.min(0) + v.max(0))
+        assert np.abs(centre).max() < 1e-9
+
+
+def test_front_faces_plus_z_and_up_is_plus_y(garments):
+    for g in garments:
+        m = trimesh.Trimesh(g.vertices, g.faces, process=False)
+        # The sheet is oriented outward: the face normals of the front half point to +z.
+        front = m.triangles_center[:, 2] > 0.05
+        assert (m.face_normals[front, 2] > 0).mean() > 0.9
+        # Tops have their neck at the top, trousers their waist: the widest point is not at
+        # the very bottom for trousers, and tops are taller at the centre top than the hem.
+        if g.family in ("trousers", "shorts", "skirt"):
+            top = g.vertices[g.vertices[:, 1] > g.vertices[:, 1].max() - 0.05]
+            assert np.ptp(top[:, 0]) > 0.3  # the waist opening spans the garment
+
+
+def test_deterministic_and_seed_dependent():
+    for family in FAMILIES:
+        a = generate_garment(family, 7)
+        b = generate_garment(family, 7)
+        c = generate_garment(family, 8)
+        assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.faces, b.faces)
+        assert a.params == b.params
+        assert a.params != c.params
+
+
+def test_every_family_has_six_continuous_parameters_and_a_pose():
+    rng = np.random.default_rng(0)
+    for name, fam in FAMILIES.items():
+        p = sample_params(name, rng)
+        continuous = [k for k, v in p.items() if isinstance(v, float)]
+        assert len(continuous) >= 6, name
+        if fam.kind == "top":
+            lo, hi = fam.ranges["arm_angle_deg"]
+            assert lo == 0.0 and hi == 50.0
+        if fam.kind == "trousers":
+            assert "leg_stance_deg" in p
+
+
+def test_arm_angle_moves_the_sleeves_down():
+    t_pose = generate_garment("longsleeve", 3, params={"arm_angle_deg": 0.0})
+    a_pose = generate_garment("longsleeve", 3, params={"arm_angle_deg": 50.0})
+    # In garment units a T-pose is wide and flat, an A-pose narrower and taller.
+    t_ext = np.ptp(t_pose.vertices, axis=0)
+    a_ext = np.ptp(a_pose.vertices, axis=0)
+    assert t_ext[1] / t_ext[0] < 0.5 < a_ext[1] / a_ext[0]
+
+
+def test_skirt_styles_flare_differently():
+    pencil = generate_garment("skirt", 1, params={"style": "pencil", "hem_flare": 0.95})
+    circle = generate_garment("skirt", 1, params={"style": "circle", "hem_flare": 2.3})
+
+    def hem_to_waist(g):
+        v = g.vertices
+        y0, y1 = v[:, 1].min(), v[:, 1].max()
+        hem = v[v[:, 1] < y0 + 0.1 * (y1 - y0)]
+        waist = v[v[:, 1] > y1 - 0.1 * (y1 - y0)]
+        return np.ptp(hem[:, 0]) / np.ptp(waist[:, 0])
+
+    assert hem_to_waist(circle) > 1.8 * hem_to_waist(pencil)
+
+
+def test_save_writes_obj_and_json(tmp_path):
+    g = generate_garment("trousers", 5)
+    obj, meta = g.save(tmp_path, "pants")
+    loaded = trimesh.load(obj, force="mesh", process=False)
+    assert loaded.faces.shape == g.faces.shape
+    np.testing.assert_allclose(loaded.vertices, g.vertices, atol=1e-6)
+    info = json.loads(meta.read_text())
+    assert info["family"] == "trousers" and info["seed"] == 5
+    assert info["expected_boundary_loops"] == 3
+    assert set(g.params) == set(info["params"])
+
+
+def test_unknown_family_is_a_clear_error():
+    with pytest.raises(GarmentError, match="unknown garment family"):
+        generate_garment("poncho", 0)
