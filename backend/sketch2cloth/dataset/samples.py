@@ -1,0 +1,181 @@
+"""The paper's UDF samples of a garment: 120,000 points with their exact unsigned distances.
+
+Of the 120,000 points (paper, section "Sampling UDF Data"), 48,000 lie within 0.05 of the
+surface, 32,000 within 0.3, 24,000 on the surface (area-weighted) and 16,000 uniformly in the
+UDF cube [-1, 1]^3.
+
+Near and mid points are a surface point plus an offset in a uniformly random direction whose
+length is ``width * u ** offset_power`` with u uniform in [0, 1): with the default power 2 the
+length has density proportional to 1 / sqrt(length), so a quarter of a band lies within 1/16 of
+its width of the surface (median length width / 4). The distance of such a point is at most its
+offset length, so the band bound holds by construction. Offset points that leave the cube are
+drawn again.
+
+Points are rounded to float16 first and the exact distances are measured from the rounded
+points, so the stored float16 distances belong to the stored points (float16 rounding of a
+distance below 2 errs by at most 4.9e-4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+
+from sketch2cloth.geometry.distance import unsigned_distance
+from sketch2cloth.geometry.topology import InvalidMeshError, as_faces, as_vertices, face_areas
+
+#: Rounds of redrawing offset points that fell outside the cube before giving up.
+_MAX_REDRAWS = 64
+
+
+class SamplingError(ValueError):
+    """A mesh or a sample spec that UDF samples cannot be drawn from."""
+
+
+class Band(IntEnum):
+    """How a sample point was drawn; stored as ``UDFSamples.band``."""
+
+    NEAR = 0
+    MID = 1
+    SURFACE = 2
+    UNIFORM = 3
+
+
+@dataclass(frozen=True)
+class SampleSpec:
+    """How many points each band gets, and the bands' widths.
+
+    near: points within ``near_width`` of the surface. mid: within ``mid_width``.
+    surface: on the surface, area-weighted. uniform: uniform in [-1, 1]^3.
+    offset_power: offset length is ``width * u ** offset_power``, u uniform in [0, 1).
+    """
+
+    near: int = 48_000
+    mid: int = 32_000
+    surface: int = 24_000
+    uniform: int = 16_000
+    near_width: float = 0.05
+    mid_width: float = 0.3
+    offset_power: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("near", "mid", "surface", "uniform"):
+            value = getattr(self, name)
+            if not isinstance(value, int | np.integer) or value < 0:
+                raise SamplingError(f"SampleSpec.{name} must be a non-negative int, got {value!r}")
+        for name in ("near_width", "mid_width", "offset_power"):
+            if not getattr(self, name) > 0:
+                raise SamplingError(f"SampleSpec.{name} must be positive")
+
+    @property
+    def total(self) -> int:
+        """Number of points over all bands."""
+        return self.near + self.mid + self.surface + self.uniform
+
+
+@dataclass(frozen=True)
+class UDFSamples:
+    """UDF samples of one garment, bands in the order near, mid, surface, uniform.
+
+    points: (N, 3) float16 sample positions in [-1, 1]^3.
+    distances: (N,) float16 exact unsigned distances of the float16 points to the surface.
+    band: (N,) uint8 ``Band`` of each point.
+    """
+
+    points: np.ndarray
+    distances: np.ndarray
+    band: np.ndarray
+
+
+def sample_surface(
+    vertices: np.ndarray, faces: np.ndarray, count: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points uniformly distributed over a mesh's area.
+
+    Args:
+        vertices: (V, 3) float array.
+        faces: (F, 3) int array with positive total area.
+        count: number of points.
+        rng: source of randomness; the same generator state gives the same points.
+
+    Returns:
+        points: (count, 3) float64.
+        face_index: (count,) int64 face each point lies on.
+
+    Raises:
+        SamplingError: the mesh has no area.
+    """
+    vertices = as_vertices(vertices)
+    faces = as_faces(faces, len(vertices))
+    cumulative = np.cumsum(face_areas(vertices, faces))
+    if len(cumulative) == 0 or not cumulative[-1] > 0:
+        raise SamplingError("cannot sample the surface of a mesh with zero area")
+    target = rng.random(count) * cumulative[-1]
+    face_index = np.minimum(np.searchsorted(cumulative, target, side="right"), len(faces) - 1)
+    uv = rng.random((count, 2))
+    flip = uv.sum(axis=1) > 1.0
+    uv[flip] = 1.0 - uv[flip]
+    tri = vertices[faces[face_index]]
+    points = tri[:, 0] + uv[:, :1] * (tri[:, 1] - tri[:, 0]) + uv[:, 1:] * (tri[:, 2] - tri[:, 0])
+    return points, face_index
+
+
+def _offsets(widths: np.ndarray, power: float, rng: np.random.Generator) -> np.ndarray:
+    """Random offsets (len(widths), 3): uniform direction, length widths * u ** power."""
+    direction = rng.standard_normal((len(widths), 3))
+    norm = np.linalg.norm(direction, axis=1, keepdims=True)
+    direction /= np.where(norm > 0, norm, 1.0)
+    return direction * (widths * rng.random(len(widths)) ** power)[:, None]
+
+
+def sample_udf(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    rng: np.random.Generator,
+    spec: SampleSpec = SampleSpec(),
+) -> UDFSamples:
+    """Draw the UDF samples of a normalised garment (module docstring gives the scheme).
+
+    Args:
+        vertices: (V, 3) float array inside [-1, 1]^3 (garment space).
+        faces: (F, 3) int array with positive total area.
+        rng: source of randomness; the same generator state gives identical arrays.
+        spec: band sizes and widths.
+
+    Returns:
+        UDFSamples with ``spec.total`` points.
+
+    Raises:
+        SamplingError: the mesh leaves the UDF cube or has no area.
+        InvalidMeshError: wrongly shaped or non-finite arrays.
+    """
+    vertices = as_vertices(vertices)
+    faces = as_faces(faces, len(vertices))
+    if len(faces) == 0:
+        raise InvalidMeshError("cannot sample a mesh without faces")
+    if np.abs(vertices[faces]).max() > 1.0:
+        raise SamplingError("the mesh leaves the UDF cube [-1, 1]^3; normalise it first")
+
+    n_offset = spec.near + spec.mid
+    widths = np.repeat([spec.near_width, spec.mid_width], [spec.near, spec.mid])
+    base, _ = sample_surface(vertices, faces, n_offset + spec.surface, rng)
+    offset_points = base[:n_offset] + _offsets(widths, spec.offset_power, rng)
+    uniform = rng.uniform(-1.0, 1.0, (spec.uniform, 3))
+    for _ in range(_MAX_REDRAWS):
+        outside = np.flatnonzero(np.abs(offset_points).max(axis=1) > 1.0)
+        if len(outside) == 0:
+            break
+        redrawn, _ = sample_surface(vertices, faces, len(outside), rng)
+        offset_points[outside] = redrawn + _offsets(widths[outside], spec.offset_power, rng)
+    else:
+        raise SamplingError(f"offset points kept leaving the cube after {_MAX_REDRAWS} redraws")
+
+    points = np.concatenate([offset_points, base[n_offset:], uniform]).astype(np.float16)
+    distances = unsigned_distance(points.astype(np.float64), vertices, faces)
+    band = np.repeat(
+        np.array([Band.NEAR, Band.MID, Band.SURFACE, Band.UNIFORM], dtype=np.uint8),
+        [spec.near, spec.mid, spec.surface, spec.uniform],
+    )
+    return UDFSamples(points=points, distances=distances.astype(np.float16), band=band)
