@@ -72,7 +72,7 @@ _TOP = {
     "torso_aspect": (0.52, 0.72),  # cross-section depth / width of the torso
     "sleeve_aspect": (0.75, 0.95),
     "fold_amplitude": (0.02, 0.10),  # vertical folds, relative depth change
-    "wrinkle_amplitude": (0.0, 0.02),
+    "wrinkle_amplitude": (0.0, 0.006),
     "sag_cm": (0.0, 2.5),  # gravity sag of sleeves and hem
 }
 
@@ -84,7 +84,7 @@ _BOTTOM = {
     "back_rise_cm": (0.5, 3.0),  # how much higher the back waist sits
     "depth_aspect": (0.56, 0.72),
     "fold_amplitude": (0.02, 0.10),
-    "wrinkle_amplitude": (0.0, 0.02),
+    "wrinkle_amplitude": (0.0, 0.006),
     "sag_cm": (0.0, 2.0),
 }
 
@@ -115,7 +115,7 @@ _TROUSERS = _with(
 FAMILIES: dict[str, Family] = {
     f.name: f
     for f in [
-        Family("tshirt", "top", dict(_TOP), {}, lambda p: 4),
+        Family("tshirt", "top", _with(_TOP, neck_depth_cm=(3.0, 15.0)), {}, lambda p: 4),
         Family(
             "longsleeve",
             "top",
@@ -146,7 +146,7 @@ FAMILIES: dict[str, Family] = {
             "dress",
             "top",
             _with(_SLEEVELESS, hem_drop_cm=(45.0, 85.0), hem_flare=(1.1, 2.0),
-                  waist_shaping=(0.5, 1.0), chest_ease=(1.03, 1.18), fold_amplitude=(0.04, 0.14),
+                  waist_shaping=(0.5, 1.0), chest_ease=(1.03, 1.18), fold_amplitude=(0.06, 0.22),
                   sleeve_length_cm=(8.0, 24.0), sleeve_width=(1.3, 1.7), cuff_ratio=(0.75, 0.98),
                   sleeve_aspect=(0.75, 0.95)),
             {"sleeves": ((False, True), (0.5, 0.5))},
@@ -174,6 +174,8 @@ FAMILIES: dict[str, Family] = {
 
 # Skirt flare per style: hem half-width / hip half-width.
 _SKIRT_FLARE = {"pencil": (0.88, 1.02), "a-line": (1.2, 1.6), "circle": (1.8, 2.5)}
+# Flared skirts hang in deep flutes, pencil skirts barely fold.
+_SKIRT_FOLDS = {"pencil": (0.01, 0.05), "a-line": (0.08, 0.2), "circle": (0.22, 0.4)}
 
 
 def sample_params(family: str, rng: np.random.Generator) -> dict:
@@ -187,8 +189,8 @@ def sample_params(family: str, rng: np.random.Generator) -> dict:
     if fam.name == "skirt":
         lo, hi = _SKIRT_FLARE[params["style"]]
         params["hem_flare"] = float(rng.uniform(lo, hi))
-        if params["style"] == "circle":
-            params["fold_amplitude"] = float(rng.uniform(0.08, 0.2))
+        lo, hi = _SKIRT_FOLDS[params["style"]]
+        params["fold_amplitude"] = float(rng.uniform(lo, hi))
     return params
 
 

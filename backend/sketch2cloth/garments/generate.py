@@ -112,13 +112,13 @@ def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params
         mesh = triangulate_panel(sample_outline(panel.segments, spacing), spacing)
         d0 = panel_depth(mesh)
         shift, d_wrapped = wrap_panel(mesh, d0)
-        # The sheet must stay a graph over its panel: back off the re-spacing where it
-        # would fold a triangle over, and give up on the pattern if even none does.
-        for lam in (1.0, 0.6, 0.3, 0.0):
+        # The sheet must stay a graph over its panel: back off the re-spacing until no
+        # triangle folds over, and give up on the pattern if even none does.
+        for lam in (1.0, 0.8, 0.6, 0.4, 0.2, 0.0):
             xy = mesh.vertices + lam * shift
             moved = warp(xy, detail, pattern.hang_top_y, pattern.hang_length,
                          pattern.sleeve_start_x, pattern.arm_dir)
-            if flipped_faces(moved, mesh.faces) == 0:
+            if not flipped_faces(moved, mesh.faces).any():
                 break
         else:
             raise PanelError("the cloth detail folds the panel over itself")

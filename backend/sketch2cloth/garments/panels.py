@@ -138,8 +138,8 @@ def _check_boundary_edges(faces: np.ndarray, n_b: int) -> None:
     want = np.sort(np.stack([idx, (idx + 1) % n_b], axis=1), axis=1)
     missing = ~np.isin(want[:, 0] * n_b + want[:, 1], _boundary_pairs(faces, n_b))
     if missing.any():
-        raise PanelError(f"{int(missing.sum())} outline edges are not in the panel mesh; the outline "
-                         "is too thin or self-intersecting for this spacing")
+        raise PanelError(f"{int(missing.sum())} outline edges are not in the panel mesh; the "
+                         "outline is too thin or self-intersecting for this spacing")
     used = np.zeros(n_b, dtype=bool)
     used[faces[faces < n_b]] = True
     if not used.all():
@@ -260,8 +260,8 @@ def smooth_field(panel: PanelMesh, field: np.ndarray, pinned: np.ndarray,
     return out
 
 
-def flipped_faces(xy: np.ndarray, faces: np.ndarray) -> int:
-    """Number of triangles (F, 3) that are clockwise (or degenerate) at positions (V, 2)."""
+def flipped_faces(xy: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(F,) bool: triangles (F, 3) that are clockwise (or degenerate) at positions (V, 2)."""
     a, b, c = xy[faces[:, 0]], xy[faces[:, 1]], xy[faces[:, 2]]
     cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    return int((cross <= 1e-9).sum())
+    return cross <= 1e-9
