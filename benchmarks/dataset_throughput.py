@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import tempfile
 import time
 from pathlib import Path
 
-from sketch2cloth.dataset.build import build_dataset, finished_ids
+# One core per worker, the main process included: libigl would otherwise use two threads and
+# the per-core figure would flatter us.
+os.environ["IGL_NUM_THREADS"] = "1"
+
+from sketch2cloth.dataset.build import build_dataset, finished_ids  # noqa: E402
 
 
 def main() -> None:
@@ -24,6 +29,9 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=16)
     ap.add_argument("--workers", type=int, default=1)
     args = ap.parse_args()
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp) / "ds"
         t = time.perf_counter()

@@ -197,6 +197,7 @@ def guess_family(name: str) -> str:
 
 def _worker_init() -> None:
     # One core per worker: numpy and libigl must not oversubscribe the machine.
+    os.environ["IGL_NUM_THREADS"] = "1"
     try:
         from threadpoolctl import threadpool_limits
 

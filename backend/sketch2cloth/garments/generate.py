@@ -24,7 +24,7 @@ from sketch2cloth.garments.families import FAMILIES, Pattern, build_pattern, sam
 from sketch2cloth.garments.outline import is_simple, sample_outline, signed_area
 from sketch2cloth.garments.panels import (
     PanelError,
-    flipped_faces,
+    folded_edges,
     panel_depth,
     triangulate_panel,
     wrap_panel,
@@ -112,20 +112,22 @@ def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params
         mesh = triangulate_panel(sample_outline(panel.segments, spacing), spacing)
         d0 = panel_depth(mesh)
         shift, d_wrapped = wrap_panel(mesh, d0)
-        # The sheet must stay a graph over its panel: back off the re-spacing until no
-        # triangle folds over, and give up on the pattern if even none does.
+        # The lifted panel must not fold over: back off the re-spacing until no pair of
+        # neighbouring faces turns against each other, and give up on the pattern if even
+        # the plain lift does.
         for lam in (1.0, 0.8, 0.6, 0.4, 0.2, 0.0):
             xy = mesh.vertices + lam * shift
+            d = d0 + lam * (d_wrapped - d0)
+            d = d * panel.aspect(xy) * depth_factor(xy, detail, pattern.hang_top_y,
+                                                     pattern.hang_length)
             moved = warp(xy, detail, pattern.hang_top_y, pattern.hang_length,
                          pattern.sleeve_start_x, pattern.arm_dir)
-            if not flipped_faces(moved, mesh.faces).any():
+            lifted = np.column_stack([moved, panel.side * d])
+            if folded_edges(lifted, mesh.faces) == 0:
                 break
         else:
             raise PanelError("the cloth detail folds the panel over itself")
-        d = d0 + lam * (d_wrapped - d0)
-        d = d * panel.aspect(xy) * depth_factor(xy, detail, pattern.hang_top_y,
-                                                 pattern.hang_length)
-        verts3.append(np.column_stack([moved, panel.side * d]))
+        verts3.append(lifted)
         f = mesh.faces if panel.side > 0 else mesh.faces[:, [0, 2, 1]]
         faces_all.append(f + offset)
         stitched_all.append(mesh.stitched)
@@ -188,16 +190,12 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
         pattern = build_pattern(family, p, body)
         if not _valid(pattern):
             last_error = "the pattern's outline crosses itself"
-            if params:
-                break
             continue
         spacing = _spacing(pattern)
         try:
             v, f = _assemble(pattern, spacing, rng, p)
-        except PanelError as exc:
+        except PanelError as exc:  # draw the other parameters and the cloth detail again
             last_error = str(exc)
-            if params:
-                break
             continue
         v = taubin_smooth(v, f, _boundary_vertices(f, len(v)))
         v, _, _ = normalize(v)

@@ -260,8 +260,23 @@ def smooth_field(panel: PanelMesh, field: np.ndarray, pinned: np.ndarray,
     return out
 
 
-def flipped_faces(xy: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(F,) bool: triangles (F, 3) that are clockwise (or degenerate) at positions (V, 2)."""
-    a, b, c = xy[faces[:, 0]], xy[faces[:, 1]], xy[faces[:, 2]]
-    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    return cross <= 1e-9
+def folded_edges(vertices: np.ndarray, faces: np.ndarray, min_cos: float = -0.3) -> int:
+    """Interior edges (count) across which a sheet (V, 3), (F, 3) folds back on itself.
+
+    Two faces sharing an edge whose normals point against each other (cosine below
+    ``min_cos``) mean the surface turned over there; a degenerate face counts as a fold too.
+    """
+    v, f = vertices, faces
+    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    length = np.linalg.norm(n, axis=1)
+    scale = np.median(length) + 1e-30
+    n = n / np.maximum(length, 1e-30)[:, None]
+    e = np.sort(_edges(f), axis=1)
+    keys = e[:, 0] * len(v) + e[:, 1]
+    face_of = np.tile(np.arange(len(f)), 3)
+    order = np.argsort(keys, kind="stable")
+    keys, face_of = keys[order], face_of[order]
+    same = keys[1:] == keys[:-1]
+    a, b = face_of[:-1][same], face_of[1:][same]
+    folds = int(((n[a] * n[b]).sum(axis=1) < min_cos).sum())
+    return folds + int((length < 1e-6 * scale).sum())
