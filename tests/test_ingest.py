@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+
 from sketch2cloth.dataset import ingest
 from sketch2cloth.dataset.ingest import (
     Z_UP_TO_Y_UP,

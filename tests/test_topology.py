@@ -7,6 +7,7 @@ import time
 import igl
 import numpy as np
 import pytest
+
 from sketch2cloth.geometry.topology import (
     InvalidMeshError,
     as_faces,
