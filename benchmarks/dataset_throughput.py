@@ -17,9 +17,10 @@ import tempfile
 import time
 from pathlib import Path
 
-# One core per worker, the main process included: libigl would otherwise use two threads and
-# the per-core figure would flatter us.
-os.environ["IGL_NUM_THREADS"] = "1"
+# One core per worker, the main process included: libigl and BLAS would otherwise use both
+# cores and the per-core figure would flatter us.
+for var in ("IGL_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[var] = "1"
 
 from sketch2cloth.dataset.build import build_dataset, finished_ids  # noqa: E402
 
@@ -29,9 +30,6 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=16)
     ap.add_argument("--workers", type=int, default=1)
     args = ap.parse_args()
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(1)
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp) / "ds"
         t = time.perf_counter()

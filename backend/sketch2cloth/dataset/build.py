@@ -196,14 +196,8 @@ def guess_family(name: str) -> str:
 
 
 def _worker_init() -> None:
-    # One core per worker: numpy and libigl must not oversubscribe the machine.
+    # One core per worker: libigl would otherwise start a thread per core in every worker.
     os.environ["IGL_NUM_THREADS"] = "1"
-    try:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-    except ImportError:  # pragma: no cover - threadpoolctl comes with scipy's stack
-        pass
 
 
 def _run_job(job: tuple) -> tuple[str, dict | None, str | None]:
@@ -215,7 +209,7 @@ def _run_job(job: tuple) -> tuple[str, dict | None, str | None]:
         else:
             meta = build_from_mesh(Path(root), Path(arg), up, seed, spec)
         return meta["id"], meta, None
-    except ValueError as exc:  # bad input: reported, never fatal for the others
+    except Exception as exc:  # reported and skipped: one bad garment must not end a long build
         name = garment_id(arg) if kind == "procedural" else str(arg)
         return name, None, f"{type(exc).__name__}: {exc}"
 

@@ -412,7 +412,7 @@ def _trouser_pattern(p: dict, body: Body) -> Pattern:
     inner = centre - r[:, None] * out
     gap = 1.6  # half the distance kept between the legs
     inner[:, 0] = np.maximum(inner[:, 0], gap)
-    keep = ls >= 5.0  # the crotch curve replaces the top of the in-seam
+    keep = ls >= min(5.0, 0.5 * leg_len)  # the crotch curve replaces the top of the in-seam
     apex = np.array([0.0, crotch_y + 1.0])
     crotch = bezier(inner[keep][0], [gap, crotch_y - 1.0], apex, 10)
     inseam = np.concatenate([inner[keep][::-1], crotch[1:]])
