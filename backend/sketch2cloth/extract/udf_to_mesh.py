@@ -1,0 +1,282 @@
+"""Open-surface extraction from an unsigned distance field (MeshUDF-style).
+
+Plain marching cubes on a UDF finds no zero crossing (the field is never negative) and at a small
+positive level gives a double layer around the sheet. Instead, following Guillard et al. 2022,
+"MeshUDF: Fast and Differentiable Meshing of Unsigned Distance Field Networks":
+
+1. Sample the field coarse to fine, only on the cells near its surface (``narrow_band``).
+2. Pseudo-signs: two neighbouring grid vertices whose gradients point against each other
+   (negative dot product) lie on opposite sides of the sheet. The relations are propagated
+   over the band along a maximum-confidence spanning forest (``parity``), so neighbouring cells
+   agree everywhere and the only place the relations are broken is a thin seam at each opening.
+3. Marching cubes on the pseudo-signed distance, on the band's cells only. One scalar field for
+   the whole band means no cracks between cells and consistently oriented faces.
+4. Evaluate the field at the mesh vertices and drop the faces with a vertex where it is clearly
+   above its value on the surface: that removes the seam's faces and opens the holes
+   (necklines, cuffs, hems) that a signed field would close.
+5. Repair (``repair``): non-manifold edges, bow-tie vertices, floaters, orientation,
+   pinholes of up to a few edges. Optionally project the vertices onto the surface,
+   q = p - D(p) grad D(p).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from skimage.measure import marching_cubes
+
+from sketch2cloth.extract import repair
+from sketch2cloth.extract.field import EmptySurfaceError, ExtractionError, FieldError, FieldProbe
+from sketch2cloth.extract.narrow_band import NarrowBand, sample_narrow_band
+from sketch2cloth.extract.parity import propagate_parity
+
+__all__ = [
+    "EmptySurfaceError",
+    "ExtractResult",
+    "ExtractionError",
+    "FieldError",
+    "extract_open_surface",
+    "pseudo_signs",
+]
+
+_ALONG = 0.5
+"""Component of a unit gradient along an edge that counts as clearly along it."""
+
+_FLOOR = 1e-3
+"""Smallest |pseudo-signed value| in cell sizes: no grid vertex is exactly on the level set,
+which would give marching cubes coincident vertices that are not shared."""
+
+
+@dataclass(frozen=True)
+class ExtractResult:
+    """An extracted open mesh and what it cost.
+
+    vertices: (V, 3) float64 positions. faces: (F, 3) int64 vertex indices, consistently oriented.
+    points_evaluated: points passed to the field. field_calls: calls made to it.
+    timings: seconds per stage: ``band`` (sampling bookkeeping), ``signs``, ``marching_cubes``,
+    ``filter`` (vertex test and face removal), ``repair``, ``field`` (inside the field, all
+    stages), ``total``, and ``overhead`` = total - field.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    points_evaluated: int
+    field_calls: int
+    timings: dict[str, float]
+
+
+class _Clock:
+    """Wall time of consecutive stages, less the time spent inside the field during each."""
+
+    def __init__(self, probe: FieldProbe) -> None:
+        self.timings: dict[str, float] = {}
+        self._probe = probe
+        self._start = self._last = time.perf_counter()
+        self._field = probe.seconds
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.timings[name] = now - self._last - (self._probe.seconds - self._field)
+        self._last, self._field = now, self._probe.seconds
+
+    def finish(self) -> dict[str, float]:
+        total = time.perf_counter() - self._start
+        field = self._probe.seconds
+        return {**self.timings, "field": field, "total": total, "overhead": total - field}
+
+
+def pseudo_signs(band: NarrowBand) -> np.ndarray:
+    """Side of the surface of every band vertex, from the agreement of the field's gradients.
+
+    Grid neighbours (u, v) along axis e lie on opposite sides when their unit gradients point
+    apart, g_u . g_v < 0, unless the field is ridge- rather than valley-shaped along the edge
+    (g_u . e > 0 > g_v . e: the medial surface between two close sheets, not a sheet). Each
+    relation is trusted by |g_u . g_v|, by how clearly the gradients' components along e tell
+    valley from ridge, and by min(1, |g|) at both ends (weak gradients count little). The
+    relations are then propagated with ``propagate_parity``.
+
+    Args:
+        band: the sampled band.
+
+    Returns:
+        (M,) float64 +1 or -1 per band vertex (one vertex of each connected piece gets +1).
+    """
+    grad = band.gradients
+    length = np.linalg.norm(grad, axis=1)
+    unit = grad / np.maximum(length, 1e-12)[:, None]
+    trust = np.minimum(length, 1.0)
+    last = band.box.origin + band.box.shape - 1
+    edges, flip, confidence = [], [], []
+    for axis, stride in enumerate(band.box.strides):
+        u = np.flatnonzero(band.ijk[:, axis] < last[axis])
+        v = band.lookup[band.keys[u] + stride].astype(np.int64)
+        u, v = u[v >= 0], v[v >= 0]
+        cos = np.einsum("ij,ij->i", unit[u], unit[v])
+        # A sheet between u and v makes the field V-shaped along the edge (it falls leaving
+        # either end); the ridge between two close sheets makes it fall toward both ends. Only
+        # gradients with a clear component along the edge tell the two apart.
+        along_u, along_v = unit[u, axis], unit[v, axis]
+        valley = np.clip(np.minimum(-along_u, along_v) / _ALONG, 0.0, 1.0)
+        ridge = np.clip(np.minimum(along_u, -along_v) / _ALONG, 0.0, 1.0)
+        opposite = cos < 0.0
+        edges.append(np.stack([u, v], axis=1))
+        flip.append(opposite & (valley >= ridge))
+        shape = np.where(opposite, np.abs(valley - ridge), 1.0)
+        confidence.append(np.abs(cos) * shape * trust[u] * trust[v])
+    parity = propagate_parity(
+        len(band.keys), np.concatenate(edges), np.concatenate(flip), np.concatenate(confidence)
+    )
+    return np.where(parity, -1.0, 1.0)
+
+
+def _band_marching_cubes(band: NarrowBand, signed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Marching cubes of a pseudo-signed field on the band's cells.
+
+    Returns:
+        vertices: (V, 3) float64 world positions. faces: (F, 3) int64.
+
+    Raises:
+        EmptySurfaceError: no cell changes sign.
+    """
+    box = band.box
+    volume = np.ones(box.size, dtype=np.float32)
+    volume[band.keys] = signed
+    volume = volume.reshape(tuple(box.shape))
+    # scikit-image's mask entry at (i, j, k) enables the cell whose far corner is (i, j, k).
+    mask = np.zeros(tuple(box.shape), dtype=bool)
+    mask[tuple((band.cells + 1 - box.origin).T)] = True
+    if not (np.any(signed > 0) and np.any(signed < 0)):
+        raise EmptySurfaceError("the pseudo-signs never change: the band holds no sheet")
+    try:
+        verts, faces, _, _ = marching_cubes(volume, level=0.0, mask=mask)
+    except RuntimeError as exc:  # scikit-image's "No surface found at the given iso value."
+        raise EmptySurfaceError(f"marching cubes found no surface in the band: {exc}") from exc
+    return band.positions(verts + box.origin), faces.astype(np.int64)
+
+
+def _off_surface(
+    probe: FieldProbe,
+    vertices: np.ndarray,
+    dist: np.ndarray,
+    grad: np.ndarray | None,
+    tolerance: float,
+) -> np.ndarray:
+    """Which mesh vertices sit where the field is clearly above its value on the surface.
+
+    A learned field is rarely exactly zero on its surface, and its error varies from place to
+    place. A vertex is suspect when its value exceeds the median over all vertices (the typical
+    value on the surface) by more than the tolerance; a suspect is off the surface when its value
+    also exceeds, by the tolerance, the field's value at the foot of its gradient step,
+    p - D(p) grad D(p), where the field has its local floor. Seam vertices beyond an opening
+    step onto the opening's rim and stay off; sheet vertices where the field's error is merely
+    larger than typical step along the sheet's normal and are kept. Without gradients the
+    median test alone decides.
+
+    Args:
+        probe: the field. vertices: (V, 3) float64. dist: (V,) field values at them.
+        grad: (V, 3) field gradients there, or None. tolerance: allowed excess (world units).
+
+    Returns:
+        (V,) bool, True for vertices off the surface.
+    """
+    far = dist > float(np.median(dist)) + tolerance
+    if grad is not None and far.any():
+        suspect = np.flatnonzero(far)
+        foot = vertices[suspect] - dist[suspect, None] * grad[suspect]
+        floor, _ = probe(foot)
+        far[suspect] = dist[suspect] > floor + tolerance
+    return far
+
+
+def extract_open_surface(
+    udf: Callable,
+    resolution: int = 128,
+    bounds: float = 1.0,
+    *,
+    coarse_resolution: int = 32,
+    band: float = 1.0,
+    field_offset: float = 0.0,
+    max_distance: float = 0.5,
+    min_component_fraction: float = 0.01,
+    max_hole_edges: int = 8,
+    project: bool = False,
+    max_batch: int | None = None,
+) -> ExtractResult:
+    """Extract the open sheet where an unsigned distance field is zero.
+
+    Args:
+        udf: ``udf(points (N, 3) float32) -> (distances (N,), gradients (N, 3))`` or just the
+            distances; without gradients, one-sided differences on the grid stand in for them.
+        resolution: cells per axis of the finest grid, 2..512 (the band is refined from a
+            ``coarse_resolution`` grid by doubling, so a power of two times it is best).
+        bounds: the grid spans [-bounds, bounds]^3.
+        coarse_resolution: cells per axis of the dense first pass (at most).
+        band: cells are refined, and meshed at the finest level, when a corner is within
+            ``band`` cell sizes of the surface; >= 0.87 loses nothing of an exact field.
+        field_offset: how far above zero the field may sit on its surface (a learned field's
+            bias, in field units): widens the band by that much, so no cell is missed where the
+            field never comes near zero. 0 for an exact field.
+        max_distance: a face is removed when the field at one of its vertices exceeds its value
+            on the surface by more than max_distance cell sizes (see ``_off_surface``).
+        min_component_fraction: pieces with less than this fraction of the area are removed.
+        max_hole_edges: boundary loops with at most this many edges are filled (3: one-triangle
+            holes; 8: also the hole left where one vertex's ring of faces was removed).
+        project: move every vertex to p - D(p) grad D(p); needs a field with gradients.
+        max_batch: most points per field call (None: no limit).
+
+    Returns:
+        The mesh, the number of points evaluated and field calls, and per-stage timings.
+
+    Raises:
+        ExtractionError: bad arguments, or ``project`` with a field that has no gradients.
+        FieldError: the field returned something malformed.
+        EmptySurfaceError: no surface inside the bounds.
+    """
+    for name, value in (
+        ("max_distance", max_distance),
+        ("min_component_fraction", min_component_fraction),
+    ):
+        number = isinstance(value, int | float | np.number)
+        if not (number and np.isfinite(value) and value >= 0):
+            raise ExtractionError(f"{name} must be a non-negative number, got {value!r}")
+    probe = FieldProbe(udf, max_batch)
+    clock = _Clock(probe)
+    nb = sample_narrow_band(probe, resolution, bounds, coarse_resolution, band, field_offset)
+    if project and not probe.has_gradients:
+        raise ExtractionError("project=True needs a field that returns gradients")
+    clock.lap("band")
+
+    signed = pseudo_signs(nb) * np.maximum(nb.distances, _FLOOR * nb.spacing)
+    clock.lap("signs")
+
+    vertices, faces = _band_marching_cubes(nb, signed)
+    clock.lap("marching_cubes")
+
+    vertex_dist, vertex_grad = probe(vertices)
+    far = _off_surface(probe, vertices, vertex_dist, vertex_grad, max_distance * nb.spacing)
+    faces = faces[~(far[faces[:, 0]] | far[faces[:, 1]] | far[faces[:, 2]])]
+    clock.lap("filter")
+
+    faces = repair.remove_non_manifold_edges(faces)
+    faces, source = repair.split_non_manifold_vertices(faces)
+    vertices = vertices[source]
+    faces = repair.remove_small_components(vertices, faces, min_component_fraction)
+    if len(faces) == 0:
+        raise EmptySurfaceError("every face was removed: the field has no sheet near zero")
+    faces = repair.orient_faces(vertices, faces)
+    faces = repair.fill_small_holes(faces, max_hole_edges)
+    vertices, faces, kept = repair.remove_unreferenced_vertices(vertices, faces)
+    if project:
+        vertex = source[kept]
+        vertices = vertices - vertex_dist[vertex, None] * vertex_grad[vertex]
+    clock.lap("repair")
+    return ExtractResult(
+        vertices=vertices,
+        faces=faces,
+        points_evaluated=probe.points_evaluated,
+        field_calls=probe.calls,
+        timings=clock.finish(),
+    )

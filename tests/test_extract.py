@@ -1,0 +1,401 @@
+"""Open-surface extraction from unsigned distance fields (sketch2cloth.extract).
+
+The main assertions run on exact analytic UDFs at resolution 128 and test the failure modes of
+published UDF extractors: holes in the sheet, cracks between cells, double layers, flipped
+normals, and openings that come out closed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import igl
+import numpy as np
+import pytest
+
+from sketch2cloth.evaluation.metrics import CHAMFER_POINTS, chamfer_points, sample_points
+from sketch2cloth.extract import analytic
+from sketch2cloth.extract.field import FieldProbe
+from sketch2cloth.extract.narrow_band import level_resolutions, sample_narrow_band
+from sketch2cloth.extract.parity import ParityError, propagate_parity
+from sketch2cloth.extract.repair import (
+    fill_small_holes,
+    orient_faces,
+    remove_non_manifold_edges,
+    remove_small_components,
+    split_non_manifold_vertices,
+)
+from sketch2cloth.extract.udf_to_mesh import (
+    EmptySurfaceError,
+    ExtractionError,
+    ExtractResult,
+    FieldError,
+    extract_open_surface,
+)
+from sketch2cloth.geometry.topology import (
+    boundary_edges,
+    boundary_loops,
+    connected_components,
+    face_areas,
+    is_consistently_oriented,
+    non_manifold_edges,
+    non_manifold_vertices,
+)
+
+SURFACES = {
+    "disc": analytic.tilted_disc,
+    "cylinder": analytic.open_cylinder,
+    "hemisphere": analytic.hemisphere,
+    "bag": analytic.capped_cylinder,
+}
+RESOLUTION = 128
+SPACING = 2.0 / RESOLUTION
+
+
+def surface_chamfer(result: ExtractResult, surface: analytic.AnalyticSurface, rng) -> float:
+    """Sketch2Mesh chamfer with the nearest point taken on the continuous surfaces.
+
+    Sampled chamfer has a floor of about 2 area / (pi n) from the spacing of the samples alone
+    (1.6e-4 for the 2.5-unit cylinder at n = 10,000, above the 1e-4 target); measuring each
+    side's samples against the other side's exact surface (the analytic UDF, the mesh through
+    libigl) removes that floor and leaves only the extraction error.
+    """
+    mesh_points = sample_points(result.vertices, result.faces, CHAMFER_POINTS, rng)
+    truth_points = surface.sample(CHAMFER_POINTS, rng)
+    to_truth = surface.udf(mesh_points.astype(np.float32))[0].astype(np.float64)
+    to_mesh, _, _ = igl.point_mesh_squared_distance(truth_points, result.vertices, result.faces)
+    return float((to_truth**2).mean() + to_mesh.mean())
+
+
+def outward(name: str, surface: analytic.AnalyticSurface, points: np.ndarray) -> np.ndarray:
+    """Outward reference direction (N, 3) at points near the surface (the disc: its normal)."""
+    rim = surface.rims[0]
+    if name == "disc":
+        return np.broadcast_to(rim.axis, points.shape)
+    q = points - rim.center
+    radial = q - (q @ rim.axis)[:, None] * rim.axis
+    if name == "cylinder":
+        return radial
+    if name == "hemisphere":
+        return q
+    top = rim.center + rim.axis * 1.0  # the bag's tube is 1.0 high: its cap's centre
+    above = (points - top) @ rim.axis > 0
+    return np.where(above[:, None], points - top, radial)
+
+
+@pytest.fixture(scope="module")
+def extracted() -> dict[str, ExtractResult]:
+    return {name: extract_open_surface(make().udf, RESOLUTION) for name, make in SURFACES.items()}
+
+
+@pytest.mark.parametrize("name", list(SURFACES))
+def test_topology_is_one_clean_sheet(extracted, name):
+    result, surface = extracted[name], SURFACES[name]()
+    faces = result.faces
+    assert result.vertices.dtype == np.float64 and result.vertices.shape[1] == 3
+    assert faces.dtype == np.int64 and faces.shape[1] == 3
+    assert connected_components(faces)[0] == 1
+    assert len(boundary_loops(faces)) == surface.boundary_loops
+    assert non_manifold_edges(faces) == 0
+    assert non_manifold_vertices(faces) == 0
+    assert is_consistently_oriented(faces)
+
+
+@pytest.mark.parametrize("name", list(SURFACES))
+def test_no_hole_crack_or_double_layer(extracted, name):
+    result, surface = extracted[name], SURFACES[name]()
+    v, f = result.vertices, result.faces
+    # A hole or crack inside the sheet puts boundary far from the true openings.
+    rim_gap = surface.rim_distance(v[np.unique(boundary_edges(f))])
+    assert rim_gap.max() < 1.5 * SPACING
+    # A double layer doubles the area; a closed opening or a big seam adds to it.
+    assert face_areas(v, f).sum() == pytest.approx(surface.area, rel=0.03)
+    # Every vertex lies on the sheet (within a fraction of a cell).
+    assert surface.udf(v.astype(np.float32))[0].max() < 0.5 * SPACING
+
+
+@pytest.mark.parametrize("name", list(SURFACES))
+def test_normals_agree_and_point_outward(extracted, name):
+    result, surface = extracted[name], SURFACES[name]()
+    tri = result.vertices[result.faces]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    agree = np.einsum("ij,ij->i", normal, outward(name, surface, tri.mean(axis=1))) > 0
+    if name == "disc":  # no inside or outside: one side, whichever
+        agree = agree if agree.mean() > 0.5 else ~agree
+    assert agree.mean() > 0.995
+
+
+@pytest.mark.parametrize("name", list(SURFACES))
+def test_chamfer_to_truth(extracted, name):
+    result, surface = extracted[name], SURFACES[name]()
+    rng = np.random.default_rng(7)
+    assert surface_chamfer(result, surface, rng) < 1e-4
+    # Sketch2Mesh protocol (sampled on both sides): as close as two samplings of the truth.
+    mesh_points = sample_points(result.vertices, result.faces, CHAMFER_POINTS, rng)
+    floor = chamfer_points(surface.sample(CHAMFER_POINTS, rng), surface.sample(CHAMFER_POINTS, rng))
+    assert chamfer_points(mesh_points, surface.sample(CHAMFER_POINTS, rng)) < 1.1 * floor
+
+
+def test_cost_stays_in_budget(extracted):
+    bag = extracted["bag"]
+    assert bag.points_evaluated < 300_000
+    # One call per level, one at the mesh vertices, one at the feet of the suspect vertices.
+    assert bag.field_calls == len(level_resolutions(RESOLUTION, 32)) + 2
+    assert {"band", "signs", "marching_cubes", "filter", "repair", "field", "total"} <= set(
+        bag.timings
+    )
+    assert bag.timings["overhead"] == pytest.approx(bag.timings["total"] - bag.timings["field"])
+
+
+@pytest.mark.parametrize("name", list(SURFACES))
+def test_noisy_gradients_keep_the_topology(name):
+    surface = analytic.with_smooth_noise(SURFACES[name]())
+    result = extract_open_surface(surface.udf, RESOLUTION)
+    assert connected_components(result.faces)[0] == 1
+    assert len(boundary_loops(result.faces)) == surface.boundary_loops
+    assert non_manifold_edges(result.faces) == 0
+    assert is_consistently_oriented(result.faces)
+    assert face_areas(result.vertices, result.faces).sum() == pytest.approx(surface.area, rel=0.04)
+
+
+def test_strongly_biased_field_needs_only_its_offset():
+    # Up to 0.008 above zero on the surface: a whole cell at resolution 256.
+    surface = analytic.with_smooth_noise(SURFACES["disc"](), amplitude=0.004)
+    result = extract_open_surface(surface.udf, 256, field_offset=0.008)
+    assert connected_components(result.faces)[0] == 1
+    assert len(boundary_loops(result.faces)) == 1
+    assert non_manifold_edges(result.faces) == 0
+    assert face_areas(result.vertices, result.faces).sum() == pytest.approx(surface.area, rel=0.06)
+
+
+@pytest.mark.parametrize("name", ["cylinder", "bag"])
+def test_field_without_gradients_uses_grid_differences(name):
+    surface = SURFACES[name]()
+    result = extract_open_surface(lambda p: surface.udf(p)[0], RESOLUTION)
+    assert connected_components(result.faces)[0] == 1
+    assert len(boundary_loops(result.faces)) == surface.boundary_loops
+    assert is_consistently_oriented(result.faces)
+    assert surface_chamfer(result, surface, np.random.default_rng(3)) < 1e-4
+
+
+def test_projection_moves_vertices_onto_the_surface(extracted):
+    surface = SURFACES["bag"]()
+    projected = extract_open_surface(surface.udf, RESOLUTION, project=True)
+    before = surface.udf(extracted["bag"].vertices.astype(np.float32))[0]
+    after = surface.udf(projected.vertices.astype(np.float32))[0]
+    assert np.sqrt((after**2).mean()) < 0.01 * np.sqrt((before**2).mean())
+    assert len(boundary_loops(projected.faces)) == 1
+    with pytest.raises(ExtractionError, match="gradients"):
+        extract_open_surface(lambda p: surface.udf(p)[0], 32, project=True)
+
+
+def test_batches_split_calls_but_not_the_result():
+    surface = SURFACES["hemisphere"]()
+    whole = extract_open_surface(surface.udf, 64)
+    batched = extract_open_surface(surface.udf, 64, max_batch=10_000)
+    assert batched.field_calls > whole.field_calls
+    assert batched.points_evaluated == whole.points_evaluated
+    np.testing.assert_array_equal(batched.faces, whole.faces)
+    np.testing.assert_allclose(batched.vertices, whole.vertices)
+
+
+def test_band_keeps_every_cell_the_surface_crosses():
+    surface = SURFACES["bag"]()
+    probe = FieldProbe(surface.udf)
+    band = sample_narrow_band(probe, 64, 1.0, coarse_resolution=16)
+    crossed = np.unique(
+        np.floor((surface.sample(200_000, np.random.default_rng(0)) + 1.0) / band.spacing), axis=0
+    ).astype(np.int64)
+    kept = {tuple(c) for c in band.cells.tolist()}
+    assert all(tuple(c) in kept for c in crossed.tolist())
+    # Values are the field's own at the band's vertices, and far fewer than a dense grid.
+    np.testing.assert_allclose(
+        band.distances, surface.udf(band.positions(band.ijk).astype(np.float32))[0], atol=1e-6
+    )
+    assert probe.points_evaluated < 0.5 * 65**3
+
+
+@pytest.mark.parametrize(
+    ("resolution", "coarse", "levels"),
+    [(128, 32, [32, 64, 128]), (256, 32, [32, 64, 128, 256]), (96, 32, [24, 48, 96]),
+     (33, 32, [33]), (16, 32, [16])],
+)
+def test_level_resolutions(resolution, coarse, levels):
+    assert level_resolutions(resolution, coarse) == levels
+
+
+def test_empty_and_malformed_fields_raise_clear_errors():
+    def far(points):
+        return np.full(len(points), 5.0, np.float32), np.zeros((len(points), 3), np.float32)
+
+    with pytest.raises(EmptySurfaceError):
+        extract_open_surface(far, 32)
+    with pytest.raises(FieldError, match="shape"):
+        extract_open_surface(lambda p: np.zeros(len(p) + 1, np.float32), 16)
+    with pytest.raises(FieldError, match="NaN"):
+        extract_open_surface(lambda p: np.full(len(p), np.nan, np.float32), 16)
+    with pytest.raises(FieldError, match="negative"):
+        extract_open_surface(lambda p: np.full(len(p), -1.0, np.float32), 16)
+    with pytest.raises(FieldError, match="values"):
+        extract_open_surface(lambda p: (p[:, 0], p, p), 16)
+    for kwargs, message in [
+        ({"resolution": 1}, "resolution"),
+        ({"resolution": 1024}, "resolution"),
+        ({"resolution": 64.0}, "resolution"),
+        ({"bounds": -1.0}, "bounds"),
+        ({"band": 0.0}, "band"),
+        ({"field_offset": -0.01}, "offset"),
+        ({"max_distance": -0.1}, "max_distance"),
+        ({"max_batch": 0}, "max_batch"),
+    ]:
+        with pytest.raises(ExtractionError, match=message):
+            extract_open_surface(SURFACES["disc"]().udf, **kwargs)
+    with pytest.raises(ExtractionError, match="callable"):
+        extract_open_surface("not a field")
+    assert issubclass(ExtractionError, ValueError)
+
+
+# --- parity -------------------------------------------------------------------------------
+
+
+def test_parity_follows_consistent_relations():
+    edges = np.array([[0, 1], [1, 2], [2, 3], [4, 5]])
+    flip = np.array([True, False, True, True])
+    parity = propagate_parity(6, edges, flip, np.ones(4))
+    assert ((parity[edges[:, 0]] != parity[edges[:, 1]]) == flip).all()
+
+
+def test_parity_breaks_the_least_trusted_relation_of_a_frustrated_cycle():
+    # A triangle with an odd number of "opposite" relations cannot satisfy all three.
+    edges = np.array([[0, 1], [1, 2], [2, 0]])
+    flip = np.array([True, False, False])
+    for weakest in range(3):
+        confidence = np.ones(3)
+        confidence[weakest] = 0.1
+        parity = propagate_parity(3, edges, flip, confidence)
+        holds = (parity[edges[:, 0]] != parity[edges[:, 1]]) == flip
+        assert holds.tolist() == [i != weakest for i in range(3)]
+
+
+def test_parity_keeps_the_most_trusted_copy_of_a_repeated_edge():
+    edges = np.array([[0, 1], [1, 0], [0, 1]])
+    parity = propagate_parity(2, edges, np.array([False, True, False]), np.array([0.2, 0.9, 0.5]))
+    assert parity[0] != parity[1]
+
+
+def test_parity_rejects_bad_input():
+    with pytest.raises(ParityError, match="shape"):
+        propagate_parity(3, np.array([[0, 1]]), np.array([True, False]), np.ones(1))
+    with pytest.raises(ParityError, match="must lie in"):
+        propagate_parity(2, np.array([[0, 2]]), np.array([True]), np.ones(1))
+    with pytest.raises(ParityError, match="self-loop"):
+        propagate_parity(2, np.array([[1, 1]]), np.array([True]), np.ones(1))
+    with pytest.raises(ParityError, match="integer"):
+        propagate_parity(2, np.array([[0.0, 1.0]]), np.array([True]), np.ones(1))
+
+
+# --- repair -------------------------------------------------------------------------------
+
+
+def grid_mesh(n: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """A flat n x n vertex grid in the z = 0 plane, triangulated consistently."""
+    x, y = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float), indexing="ij")
+    vertices = np.stack([x.ravel(), y.ravel(), np.zeros(n * n)], axis=1)
+    idx = np.arange(n * n).reshape(n, n)
+    a, b = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel()
+    c, d = idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    return vertices, faces.astype(np.int64)
+
+
+def test_orient_faces_repairs_flipped_faces_and_turns_pieces_outward():
+    vertices, faces = grid_mesh()
+    scrambled = faces.copy()
+    scrambled[::3] = scrambled[::3, ::-1]
+    assert not is_consistently_oriented(scrambled)
+    fixed = orient_faces(vertices, scrambled)
+    assert is_consistently_oriented(fixed)
+    # A dome with its normals turned inward comes back pointing away from its centre.
+    dome = extract_open_surface(SURFACES["hemisphere"]().udf, 32)
+    again = orient_faces(dome.vertices, dome.faces[:, ::-1])
+    np.testing.assert_array_equal(again, dome.faces)
+
+
+def test_split_non_manifold_vertices_separates_a_bow_tie():
+    faces = np.array([[0, 1, 2], [0, 3, 4]])  # two triangles touching at vertex 0
+    assert non_manifold_vertices(faces) == 1
+    split, source = split_non_manifold_vertices(faces)
+    assert non_manifold_vertices(split) == 0
+    assert len(source) == 6 and sorted(source.tolist()) == [0, 0, 1, 2, 3, 4]
+    np.testing.assert_array_equal(source[split], faces)
+    # A manifold mesh keeps its indices.
+    _, grid = grid_mesh()
+    same, identity = split_non_manifold_vertices(grid)
+    np.testing.assert_array_equal(same, grid)
+    np.testing.assert_array_equal(identity, np.arange(grid.max() + 1))
+
+
+def test_remove_non_manifold_edges_drops_the_fin():
+    faces = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4], [2, 1, 5]])
+    assert non_manifold_edges(faces) == 1
+    kept = remove_non_manifold_edges(faces)
+    assert kept.tolist() == [[2, 1, 5]]
+
+
+def test_fill_small_holes_closes_one_triangle_holes_only():
+    vertices, faces = grid_mesh()
+    holed = np.delete(faces, [7, 43], axis=0)  # two one-triangle holes away from the border
+    assert len(boundary_loops(holed)) == 3
+    filled = fill_small_holes(holed, max_edges=3)
+    assert len(filled) == len(faces)
+    assert len(boundary_loops(filled)) == 1  # only the outer border is left
+    assert is_consistently_oriented(filled)
+    assert fill_small_holes(holed, max_edges=2).shape == holed.shape
+    lone = np.array([[0, 1, 2]])
+    np.testing.assert_array_equal(fill_small_holes(lone), lone)
+
+
+def test_remove_small_components_drops_floaters():
+    vertices, faces = grid_mesh()
+    speck = np.array([[0, 0, 5.0], [0.1, 0, 5], [0, 0.1, 5]])
+    all_vertices = np.concatenate([vertices, speck])
+    n = len(vertices)
+    all_faces = np.concatenate([faces, np.array([[n, n + 1, n + 2]])])
+    kept = remove_small_components(all_vertices, all_faces, 0.01)
+    np.testing.assert_array_equal(kept, faces)
+
+
+# --- real garments (skipped when the shared data is absent) --------------------------------
+
+REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real-dev"
+
+
+@pytest.mark.parametrize(
+    ("garment", "openings"),
+    [("garmentcode_t-shirt.obj", 4), ("gpg_tee_sim.obj", 4), ("gpg_skirt_sim.obj", 2)],
+)
+def test_real_garment_udf_gives_one_sheet_with_its_openings(garment, openings):
+    path = REAL / garment
+    if not path.exists():
+        pytest.skip(f"{path} not available")
+    import trimesh
+
+    from sketch2cloth.geometry.normalize import normalize
+
+    mesh = trimesh.load(path, process=False, force="mesh")
+    vertices, _, _ = normalize(mesh.vertices)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+
+    def udf(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p = points.astype(np.float64)
+        squared, _, closest = igl.point_mesh_squared_distance(p, vertices, faces)
+        dist = np.sqrt(squared)
+        return dist.astype(np.float32), ((p - closest) / np.maximum(dist, 1e-12)[:, None]).astype(
+            np.float32
+        )
+
+    result = extract_open_surface(udf, RESOLUTION)
+    assert connected_components(result.faces)[0] == 1
+    assert len(boundary_loops(result.faces)) == openings
+    assert non_manifold_edges(result.faces) == 0
+    assert is_consistently_oriented(result.faces)
