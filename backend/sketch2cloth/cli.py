@@ -50,6 +50,65 @@ def _garment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _generate(args: argparse.Namespace) -> int:
+    import time
+
+    from sketch2cloth.pipeline import Pipeline
+
+    if args.out and len(args.sketches) > 1:
+        print("sketch2cloth: error: -o takes one sketch; use --out-dir for several",
+              file=sys.stderr)
+        return 2
+    t = time.perf_counter()
+    pipe = Pipeline.load(args.checkpoint)
+    load_s = time.perf_counter() - t
+    failed = 0
+    for k, sketch in enumerate(args.sketches):
+        src = Path(sketch)
+        out = Path(args.out) if args.out else Path(args.out_dir) / f"{src.stem}.{args.format}"
+        try:
+            garment = pipe.generate(src, resolution=args.resolution)
+            t = time.perf_counter()
+            suffix = out.suffix.lstrip(".").lower()
+            garment.export(out, suffix if suffix in ("obj", "glb", "ply") else args.format)
+            timings = {**garment.timings, "export": time.perf_counter() - t}
+        except (ValueError, OSError) as exc:  # reported, the others still run
+            failed += 1
+            print(f"{sketch}: {exc}", file=sys.stderr)
+            continue
+        if k == 0:
+            timings["load_model"] = load_s
+        print(json.dumps({"sketch": str(src), "output": str(out), **garment.stats(),
+                          "timings": {k2: round(v, 4) for k2, v in timings.items()}}),
+              flush=True)
+    return 1 if failed else 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from sketch2cloth.evaluation.run import evaluate
+
+    result = evaluate(args.data, args.out, checkpoint=args.checkpoint, real=args.real,
+                      limit=args.limit, resolution=args.resolution, seed=args.seed,
+                      progress=not args.quiet)
+    for path in result["files"]:
+        if path.endswith(".md"):
+            print(Path(path).read_text())
+    print(json.dumps({"files": result["files"]}))
+    return 0
+
+
+def _train(args: argparse.Namespace, rest: list[str]) -> int:
+    # The trainer (and torch) load only when training: every other command starts instantly.
+    from sketch2cloth.train.trainer import add_train_arguments, run_train
+
+    parser = argparse.ArgumentParser(
+        prog="sketch2cloth train",
+        description="Train the sketch encoder and UDF decoder (staged; also under torchrun: "
+        "torchrun --nproc_per_node N -m sketch2cloth.train.trainer ...).")
+    add_train_arguments(parser)
+    return run_train(parser.parse_args(rest))
+
+
 def build_parser() -> argparse.ArgumentParser:
     from sketch2cloth import __version__
     from sketch2cloth.garments.families import FAMILIES
@@ -82,6 +141,33 @@ def build_parser() -> argparse.ArgumentParser:
     pv.add_argument("--limit", type=int, default=16, help="garments to show (default 16)")
     pv.set_defaults(func=_dataset_preview)
 
+    gen = sub.add_parser("generate", help="sketch(es) -> 3D garment mesh(es), one model load")
+    gen.add_argument("sketches", nargs="+", metavar="SKETCH", help="PNG, JPEG or WebP sketches")
+    where = gen.add_mutually_exclusive_group(required=True)
+    where.add_argument("-o", "--out", help="output mesh for a single sketch (suffix = format)")
+    where.add_argument("--out-dir", help="folder for DIR/<sketch stem>.<format>")
+    gen.add_argument("--format", choices=("obj", "glb", "ply"), default="obj",
+                     help="mesh format (default obj; -o takes it from its suffix)")
+    gen.add_argument("--resolution", type=int, default=128, help="grid cells per axis (128)")
+    gen.add_argument("--checkpoint", help="model checkpoint (default: the shipped model)")
+    gen.set_defaults(func=_generate)
+
+    ev = sub.add_parser("evaluate", help="the model beside the retrieval and inflation "
+                        "baselines on a data set's test split (and real meshes)")
+    ev.add_argument("--data", required=True, help="data set folder (its test split is used)")
+    ev.add_argument("--checkpoint", help="model checkpoint (default: the shipped model)")
+    ev.add_argument("--real", help="folder of real garment meshes to evaluate on as well")
+    ev.add_argument("--out", default="runs/evaluate", help="report folder (runs/evaluate)")
+    ev.add_argument("--limit", type=int, help="at most this many test garments")
+    ev.add_argument("--resolution", type=int, default=128)
+    ev.add_argument("--seed", type=int, default=0, help="seed of the metric samplings")
+    ev.add_argument("--quiet", action="store_true", help="no progress bars")
+    ev.set_defaults(func=_evaluate)
+
+    # Its options are the trainer's own (sketch2cloth train --help lists them).
+    sub.add_parser("train", add_help=False, help="train the sketch encoder and UDF decoder "
+                   "(resumable; also under torchrun)")
+
     g = sub.add_parser("garment", help="make one procedural garment as OBJ + JSON")
     g.add_argument("family", choices=sorted(FAMILIES))
     g.add_argument("--seed", type=int, default=0)
@@ -92,11 +178,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, rest = parser.parse_known_args(argv)
     try:
+        if args.command == "train":
+            return int(_train(args, rest) or 0)
+        if rest:
+            parser.error(f"unrecognized arguments: {' '.join(rest)}")
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
-        print("interrupted; run the same command again to resume", file=sys.stderr)
+        hint = "with --resume" if args.command == "train" else "again"
+        print(f"interrupted; run the same command {hint} to resume", file=sys.stderr)
         return 130
     except ValueError as exc:  # our errors are ValueErrors with a message for the user
         print(f"sketch2cloth: error: {exc}", file=sys.stderr)

@@ -1,0 +1,121 @@
+"""``sketch2cloth evaluate``: the model beside its baselines, on a data set's test split and on
+real garments, measured in one run with the same sketches and the same metrics.
+
+For every test garment the query is its front-view training sketch (view 0, outline and
+interior lines, as the renderer made it); for every real mesh (``--real``) it is the front
+sketch rendered by the same renderer. Each method turns the query into a mesh:
+
+- ``ours``: the learned model (sketch -> latent -> UDF -> open mesh),
+- ``retrieval``: the nearest training garment by HOG descriptor of the front sketch,
+- ``inflation``: a Teddy-style inflation of the sketch's silhouette,
+
+and each mesh is scored against the truth by :func:`~sketch2cloth.evaluation.metrics.
+evaluate_pair` (chamfer in the Sketch2Mesh protocol, EMD, F-scores, topology).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from sketch2cloth.dataset.build import guess_family, unpack_views
+from sketch2cloth.evaluation.baselines import RetrievalBaseline, inflate_sketch
+from sketch2cloth.evaluation.metrics import evaluate_pair
+from sketch2cloth.evaluation.report import summarise, write_report
+
+METHODS = ("ours", "retrieval", "inflation")
+
+
+def front_sketch(garment_dir: Path) -> np.ndarray:
+    """The stored front-view training sketch of a data set garment, (256, 256) uint8."""
+    from sketch2cloth.render.contours import ContourMaps, sketch_image
+
+    view = unpack_views(np.load(garment_dir / "sketches.npy")[0])
+    return sketch_image(ContourMaps(outline=view[0], interior=view[1], mask=view[2]))
+
+
+def _load_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    import trimesh
+
+    m = trimesh.load(path, force="mesh", process=False)
+    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+
+
+def _score(method: str, predict: Callable, sketch: np.ndarray, truth, gid: str, family: str,
+           expected: int | None, rng: np.random.Generator) -> dict:
+    row = {"method": method, "id": gid, "family": family}
+    t = time.perf_counter()
+    try:
+        pred = predict(sketch)
+    except ValueError as exc:  # e.g. an empty field: a failure of the method, not of the run
+        return {**row, "error": f"{type(exc).__name__}: {exc}"}
+    row["seconds"] = round(time.perf_counter() - t, 4)
+    return {**row, **evaluate_pair(pred, truth, rng, expected_loops=expected)}
+
+
+def evaluate(
+    data: str | Path, out: str | Path, checkpoint: str | Path | None = None,
+    real: str | Path | None = None, limit: int | None = None, resolution: int = 128,
+    seed: int = 0, progress: bool = True,
+) -> dict:
+    """Evaluate on ``data``'s test split (and the meshes in ``real``); writes the report.
+
+    Returns:
+        ``{"test": summary, "real": summary or None, "files": [...]}``.
+    """
+    from tqdm import tqdm
+
+    from sketch2cloth.dataset.ingest import load_garment_mesh
+    from sketch2cloth.pipeline import Pipeline
+    from sketch2cloth.render.camera import azimuth_camera
+    from sketch2cloth.render.contours import render_sketch
+
+    root = Path(data)
+    split_path = root / "split.json"
+    if not split_path.is_file():
+        raise ValueError(f"{root} is not a data set folder (no split.json)")
+    test_ids = json.loads(split_path.read_text())["test"][: limit or None]
+    if not test_ids:
+        raise ValueError(f"{root} has no test garments")
+    pipe = Pipeline.load(checkpoint)
+    retrieval = RetrievalBaseline.from_dataset(root, split="train")
+
+    def ours(sketch):
+        g = pipe.generate(sketch, resolution=resolution)
+        return g.vertices, g.faces
+
+    predictors = {"ours": ours, "retrieval": retrieval.predict, "inflation": inflate_sketch}
+    rng = np.random.default_rng(seed)
+    rows: list[dict] = []
+    for gid in tqdm(test_ids, desc="test split", unit="garment", disable=not progress):
+        gdir = root / "garments" / gid
+        meta = json.loads((gdir / "meta.json").read_text())
+        truth = _load_obj(gdir / "mesh.obj")
+        sketch = front_sketch(gdir)
+        expected = meta.get("expected_boundary_loops")
+        for method in METHODS:
+            rows.append(_score(method, predictors[method], sketch, truth, gid,
+                               meta.get("family", "unknown"), expected, rng))
+    out = Path(out)
+    test_summary = summarise(rows)
+    files = list(write_report(out, test_summary, METHODS, rows, title="Procedural test split",
+                              stem="evaluation_test"))
+    real_summary = None
+    if real is not None:
+        real_rows: list[dict] = []
+        paths = sorted(p for p in Path(real).iterdir() if p.suffix.lower() in (".obj", ".ply"))
+        for path in tqdm(paths, desc="real meshes", unit="garment", disable=not progress):
+            truth = load_garment_mesh(path)
+            sketch = render_sketch(truth[0], truth[1], azimuth_camera(0))
+            family = guess_family(path.stem)
+            for method in METHODS:
+                real_rows.append(_score(method, predictors[method], sketch, truth, path.stem,
+                                        family, None, rng))
+        real_summary = summarise(real_rows)
+        files += write_report(out, real_summary, METHODS, real_rows, title="Real garments",
+                              stem="evaluation_real")
+    return {"test": test_summary, "real": real_summary, "files": [str(f) for f in files]}

@@ -1,0 +1,266 @@
+"""UDF decoders: (latent code, query points) -> non-negative distances, behind one interface.
+
+Every decoder splits its work into a per-shape part and a per-point part:
+
+- ``prepare(z)`` does what depends on the code only, once per garment;
+- ``query(state, points)`` answers distances at any number of points of those garments;
+- ``forward(z, points) = query(prepare(z), points)``.
+
+Two architectures:
+
+``GridDecoder`` ("grid", the CPU-first default): the code is decoded by a linear layer into a C0
+x 4^3 volume and by transposed 3D convolutions into a C x R^3 feature grid (R = 32 by default)
+spanning the UDF cube [-1, 1]^3. A query point reads the grid by trilinear interpolation,
+appends the Fourier encoding of its coordinates and goes through a small MLP. Building the grid
+(8-11 ms) is paid once per garment; a point costs one trilinear read of C = 16 channels and a
+(16 + 39) -> 64 -> 64 -> 1 MLP, 1/30 to 1/50 of what it costs the paper's decoder
+(benchmarks/decoder_speed.py, 2 threads, two runs: 0.95-1.1 million against 19,000-35,000
+points/s). The sizes were chosen by fitting 29 garments for the same CPU time: this grid reached
+a clamped L1 of 0.0067, the wider 256 -> 32-channel one of measured-facts.md 0.0126, its steps
+being 2.6x dearer.
+
+``PaperDecoder`` ("paper"): the paper's DeepSDF-style MLP, 9 linear layers of 512, ReLU, the
+input (code and Fourier encoding) concatenated again into the middle (5th) layer. The code's
+share of the first and of the skip layer is computed in ``prepare``, so a query point only
+pays for its own features; it is still 30-50x slower per point than the grid decoder on a CPU
+(a dense 128^3 grid takes 60-110 s) and meant for machines with a GPU and for comparison.
+
+Both end in ``abs``: distances are non-negative, exact zeros are reachable with a gradient on
+both sides of the surface (softplus would only reach zero as its input goes to -inf), and the
+raw output may change sign across the sheet as a true UDF's gradient does.
+
+Points are (B, N, 3) float32 in garment space; the field is trained on [-1, 1]^3 and the grid
+decoder clamps its feature lookup to the cube's border outside it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+DecoderState = tuple[torch.Tensor, ...]
+"""What ``prepare`` returns: per-shape tensors whose first axis is the batch of codes."""
+
+
+class DecoderError(ValueError):
+    """Bad decoder sizes, or codes and points of the wrong shape."""
+
+
+def fourier_features(points: torch.Tensor, frequencies: int) -> torch.Tensor:
+    """Positional encoding [p, sin(2^k pi p), cos(2^k pi p)] for k = 0 .. frequencies - 1.
+
+    Args:
+        points: (..., 3) float32 coordinates.
+        frequencies: number of octaves (the paper's decoders use 6).
+
+    Returns:
+        (..., 3 + 6 * frequencies) float32.
+    """
+    scales = (2.0 ** torch.arange(frequencies, dtype=points.dtype, device=points.device)) * math.pi
+    angles = (points[..., None, :] * scales[:, None]).flatten(-2)  # (..., 3 F), octave-major
+    return torch.cat([points, torch.sin(angles), torch.cos(angles)], dim=-1)
+
+
+def encoding_size(frequencies: int) -> int:
+    """Width of ``fourier_features`` for the given number of octaves."""
+    return 3 + 6 * frequencies
+
+
+class UDFDecoder(nn.Module):
+    """Interface of every decoder; subclasses implement ``prepare`` and ``_query``.
+
+    ``query`` evaluates at most ``query_chunk`` points per shape at a time: the intermediate
+    activations of a chunk stay in the CPU's cache, which makes large queries (an extraction
+    grid) about 1.5x faster than one pass over all points.
+    """
+
+    latent_dim: int
+    query_chunk: int = 32768
+
+    def prepare(self, z: torch.Tensor) -> DecoderState:
+        """Per-shape work, done once per code.
+
+        Args:
+            z: (B, latent_dim) float32 codes.
+
+        Returns:
+            the decoder's state for these B shapes (tensors with a leading B axis).
+        """
+        raise NotImplementedError
+
+    def query(self, state: DecoderState, points: torch.Tensor) -> torch.Tensor:
+        """Distances at points.
+
+        Args:
+            state: ``prepare``'s output for B shapes.
+            points: (B, N, 3) float32 query points, row b belonging to shape b.
+
+        Returns:
+            (B, N) float32 non-negative unsigned distances.
+        """
+        self._check_points(state, points)
+        n = points.shape[1]
+        if n <= self.query_chunk:
+            return self._query(state, points)
+        return torch.cat([self._query(state, points[:, i:i + self.query_chunk])
+                          for i in range(0, n, self.query_chunk)], dim=1)
+
+    def _query(self, state: DecoderState, points: torch.Tensor) -> torch.Tensor:
+        """``query`` on checked points, all at once."""
+        raise NotImplementedError
+
+    def forward(self, z: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
+        """``query(prepare(z), points)``: (B, L) codes, (B, N, 3) points -> (B, N) distances."""
+        return self.query(self.prepare(z), points)
+
+    def _check_codes(self, z: torch.Tensor) -> None:
+        if z.ndim != 2 or z.shape[1] != self.latent_dim:
+            raise DecoderError(f"codes must be (B, {self.latent_dim}), got {tuple(z.shape)}")
+
+    @staticmethod
+    def _check_points(state: DecoderState, points: torch.Tensor) -> None:
+        if points.ndim != 3 or points.shape[2] != 3 or points.shape[0] != state[0].shape[0]:
+            raise DecoderError(f"points must be (B, N, 3) with B = {state[0].shape[0]} shapes, "
+                               f"got {tuple(points.shape)}")
+
+
+class GridDecoder(UDFDecoder):
+    """Code -> C x R^3 feature grid (once per shape); trilinear features + Fourier -> MLP."""
+
+    def __init__(self, latent_dim: int = 256, channels: tuple[int, ...] = (128, 64, 32, 16),
+                 mlp_hidden: int = 64, mlp_layers: int = 2, frequencies: int = 6) -> None:
+        """Build the decoder.
+
+        Args:
+            latent_dim: size of the codes.
+            channels: channels of the 4^3 volume the code is mapped to, then of each transposed
+                convolution's output; each doubles the resolution, so (128, 64, 32, 16) ends
+                at 16 channels on a 32^3 grid.
+            mlp_hidden: width of the point MLP's hidden layers.
+            mlp_layers: number of hidden layers of the point MLP (>= 1).
+            frequencies: octaves of the coordinates' Fourier encoding.
+        """
+        super().__init__()
+        if len(channels) < 1 or min(channels) < 1 or mlp_hidden < 1 or mlp_layers < 1:
+            raise DecoderError(f"bad grid decoder sizes: channels={channels}, "
+                               f"mlp_hidden={mlp_hidden}, mlp_layers={mlp_layers}")
+        self.latent_dim = latent_dim
+        self.frequencies = frequencies
+        self.resolution = 4 * 2 ** (len(channels) - 1)
+        self.to_volume = nn.Linear(latent_dim, channels[0] * 4 ** 3)
+        ups: list[nn.Module] = []
+        for k, (c_in, c_out) in enumerate(zip(channels[:-1], channels[1:], strict=True)):
+            ups.append(nn.ConvTranspose3d(c_in, c_out, 4, 2, 1))
+            if k < len(channels) - 2:
+                ups.append(nn.LeakyReLU(0.2, inplace=True))
+        self.upsample = nn.Sequential(*ups)
+        self.channels = channels
+        dims = [channels[-1] + encoding_size(frequencies)] + [mlp_hidden] * mlp_layers
+        mlp: list[nn.Module] = []
+        for d_in, d_out in zip(dims[:-1], dims[1:], strict=True):
+            mlp += [nn.Linear(d_in, d_out), nn.ReLU(inplace=True)]
+        mlp.append(nn.Linear(dims[-1], 1))
+        self.mlp = nn.Sequential(*mlp)
+
+    def prepare(self, z: torch.Tensor) -> DecoderState:
+        """(B, L) codes -> ((B, C, R, R, R) feature grid,), axes (z, y, x) as grid_sample reads."""
+        self._check_codes(z)
+        volume = F.leaky_relu(self.to_volume(z), 0.2).view(-1, self.channels[0], 4, 4, 4)
+        return (self.upsample(volume),)
+
+    def _query(self, state: DecoderState, points: torch.Tensor) -> torch.Tensor:
+        """(B, C, R, R, R) grids and (B, N, 3) points -> (B, N) distances."""
+        grid = state[0]
+        b, n = points.shape[:2]
+        features = F.grid_sample(grid, points.view(b, 1, 1, n, 3), mode="bilinear",
+                                 padding_mode="border", align_corners=True)
+        features = features.view(b, grid.shape[1], n).transpose(1, 2)
+        x = torch.cat([features, fourier_features(points, self.frequencies)], dim=-1)
+        return self.mlp(x).squeeze(-1).abs()
+
+
+class PaperDecoder(UDFDecoder):
+    """The paper's DeepSDF-style MLP on [code, Fourier(p)], skip connection into the middle."""
+
+    def __init__(self, latent_dim: int = 256, hidden: int = 512, layers: int = 9,
+                 frequencies: int = 6) -> None:
+        """Build the decoder.
+
+        Args:
+            latent_dim: size of the codes.
+            hidden: width of the hidden layers.
+            layers: number of linear layers, output layer included (the paper: 9); the input
+                is concatenated again into layer ``layers // 2`` (the 5th of 9), and the layer
+                before it narrows to ``hidden - input width`` so the skip layer is ``hidden``
+                wide, as in DeepSDF.
+            frequencies: octaves of the coordinates' Fourier encoding.
+        """
+        super().__init__()
+        self.latent_dim = latent_dim
+        self.frequencies = frequencies
+        self.in_dim = latent_dim + encoding_size(frequencies)
+        self.skip = layers // 2
+        if layers < 3 or hidden <= self.in_dim:
+            raise DecoderError(f"the paper decoder needs layers >= 3 and hidden > {self.in_dim} "
+                               f"(code + encoding), got layers={layers}, hidden={hidden}")
+        dims_out = [hidden] * (layers - 1) + [1]
+        dims_out[self.skip - 1] = hidden - self.in_dim
+        dims_in = [self.in_dim] + [hidden] * (layers - 1)
+        self.layers = nn.ModuleList(nn.Linear(i, o) for i, o in zip(dims_in, dims_out,
+                                                                    strict=True))
+
+    def _code_share(self, layer: int, z: torch.Tensor) -> torch.Tensor:
+        """(B, hidden): the code's part of ``layer``'s pre-activation, bias included."""
+        lin = self.layers[layer]
+        start = 0 if layer == 0 else lin.in_features - self.in_dim
+        return F.linear(z, lin.weight[:, start:start + self.latent_dim], lin.bias)
+
+    def prepare(self, z: torch.Tensor) -> DecoderState:
+        """(B, L) codes -> (first layer's code share (B, H), skip layer's code share (B, H))."""
+        self._check_codes(z)
+        return self._code_share(0, z), self._code_share(self.skip, z)
+
+    def _query(self, state: DecoderState, points: torch.Tensor) -> torch.Tensor:
+        """Code shares and (B, N, 3) points -> (B, N) distances."""
+        share_in, share_skip = state
+        enc = fourier_features(points, self.frequencies)
+        first = self.layers[0]
+        h = F.relu(F.linear(enc, first.weight[:, self.latent_dim:]) + share_in[:, None])
+        for k in range(1, len(self.layers)):
+            lin = self.layers[k]
+            if k == self.skip:
+                n_h = lin.in_features - self.in_dim
+                w = lin.weight
+                h = (F.linear(h, w[:, :n_h]) + F.linear(enc, w[:, n_h + self.latent_dim:])
+                     + share_skip[:, None])
+            else:
+                h = lin(h)
+            if k < len(self.layers) - 1:
+                h = F.relu(h)
+        return h.squeeze(-1).abs()
+
+
+DECODERS = {"grid": GridDecoder, "paper": PaperDecoder}
+"""Decoder kinds by name (the ``--decoder`` choices)."""
+
+
+def distance_and_gradient(decoder: UDFDecoder, state: DecoderState, points: torch.Tensor
+                          ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Distances and their gradients with respect to the points, by autograd.
+
+    Args:
+        decoder: any decoder.
+        state: its ``prepare`` output for B shapes (detached or not).
+        points: (B, N, 3) float32.
+
+    Returns:
+        distances (B, N) float32 and gradients d D / d p (B, N, 3) float32, both detached.
+    """
+    with torch.enable_grad():
+        p = points.detach().requires_grad_(True)
+        d = decoder.query(tuple(s.detach() for s in state), p)
+        (g,) = torch.autograd.grad(d.sum(), p)
+    return d.detach(), g

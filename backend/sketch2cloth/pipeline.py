@@ -1,0 +1,134 @@
+"""The one service facade: sketch -> latent -> UDF -> open mesh, used by the CLI and the REST API.
+
+    from sketch2cloth.pipeline import Pipeline
+    pipe = Pipeline.load()                    # the model shipped in models/, loaded once
+    result = pipe.generate("tshirt.png")      # a path, bytes, a PIL image or an array
+    result.export("tshirt.glb")
+
+Loading the model is the expensive part; a Pipeline is meant to live for the whole process.
+Inference runs on torch's CPU threads; one Pipeline is not safe to call from several threads at
+once (the server serialises calls).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from sketch2cloth.extract.udf_to_mesh import extract_open_surface
+from sketch2cloth.geometry.topology import mesh_stats
+from sketch2cloth.model.checkpoint import load_model
+from sketch2cloth.model.decoders import distance_and_gradient
+from sketch2cloth.sketch.preprocess import prepare_sketch
+
+#: The trained model shipped with the project; every command uses it unless told otherwise.
+DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "models" / "sketch2cloth.pt"
+EXPORT_FORMATS = ("obj", "glb", "ply")
+MAX_RESOLUTION = 256
+
+
+class PipelineError(ValueError):
+    """A request the pipeline cannot serve (bad resolution, unknown format, ...)."""
+
+
+@dataclass
+class Garment3D:
+    """A generated garment.
+
+    Attributes:
+        vertices: (V, 3) float64 in garment space; faces: (F, 3) int64.
+        latent: (L,) float32 latent code it was decoded from.
+        timings: seconds per stage (``prepare``, ``encode``, ``extract``, ``total``).
+        points_evaluated: decoder queries spent on extraction.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    latent: np.ndarray
+    timings: dict[str, float] = field(default_factory=dict)
+    points_evaluated: int = 0
+
+    def stats(self) -> dict:
+        return mesh_stats(self.vertices, self.faces).to_json()
+
+    def export(self, path: str | Path, file_format: str | None = None) -> Path:
+        """Write the mesh as OBJ, GLB or PLY (from the suffix unless ``file_format`` says)."""
+        path = Path(path)
+        fmt = (file_format or path.suffix.lstrip(".")).lower()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(export_bytes(self.vertices, self.faces, fmt))
+        return path
+
+
+def export_bytes(vertices: np.ndarray, faces: np.ndarray, file_format: str) -> bytes:
+    """The mesh file's bytes in ``file_format`` (obj, glb or ply), written by trimesh."""
+    import trimesh
+
+    if file_format not in EXPORT_FORMATS:
+        raise PipelineError(f"unknown mesh format {file_format!r}; use one of {EXPORT_FORMATS}")
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    data = mesh.export(file_type=file_format)
+    return data.encode() if isinstance(data, str) else bytes(data)
+
+
+class Pipeline:
+    """A loaded model with everything needed to turn sketches into garments."""
+
+    def __init__(self, model, info: dict, threads: int | None = None) -> None:
+        self.model = model.eval()
+        self.info = info
+        if threads:
+            torch.set_num_threads(threads)
+
+    @classmethod
+    def load(cls, checkpoint: str | Path | None = None, threads: int | None = None) -> Pipeline:
+        """Load ``checkpoint`` (default: the shipped model in models/)."""
+        model, info = load_model(checkpoint or DEFAULT_CHECKPOINT)
+        return cls(model, info, threads)
+
+    @torch.no_grad()
+    def encode(self, sketch) -> np.ndarray:
+        """Latent code (L,) float32 of a sketch (path, bytes, PIL image or array)."""
+        x = torch.from_numpy(prepare_sketch(sketch))[None, None]
+        return self.model.encode(x)[0].numpy()
+
+    def field(self, latent: np.ndarray):
+        """The garment's UDF as the callable the extractor takes: points -> (d, grad d)."""
+        z = torch.as_tensor(np.asarray(latent, dtype=np.float32))[None]
+        with torch.no_grad():
+            state = self.model.decoder.prepare(z)
+
+        def udf(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            p = torch.from_numpy(np.ascontiguousarray(points, dtype=np.float32))[None]
+            d, g = distance_and_gradient(self.model.decoder, state, p)
+            return d[0].numpy(), g[0].numpy()
+
+        return udf
+
+    def mesh_from_latent(self, latent: np.ndarray, resolution: int = 128) -> Garment3D:
+        """Extract the open mesh of a latent code at ``resolution`` cells per axis."""
+        if not 32 <= int(resolution) <= MAX_RESOLUTION:
+            raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
+                                f"got {resolution}")
+        t = time.perf_counter()
+        res = extract_open_surface(self.field(latent), resolution=int(resolution),
+                                   field_offset=self.info.get("field_offset", 0.0))
+        return Garment3D(res.vertices, res.faces, np.asarray(latent, dtype=np.float32),
+                         {"extract": time.perf_counter() - t}, res.points_evaluated)
+
+    def generate(self, sketch, resolution: int = 128) -> Garment3D:
+        """Sketch -> garment. Raises SketchError (blank, not an image, ...) or PipelineError."""
+        t0 = time.perf_counter()
+        x = torch.from_numpy(prepare_sketch(sketch))[None, None]
+        t1 = time.perf_counter()
+        with torch.no_grad():
+            z = self.model.encode(x)[0].numpy()
+        t2 = time.perf_counter()
+        garment = self.mesh_from_latent(z, resolution)
+        garment.timings = {"prepare": t1 - t0, "encode": t2 - t1, **garment.timings,
+                           "total": time.perf_counter() - t0}
+        return garment

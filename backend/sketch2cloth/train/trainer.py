@@ -1,0 +1,845 @@
+"""Training a Sketch2ClothModel in three stages, resumable, on one CPU or many machines.
+
+The paper trains encoder and decoder end to end for 2,000 epochs on two GPUs (5.5 hours).
+Two CPU cores cannot afford that: every step would run the CNN and the decoder on a batch of
+sketches. Training is therefore staged (``STAGES``):
+
+1. ``decoder``: an auto-decoder (DeepSDF). Every training garment has a free latent code
+   (``nn.Embedding``, initialised N(0, 0.01^2)) optimised together with the decoder on the
+   paper's UDF objective (clamped L1 + latent norm + geometric regulariser). No sketches and no
+   encoder: a step costs only the decoder.
+2. ``encoder``: the encoder learns to regress those codes (MSE) from augmented sketches of
+   random views, 85% near-front views because people draw front views. No decoder in the loop,
+   so this is cheap.
+3. ``finetune``: encoder and decoder together on the UDF objective from augmented sketches,
+   the paper's end-to-end training, for a short time and at low rates (``schedule.py``), with
+   an anchor that keeps the encoder's codes near the fitted ones (``FINETUNE_CODE_WEIGHT``):
+   it closes the gap between the codes the encoder predicts and the ones the decoder was
+   fitted to.
+
+Each stage runs the paper's step schedule (``schedule.py``) over its own epochs. An epoch visits
+every training garment once (``batch_size`` garments a step; a remainder is left to the next
+epoch's shuffle). Every random draw is keyed by (seed, stage, epoch, position), so a run
+resumed from a checkpoint repeats the uninterrupted run's steps exactly.
+
+A run folder RUN holds:
+
+- ``checkpoint.pt``: the whole training state (model, codes, optimizer, schedule, position,
+  torch RNG), written every ``checkpoint_minutes``, at each stage end and when a run stops early;
+- ``model.pt``: the model alone (with the training codes, for editing), written at each stage
+  end; this is what ``load_model`` and the other commands take;
+- ``log.jsonl``: one JSON object per line: start, step (every ``log_every`` steps), val,
+  stage_end, stop.
+
+Cost on two idle CPU cores (torch 2.13, 2 threads), 1,000 garments (884 in the training split),
+defaults (16 garments x 2,048 points a step, 55 steps an epoch): decoder stage 0.28 s a step, 16
+s an epoch; encoder stage 0.29 s a step, 16 s an epoch (augmentation in the main process: a
+DataLoader worker was no faster on two cores); fine-tuning 0.55 s a step, 30 s an epoch.
+``DEFAULT_EPOCHS`` (100, 30, 40) thus take about 27 + 8 + 20 minutes plus validation, an hour in
+all, 60-75 minutes on a machine shared with light work. Fine-tuning gets more time than the
+encoder stage because it buys more per second: on 1,000 garments (decoder fitted for 6 epochs),
+2 fine-tuning epochs (65 s) took the test split's clamped L1 from 0.0125 after an 8-epoch
+encoder stage to 0.0114, while a 16-epoch encoder stage went from 0.0116 after its 8th epoch to
+0.0113 after its 16th (150 s). On a machine shared with other jobs two OpenMP threads of one
+process wait for each other and steps can get many times slower; two processes of one thread
+each (``torchrun --nproc_per_node 2 ... --threads 1``, as fast as one process of two threads on
+an idle machine: 0.29 s a decoder step) do not.
+
+Under ``torchrun`` (``WORLD_SIZE`` > 1) the same entry point trains with
+DistributedDataParallel (gloo on CPU, nccl on GPU): every process loads the data set, each
+global batch is split among the processes (process r takes garments r, r + world, ...), gradients
+are averaged, and only rank 0 validates and writes files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import torch
+import torch.distributed as torch_dist
+import torch.nn.functional as F
+from torch import nn
+from torch.nn.parallel import DistributedDataParallel
+
+from sketch2cloth.model import ModelConfig, Sketch2ClothModel
+from sketch2cloth.model.checkpoint import load_checkpoint, model_from_payload, save_checkpoint
+from sketch2cloth.model.decoders import DECODERS, UDFDecoder
+from sketch2cloth.model.losses import LossConfig, clamped_l1, udf_objective
+from sketch2cloth.train.data import (
+    GarmentSet,
+    PointSampler,
+    SketchSamples,
+    clean_sketch,
+    draw_generator,
+    load_garments,
+    read_split,
+)
+from sketch2cloth.train.schedule import StepSchedule
+
+STAGES = ("decoder", "encoder", "finetune")
+"""The training stages, in the order they must run."""
+
+STAGE_IDS = {"decoder": 1, "encoder": 2, "finetune": 3}
+"""Each stage's key in the random draws."""
+
+DEFAULT_EPOCHS = {"decoder": 100, "encoder": 30, "finetune": 40}
+"""Epochs per stage: on 1,000 garments about an hour on two idle CPU cores (module docstring)."""
+
+FINETUNE_CODE_WEIGHT = 1.0
+"""Weight of the fine-tuning stage's anchor: MSE between the encoder's codes and the garments'
+fitted codes. The UDF loss only sees the directions of the latent space that the decoder
+responds to; without the anchor Adam lets the codes drift along the others (measured: their
+mean norm grew from 1.7 to 5.8 in one epoch, 21 at the paper's encoder rate), out of the
+region that latent editing and the decoder know."""
+
+CODE_INIT_STD = 0.01
+"""Standard deviation of the auto-decoder's initial codes."""
+
+VAL_POINTS = 8192
+"""Points per garment in validation (fixed draw)."""
+
+VAL_FIT_GARMENTS = 64
+"""Training garments on which the decoder stage measures its fit."""
+
+CHECKPOINT = "checkpoint.pt"
+MODEL = "model.pt"
+LOG = "log.jsonl"
+
+
+class TrainError(ValueError):
+    """Training settings or a run folder that cannot be used."""
+
+
+@dataclass
+class TrainConfig:
+    """Settings of a training run (``sketch2cloth train`` flags).
+
+    data: the data set folder. out: the run folder.
+    stages: which stages to run, in ``STAGES`` order.
+    epochs: epochs of each stage.
+    batch_size: garments per step (all processes together).
+    points_per_shape: UDF samples drawn per garment per step.
+    decoder: "grid" or "paper".
+    workers: DataLoader worker processes for sketch augmentation (0: the main process).
+    seed: seeds the initial weights and every random draw.
+    val_every: validate every this many epochs (0: only at the end of each stage).
+    device: "auto" (cuda if available), "cpu", "cuda" or "cuda:N".
+    threads: torch threads per process on a CPU; None for the cores divided by the processes
+        on this machine.
+    checkpoint_minutes: how often to write checkpoint.pt within a stage.
+    log_every: steps between log.jsonl step lines.
+    max_steps: stop (with a checkpoint) after this many steps in this invocation.
+    max_minutes: stop (with a checkpoint) after this much wall time in this invocation.
+    resume: continue the run in ``out`` from its checkpoint.
+    progress: show tqdm bars (rank 0 only).
+    model: the architecture of a new run; None for ``ModelConfig(decoder=decoder)``. A run
+        that exists keeps its own.
+    """
+
+    data: Path
+    out: Path
+    stages: tuple[str, ...] = STAGES
+    epochs: dict[str, int] = field(default_factory=lambda: dict(DEFAULT_EPOCHS))
+    batch_size: int = 16
+    points_per_shape: int = 2048
+    decoder: str = "grid"
+    workers: int = 0
+    seed: int = 0
+    val_every: int = 10
+    device: str = "auto"
+    threads: int | None = None
+    checkpoint_minutes: float = 5.0
+    log_every: int = 10
+    max_steps: int | None = None
+    max_minutes: float | None = None
+    resume: bool = False
+    progress: bool = True
+    model: ModelConfig | None = None
+
+    def __post_init__(self) -> None:
+        self.data, self.out = Path(self.data), Path(self.out)
+        if self.model is not None:
+            self.decoder = self.model.decoder
+        unknown = [s for s in self.stages if s not in STAGES]
+        if unknown or not self.stages:
+            raise TrainError(f"stages must be among {STAGES}, got {self.stages}")
+        self.stages = tuple(s for s in STAGES if s in self.stages)
+        self.epochs = {**DEFAULT_EPOCHS, **self.epochs}
+        checks = {
+            "batch size": self.batch_size >= 1, "points per shape": self.points_per_shape >= 4,
+            "epochs": all(isinstance(e, int) and e >= 0 for e in self.epochs.values()),
+            "workers": self.workers >= 0, "val every": self.val_every >= 0,
+            "checkpoint minutes": self.checkpoint_minutes > 0, "log every": self.log_every >= 1,
+            "max steps": self.max_steps is None or self.max_steps >= 1,
+            "max minutes": self.max_minutes is None or self.max_minutes > 0,
+            "threads": self.threads is None or self.threads >= 1,
+        }
+        bad = [name for name, ok in checks.items() if not ok]
+        if bad:
+            raise TrainError(f"bad training settings: {', '.join(bad)} ({self})")
+        if self.decoder not in DECODERS:
+            raise TrainError(f"decoder must be one of {sorted(DECODERS)}, got {self.decoder!r}")
+
+    def exactness_key(self) -> dict:
+        """The settings a resumed stage must share with the interrupted one."""
+        return {"batch_size": self.batch_size, "points_per_shape": self.points_per_shape,
+                "seed": self.seed, "decoder": self.decoder}
+
+
+@dataclass
+class TrainResult:
+    """What a ``train`` call did.
+
+    finished: every requested stage is done (False when it stopped at max_steps/max_minutes).
+    done: all stages done in the run folder so far.
+    steps: optimizer steps taken in this call.
+    seconds: wall time of this call.
+    last_val: the last validation metrics.
+    """
+
+    out: Path
+    finished: bool
+    done: list[str]
+    steps: int
+    seconds: float
+    last_val: dict
+
+
+# --------------------------------------------------------------------------------------------
+# Processes and devices
+
+
+@dataclass
+class _Dist:
+    rank: int
+    world: int
+    device: torch.device
+
+    @property
+    def main(self) -> bool:
+        return self.rank == 0
+
+
+def _setup_processes(device: str, threads: int | None) -> _Dist:
+    """Join the torchrun process group if there is one; pick the device and the threads."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    local_rank = int(os.environ.get("LOCAL_RANK", "0"))
+    if device == "auto":
+        device = "cuda" if torch.cuda.is_available() else "cpu"
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise TrainError(f"--device {device}: no CUDA device is available")
+    if device == "cuda":
+        device = f"cuda:{local_rank}" if world > 1 else "cuda"
+    dev = torch.device(device)
+    if dev.type == "cuda":
+        if dev.index is not None:
+            torch.cuda.set_device(dev)
+    else:
+        local_world = int(os.environ.get("LOCAL_WORLD_SIZE", str(world)))
+        torch.set_num_threads(threads or max(1, (os.cpu_count() or 1) // local_world))
+    if world > 1 and not torch_dist.is_initialized():
+        torch_dist.init_process_group("nccl" if dev.type == "cuda" else "gloo")
+    try:  # OpenCV (sketch augmentation) must not compete with torch for the cores
+        import cv2
+
+        cv2.setNumThreads(1)
+    except ImportError:  # pragma: no cover - opencv is a dependency
+        pass
+    return _Dist(rank, world, dev)
+
+
+def _barrier(dist: _Dist) -> None:
+    if dist.world > 1:
+        torch_dist.barrier()
+
+
+# --------------------------------------------------------------------------------------------
+# Trainable modules of the stages
+
+
+class AutoDecoder(nn.Module):
+    """Decoder + one free code per training garment: (garments, points) -> (distances, codes)."""
+
+    def __init__(self, decoder: UDFDecoder, codes: nn.Embedding) -> None:
+        super().__init__()
+        self.decoder = decoder
+        self.codes = codes
+
+    def forward(self, garments: torch.Tensor, points: torch.Tensor
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B,) int64 garment indices, (B, N, 3) points -> (B, N) distances, (B, L) codes."""
+        z = self.codes(garments)
+        return self.decoder(z, points), z
+
+
+class SketchToUDF(nn.Module):
+    """The full model for fine-tuning: (sketches, points) -> (distances, codes)."""
+
+    def __init__(self, model: Sketch2ClothModel) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, sketches: torch.Tensor, points: torch.Tensor
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, 1, 256, 256) sketches, (B, N, 3) points -> (B, N) distances, (B, L) codes."""
+        z = self.model.encode(sketches)
+        return self.model.decoder(z, points), z
+
+
+class _Batches:
+    """The batch sampler of a stage's DataLoader: the keys of the current epoch's batches."""
+
+    def __init__(self) -> None:
+        self.batches: list[list[tuple[int, ...]]] = []
+
+    def __iter__(self) -> Iterator[list[tuple[int, ...]]]:
+        return iter(self.batches)
+
+    def __len__(self) -> int:
+        return len(self.batches)
+
+
+def _worker_init(_: int) -> None:
+    import cv2
+
+    cv2.setNumThreads(1)
+
+
+# --------------------------------------------------------------------------------------------
+# The trainer
+
+
+class Trainer:
+    """Runs the requested stages of a run folder; see the module docstring."""
+
+    def __init__(self, config: TrainConfig) -> None:
+        self.cfg = config
+        self.dist = _setup_processes(config.device, config.threads)
+        self.t_start = time.perf_counter()
+        self.steps_this_call = 0
+        self.last_val: dict = {}
+        self._last_save = time.perf_counter()
+        self._log_file = None
+        torch.manual_seed(config.seed)
+        split = read_split(config.data)
+        if not split.get("train"):
+            raise TrainError(f"{config.data} has no training garments")
+        self.train_set = load_garments(config.data, split["train"])
+        self.test_set = load_garments(config.data, split["test"]) if split.get("test") else None
+        if min(config.batch_size, len(self.train_set)) < self.dist.world:
+            raise TrainError(f"a batch of {min(config.batch_size, len(self.train_set))} "
+                             f"garments cannot be split among {self.dist.world} processes")
+        self.sampler = PointSampler(self.train_set.band_bounds, config.points_per_shape)
+        self.loss_config = LossConfig()
+        self._restore_or_init()
+
+    # ---- state --------------------------------------------------------------------------
+
+    def _restore_or_init(self) -> None:
+        cfg = self.cfg
+        path = cfg.out / CHECKPOINT
+        self.progress: dict | None = None
+        self.optimizer_state: dict | None = None
+        self.history: list[dict] = []
+        self.done: list[str] = []
+        self.elapsed_before = 0.0
+        if not path.exists():
+            if cfg.resume:
+                raise TrainError(f"--resume: {path} does not exist")
+            self.model = Sketch2ClothModel(cfg.model or ModelConfig(decoder=cfg.decoder))
+            self.codes = nn.Embedding(len(self.train_set), self.model.config.latent_dim)
+            nn.init.normal_(self.codes.weight, 0.0, CODE_INIT_STD)
+        else:
+            payload = load_checkpoint(path)
+            extra = payload["extra"]
+            self.model = model_from_payload(payload)
+            if self.model.config.decoder != cfg.decoder:
+                raise TrainError(f"{cfg.out} trains a {self.model.config.decoder!r} decoder, "
+                                 f"not {cfg.decoder!r}")
+            if extra["train_ids"] != self.train_set.ids:
+                raise TrainError(f"{cfg.out} was trained on other garments than the training "
+                                 f"split of {cfg.data}")
+            self.codes = nn.Embedding.from_pretrained(extra["codes"], freeze=False)
+            self.done = list(extra["done"])
+            self.history = list(extra["history"])
+            self.elapsed_before = float(extra["elapsed_s"])
+            if extra["progress"] is not None:
+                if not cfg.resume:
+                    raise TrainError(f"{cfg.out} has an interrupted {extra['progress']['stage']} "
+                                     f"stage: pass --resume to continue it, or use another --out")
+                if extra["settings"] != cfg.exactness_key():
+                    raise TrainError(f"--resume needs the interrupted stage's settings "
+                                     f"{extra['settings']}, got {cfg.exactness_key()}")
+                self.progress = dict(extra["progress"])
+                self.optimizer_state = extra["optimizer"]
+                torch.set_rng_state(extra["torch_rng"])
+        self.model.to(self.dist.device)
+        self.codes.to(self.dist.device)
+
+    def _state(self, optimizer: torch.optim.Optimizer | None) -> dict:
+        return {
+            "codes": self.codes.weight.detach().cpu(), "train_ids": self.train_set.ids,
+            "done": self.done, "history": self.history, "progress": self.progress,
+            "optimizer": optimizer.state_dict() if optimizer is not None else None,
+            "settings": self.cfg.exactness_key(), "torch_rng": torch.get_rng_state(),
+            "elapsed_s": self.elapsed_before + time.perf_counter() - self.t_start,
+        }
+
+    def summary(self) -> dict:
+        """The training summary stored in checkpoints (and shown by load_model's info)."""
+        recipe_path = self.cfg.data / "dataset.json"
+        recipe = json.loads(recipe_path.read_text()) if recipe_path.exists() else {}
+        return {
+            "data": str(self.cfg.data), "data_recipe": recipe,
+            "train_garments": len(self.train_set),
+            "test_garments": len(self.test_set) if self.test_set is not None else 0,
+            "stages": self.history, "done": self.done,
+            "settings": {**self.cfg.exactness_key(), "epochs": self.cfg.epochs,
+                         "world_size": self.dist.world, "device": str(self.dist.device)},
+            "hardware": {"machine": platform.machine(), "processor": platform.processor(),
+                         "cpu_count": os.cpu_count(), "torch": str(torch.__version__),
+                         "threads": torch.get_num_threads()},
+            "wall_s": round(self.elapsed_before + time.perf_counter() - self.t_start, 1),
+        }
+
+    def _save(self, optimizer: torch.optim.Optimizer | None, model_too: bool = False) -> None:
+        if not self.dist.main:
+            return
+        save_checkpoint(self.cfg.out / CHECKPOINT, self.model, extra=self._state(optimizer),
+                        training=self.summary())
+        if model_too:
+            save_checkpoint(self.cfg.out / MODEL, self.model,
+                            extra={"codes": self.codes.weight.detach().cpu(),
+                                   "train_ids": self.train_set.ids},
+                            training=self.summary())
+        self._last_save = time.perf_counter()
+
+    def _log(self, event: str, **fields: object) -> None:
+        if not self.dist.main:
+            return
+        if self._log_file is None:
+            self.cfg.out.mkdir(parents=True, exist_ok=True)
+            self._log_file = open(self.cfg.out / LOG, "a")  # closed in run()
+        record = {"event": event, "time": round(time.time(), 3), **fields}
+        self._log_file.write(json.dumps(record) + "\n")
+        self._log_file.flush()
+
+    # ---- the run ------------------------------------------------------------------------
+
+    def run(self) -> TrainResult:
+        """Run (or continue) the requested stages; returns what was done."""
+        cfg = self.cfg
+        try:
+            todo = self._stages_to_run()
+            self._log("start", stages=todo, resume=cfg.resume, world=self.dist.world,
+                      device=str(self.dist.device), settings=cfg.exactness_key(),
+                      epochs=cfg.epochs)
+            finished = True
+            for stage in todo:
+                if not self._run_stage(stage):
+                    finished = False
+                    break
+            seconds = time.perf_counter() - self.t_start
+            return TrainResult(cfg.out, finished, list(self.done), self.steps_this_call,
+                               seconds, self.last_val)
+        finally:
+            if self._log_file is not None:
+                self._log_file.close()
+                self._log_file = None
+
+    def _stages_to_run(self) -> list[str]:
+        cfg = self.cfg
+        if self.progress is not None:
+            current = self.progress["stage"]
+            return [current] + [s for s in cfg.stages if STAGES.index(s) > STAGES.index(current)]
+        again = [s for s in cfg.stages if s in self.done]
+        if again and not cfg.resume:
+            raise TrainError(f"stage(s) {', '.join(again)} already done in {cfg.out}: use "
+                             f"another --out, --stage for a later stage, or --resume")
+        todo = [s for s in cfg.stages if s not in self.done]
+        for stage in todo:
+            needs = STAGES[:STAGES.index(stage)]
+            missing = [s for s in needs if s not in self.done and s not in todo]
+            if missing:
+                raise TrainError(f"stage {stage} needs the {', '.join(missing)} stage(s) done "
+                                 f"first in {cfg.out}")
+        return todo
+
+    def _modules(self, stage: str) -> tuple[nn.Module, list[dict]]:
+        """The module a stage trains and its named optimizer groups."""
+        if stage == "decoder":
+            module: nn.Module = AutoDecoder(self.model.decoder, self.codes)
+            groups = [{"name": "decoder", "params": list(self.model.decoder.parameters())},
+                      {"name": "codes", "params": [self.codes.weight]}]
+        elif stage == "encoder":
+            module = self.model.encoder
+            groups = [{"name": "encoder", "params": list(self.model.encoder.parameters())}]
+        else:
+            module = SketchToUDF(self.model)
+            groups = [{"name": "encoder", "params": list(self.model.encoder.parameters())},
+                      {"name": "decoder", "params": list(self.model.decoder.parameters())}]
+        return module, groups
+
+    def _epoch_batches(self, stage: str, epoch: int) -> list[torch.Tensor]:
+        """The global batches of an epoch: (B,) int64 garment indices each."""
+        n = len(self.train_set)
+        b = min(self.cfg.batch_size, n)
+        perm = torch.randperm(n, generator=draw_generator(self.cfg.seed, STAGE_IDS[stage], epoch))
+        return [perm[i * b:(i + 1) * b] for i in range(n // b)]
+
+    def _run_stage(self, stage: str) -> bool:
+        """Train one stage from its saved position; False when stopped early."""
+        cfg, dist = self.cfg, self.dist
+        if self.progress is not None and self.progress["stage"] == stage:
+            epochs = int(self.progress["epochs"])
+            schedule = StepSchedule(**self.progress["schedule"])
+            epoch, batch, step = (int(self.progress[k]) for k in ("epoch", "batch", "step"))
+            stage_seconds = float(self.progress["seconds"])
+            ema = self.progress["loss_ema"]
+            self._log("resume", stage=stage, epoch=epoch, batch=batch, step=step)
+        else:
+            epochs = cfg.epochs[stage]
+            schedule = StepSchedule.for_stage(stage, max(epochs, 1))
+            epoch, batch, step, stage_seconds, ema = 0, 0, 0, 0.0, None
+            self.optimizer_state = None
+        module, groups = self._modules(stage)
+        module.train()
+        self.model.train()
+        trained = module
+        if dist.world > 1:
+            trained = DistributedDataParallel(module, device_ids=[dist.device.index]
+                                              if dist.device.type == "cuda" else None)
+        optimizer = torch.optim.Adam(groups, lr=schedule.lr_init)
+        if self.optimizer_state is not None:
+            optimizer.load_state_dict(self.optimizer_state)
+            self.optimizer_state = None
+        n_batches = len(self._epoch_batches(stage, 0))
+        loader, batches = self._sketch_loader(stage)
+        from tqdm import tqdm
+
+        bar = tqdm(total=epochs * n_batches, initial=epoch * n_batches + batch, unit="step",
+                   desc=stage, dynamic_ncols=True, disable=not (cfg.progress and dist.main),
+                   file=sys.stderr)
+        t_stage = time.perf_counter() - stage_seconds
+        try:
+            while epoch < epochs:
+                rates = schedule.apply(optimizer, epoch)
+                all_batches = self._epoch_batches(stage, epoch)
+                sketch_iter = self._sketch_batches(loader, batches, stage, epoch, all_batches,
+                                                   batch)
+                for b in range(batch, len(all_batches)):
+                    t = time.perf_counter()
+                    garments = all_batches[b][dist.rank::dist.world]
+                    loss, parts = self._step(stage, trained, optimizer, epoch, b, garments,
+                                             sketch_iter)
+                    step += 1
+                    self.steps_this_call += 1
+                    ema = loss if ema is None else 0.9 * ema + 0.1 * loss
+                    bar.update(1)
+                    bar.set_postfix(loss=f"{ema:.4g}", epoch=epoch, lr=f"{max(rates.values()):.2g}")
+                    if step % cfg.log_every == 0 or b == len(all_batches) - 1:
+                        self._log("step", stage=stage, epoch=epoch, batch=b, step=step,
+                                  loss=loss, **parts, lr=rates,
+                                  step_s=round(time.perf_counter() - t, 4))
+                    position = (epoch, b + 1)
+                    if b + 1 == len(all_batches):
+                        position = (epoch + 1, 0)
+                    self.progress = {"stage": stage, "epochs": epochs,
+                                     "schedule": schedule.to_dict(), "epoch": position[0],
+                                     "batch": position[1], "step": step, "loss_ema": ema,
+                                     "seconds": time.perf_counter() - t_stage}
+                    if self._should_stop():
+                        self._save(optimizer)
+                        self._log("stop", stage=stage, epoch=position[0], batch=position[1],
+                                  step=step, reason="max_steps or max_minutes reached")
+                        return False
+                    if (time.perf_counter() - self._last_save) / 60.0 >= cfg.checkpoint_minutes:
+                        self._save(optimizer)
+                epoch, batch = epoch + 1, 0
+                if cfg.val_every and epoch % cfg.val_every == 0 and epoch < epochs:
+                    self._validate(stage, epoch)
+        finally:
+            bar.close()
+        val = self._validate(stage, epochs)
+        seconds = time.perf_counter() - t_stage
+        self.history.append({"stage": stage, "epochs": epochs, "steps": step,
+                             "seconds": round(seconds, 1), "final_loss": ema, "val": val})
+        self.progress = None
+        if stage not in self.done:
+            self.done.append(stage)
+        self._save(None, model_too=True)
+        self._log("stage_end", stage=stage, epochs=epochs, steps=step, seconds=round(seconds, 1),
+                  final_loss=ema, val=val)
+        _barrier(dist)
+        return True
+
+    def _should_stop(self) -> bool:
+        """max_steps reached, or max_minutes (rank 0's clock decides for every process)."""
+        cfg = self.cfg
+        if cfg.max_steps is not None and self.steps_this_call >= cfg.max_steps:
+            return True
+        if cfg.max_minutes is None:
+            return False
+        late = (time.perf_counter() - self.t_start) / 60.0 >= cfg.max_minutes
+        if self.dist.world > 1:
+            flag = torch.tensor([float(late)], device=self.dist.device)
+            torch_dist.broadcast(flag, 0)
+            late = bool(flag.item())
+        return late
+
+    # ---- sketches -----------------------------------------------------------------------
+
+    def _sketch_loader(self, stage: str
+                       ) -> tuple[torch.utils.data.DataLoader | None, _Batches | None]:
+        if stage == "decoder":
+            return None, None
+        batches = _Batches()
+        loader = torch.utils.data.DataLoader(
+            SketchSamples(self.train_set), batch_sampler=batches, num_workers=self.cfg.workers,
+            persistent_workers=self.cfg.workers > 0, worker_init_fn=_worker_init,
+            prefetch_factor=2 if self.cfg.workers > 0 else None)
+        return loader, batches
+
+    def _sketch_batches(self, loader: torch.utils.data.DataLoader | None,
+                        batches: _Batches | None, stage: str, epoch: int,
+                        all_batches: list[torch.Tensor], start: int
+                        ) -> Iterator[tuple[torch.Tensor, torch.Tensor]] | None:
+        """This process's sketches for the epoch's batches from ``start`` on."""
+        if loader is None or batches is None:
+            return None
+        cfg, dist = self.cfg, self.dist
+        b = len(all_batches[0])
+        batches.batches = [
+            [(int(g), cfg.seed, STAGE_IDS[stage], epoch, k * b + j)
+             for j, g in list(enumerate(all_batches[k].tolist()))[dist.rank::dist.world]]
+            for k in range(start, len(all_batches))]
+        return iter(loader)
+
+    # ---- steps --------------------------------------------------------------------------
+
+    def _step(self, stage: str, module: nn.Module, optimizer: torch.optim.Optimizer,
+              epoch: int, batch: int, garments: torch.Tensor,
+              sketch_iter: Iterator | None) -> tuple[float, dict[str, float]]:
+        dev = self.dist.device
+        if stage != "encoder":
+            points, target, uniform = self.sampler.sample(
+                self.train_set, garments,
+                draw_generator(self.cfg.seed, STAGE_IDS[stage], epoch, batch, self.dist.rank))
+            points, target, uniform = points.to(dev), target.to(dev), uniform.to(dev)
+        if stage == "decoder":
+            pred, z = module(garments.to(dev), points)
+            loss, parts = udf_objective(pred, target, uniform, z, self.loss_config)
+        else:
+            sketches, sketch_garments = next(sketch_iter)
+            if not torch.equal(sketch_garments, garments):
+                raise RuntimeError("sketch batches out of step with the garment batches")
+            sketches = sketches.to(dev)
+            if stage == "encoder":
+                z = module(sketches)
+                loss = F.mse_loss(z, self.codes.weight[garments.to(dev)].detach())
+                parts = {"mse": float(loss.detach())}
+            else:
+                pred, z = module(sketches, points)
+                loss, parts = udf_objective(pred, target, uniform, z, self.loss_config)
+                anchor = F.mse_loss(z, self.codes.weight[garments.to(dev)].detach())
+                loss = loss + FINETUNE_CODE_WEIGHT * anchor
+                parts["code_mse"] = float(anchor.detach())
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        return float(loss.detach()), parts
+
+    # ---- validation ---------------------------------------------------------------------
+
+    @torch.no_grad()
+    def _validate(self, stage: str, epoch: int) -> dict:
+        """Rank 0 measures; the others wait. Returns (and logs) the metrics."""
+        metrics: dict = {}
+        if self.dist.main:
+            self.model.eval()
+            try:
+                if stage == "decoder":
+                    metrics["fit_l1"] = self._fit_l1()
+                else:
+                    metrics.update(self._val_metrics())
+            finally:
+                self.model.train()
+            self._log("val", stage=stage, epoch=epoch, **metrics)
+            self.last_val = metrics
+        _barrier(self.dist)
+        return metrics
+
+    def _fixed_points(self, data: GarmentSet, rows: torch.Tensor
+                      ) -> tuple[torch.Tensor, torch.Tensor]:
+        sampler = PointSampler(data.band_bounds, VAL_POINTS)
+        points, target, _ = sampler.sample(data, rows, draw_generator(self.cfg.seed, 0, 0, 0))
+        return points, target
+
+    def _fit_l1(self) -> float:
+        """Clamped L1 of the decoder with the fitted codes on some training garments."""
+        rows = torch.arange(min(VAL_FIT_GARMENTS, len(self.train_set)))
+        points, target = self._fixed_points(self.train_set, rows)
+        total = 0.0
+        for chunk in rows.split(8):
+            z = self.codes.weight[chunk.to(self.dist.device)]
+            pred = self.model.decoder(z, points[chunk].to(self.dist.device))
+            total += float(clamped_l1(pred, target[chunk].to(pred.device))) * len(chunk)
+        return total / len(rows)
+
+    def _val_metrics(self) -> dict:
+        """Clamped L1 with the codes the encoder gives for the clean front views, on the test
+        split (``val_l1``) and on training garments (``train_front_l1``), and how much of the
+        training codes' variance the encoder explains from those views (``train_code_r2``)."""
+        rows = torch.arange(min(VAL_FIT_GARMENTS, len(self.train_set)))
+        sketches = torch.stack([torch.from_numpy(clean_sketch(self.train_set.sketches[int(k)]))
+                                for k in rows])[:, None].to(self.dist.device)
+        z = torch.cat([self.model.encode(chunk) for chunk in sketches.split(16)])
+        codes = self.codes.weight[rows.to(self.dist.device)]
+        residual = (z - codes).square().sum()
+        spread = (self.codes.weight - self.codes.weight.mean(0)).square().sum(1).mean()
+        out = {"train_code_r2": float(1.0 - residual / (len(rows) * spread))}
+        for name, data in (("val_l1", self.test_set), ("train_front_l1", self.train_set)):
+            if data is None:
+                continue
+            rows = torch.arange(min(VAL_FIT_GARMENTS, len(data)))
+            points, target = self._fixed_points(data, rows)
+            total = 0.0
+            for chunk in rows.split(8):
+                sketches = torch.stack([torch.from_numpy(clean_sketch(data.sketches[int(k)]))
+                                        for k in chunk])[:, None].to(self.dist.device)
+                pred = self.model(sketches, points[chunk].to(self.dist.device))
+                total += float(clamped_l1(pred, target[chunk].to(pred.device))) * len(chunk)
+            out[name] = total / len(rows)
+        return out
+
+
+def train(config: TrainConfig) -> TrainResult:
+    """Run a training (see the module docstring); the Python entry point of the command."""
+    return Trainer(config).run()
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+
+
+def _parse_epochs(text: str) -> dict[str, int] | int:
+    try:
+        values = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise TrainError(f"--epochs takes N or D,E,F (integers), got {text!r}") from None
+    if len(values) == 1:
+        return values[0]
+    if len(values) != len(STAGES):
+        raise TrainError(f"--epochs takes N or three numbers D,E,F (decoder, encoder, "
+                         f"finetune), got {text!r}")
+    return dict(zip(STAGES, values, strict=True))
+
+
+def add_train_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``sketch2cloth train`` flags to a parser (the CLI's ``train`` subcommand).
+
+    Flags: --data DIR, --out RUN, --resume, --epochs N | D,E,F, --batch-size,
+    --points-per-shape, --decoder {grid,paper}, --stage {all,decoder,encoder,finetune},
+    --workers, --seed, --val-every, --device, --threads, --checkpoint-minutes, --max-steps,
+    --max-minutes, --quiet, --log-every. Defaults suit two CPU cores and a data set of about
+    1,000 garments.
+    """
+    d = DEFAULT_EPOCHS
+    parser.add_argument("--data", required=True, type=Path, help="data set folder")
+    parser.add_argument("--out", required=True, type=Path,
+                        help="run folder: checkpoint.pt, model.pt, log.jsonl")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run in --out exactly where its checkpoint stopped")
+    parser.add_argument("--epochs", default=None,
+                        help=f"epochs per stage, N for each chosen stage or D,E,F for decoder, "
+                             f"encoder, finetune (default {d['decoder']},{d['encoder']},"
+                             f"{d['finetune']})")
+    parser.add_argument("--batch-size", type=int, default=16,
+                        help="garments per step, all processes together (default 16)")
+    parser.add_argument("--points-per-shape", type=int, default=2048,
+                        help="UDF samples per garment per step (default 2048)")
+    parser.add_argument("--decoder", choices=sorted(DECODERS), default="grid",
+                        help="decoder architecture (default grid: fast on a CPU)")
+    parser.add_argument("--stage", choices=("all",) + STAGES, default="all",
+                        help="run one stage or all in order (default all)")
+    parser.add_argument("--workers", type=int, default=0,
+                        help="DataLoader processes for sketch augmentation (default 0: the "
+                             "main process, fastest on two cores)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of weights and draws")
+    parser.add_argument("--val-every", type=int, default=10,
+                        help="validate every N epochs (0: at stage ends only; default 10)")
+    parser.add_argument("--device", default="auto",
+                        help="auto (cuda if available), cpu, cuda or cuda:N (default auto)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="torch threads per process on a CPU (default: the cores divided "
+                             "by the processes on this machine)")
+    parser.add_argument("--checkpoint-minutes", type=float, default=5.0,
+                        help="minutes between checkpoints within a stage (default 5)")
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="stop after N steps (checkpointed; --resume continues)")
+    parser.add_argument("--max-minutes", type=float, default=None,
+                        help="stop after this many minutes (checkpointed; --resume continues)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
+
+
+def config_from_args(args: argparse.Namespace) -> TrainConfig:
+    """The ``TrainConfig`` that ``add_train_arguments``' flags describe."""
+    stages = STAGES if args.stage == "all" else (args.stage,)
+    epochs: dict[str, int] = {}
+    if args.epochs is not None:
+        parsed = _parse_epochs(args.epochs)
+        epochs = {s: parsed for s in stages} if isinstance(parsed, int) else parsed
+    return TrainConfig(
+        data=args.data, out=args.out, stages=stages, epochs=epochs, batch_size=args.batch_size,
+        points_per_shape=args.points_per_shape, decoder=args.decoder, workers=args.workers,
+        seed=args.seed, val_every=args.val_every, device=args.device, threads=args.threads,
+        checkpoint_minutes=args.checkpoint_minutes, max_steps=args.max_steps,
+        max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
+        progress=not args.quiet)
+
+
+def run_train(args: argparse.Namespace) -> int:
+    """Run ``sketch2cloth train`` from parsed flags; prints a JSON summary line (rank 0).
+
+    Returns:
+        0 when the requested stages are done or the run stopped at --max-steps/--max-minutes
+        (the summary says ``"finished": false``; run again with --resume).
+
+    Raises:
+        TrainError, TrainDataError, CheckpointError: unusable settings, data or run folder.
+    """
+    result = train(config_from_args(args))
+    if int(os.environ.get("RANK", "0")) == 0:
+        record = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(result).items()}
+        record["seconds"] = round(result.seconds, 2)
+        record["model"] = str(result.out / MODEL)
+        print(json.dumps(record))
+    if torch_dist.is_initialized():
+        torch_dist.destroy_process_group()
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m sketch2cloth.train.trainer``: the same flags, e.g. under torchrun."""
+    parser = argparse.ArgumentParser(prog="sketch2cloth train", description=__doc__.split("\n")[0])
+    add_train_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run_train(args)
+    except ValueError as exc:
+        print(f"sketch2cloth train: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

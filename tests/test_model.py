@@ -1,0 +1,273 @@
+"""The networks, the losses and checkpoints: shapes, the decoder interface, gradients, the
+objective on known inputs, and a checkpoint that rebuilds its own model."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+import torch.nn.functional as F
+
+from sketch2cloth.model import ModelConfig, ModelConfigError, Sketch2ClothModel
+from sketch2cloth.model.checkpoint import CheckpointError, load_model, save_checkpoint
+from sketch2cloth.model.decoders import (
+    DecoderError,
+    GridDecoder,
+    PaperDecoder,
+    distance_and_gradient,
+    encoding_size,
+    fourier_features,
+)
+from sketch2cloth.model.encoder import EncoderError, SketchEncoder
+from sketch2cloth.model.losses import (
+    LossConfig,
+    LossError,
+    clamped_l1,
+    geometric_regulariser,
+    latent_norm,
+    udf_objective,
+)
+
+LATENT = 32
+SMALL = ModelConfig(latent_dim=LATENT, grid_channels=(32, 16, 8), grid_mlp_hidden=32,
+                    paper_hidden=128, encoder_widths=(8, 16, 16, 32),
+                    encoder_blocks=(1, 1, 1, 1))
+
+
+@pytest.fixture(autouse=True)
+def _seed_and_one_thread():
+    """Fixed weights; one torch thread (on a shared two-core machine two can wait for each
+    other)."""
+    torch.manual_seed(0)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def small_decoders():
+    return [GridDecoder(LATENT, (32, 16, 8), mlp_hidden=32),
+            PaperDecoder(LATENT, hidden=128, layers=9)]
+
+
+def random_points(b: int, n: int) -> torch.Tensor:
+    return torch.rand(b, n, 3) * 2.0 - 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# Decoders
+
+
+@pytest.mark.parametrize("decoder", small_decoders(), ids=["grid", "paper"])
+def test_decoder_shapes_non_negative_and_prepare_query_is_forward(decoder):
+    z = torch.randn(3, LATENT)
+    points = random_points(3, 500)
+    d = decoder(z, points)
+    assert d.shape == (3, 500) and d.dtype == torch.float32
+    assert (d >= 0).all() and torch.isfinite(d).all()
+    state = decoder.prepare(z)
+    assert all(s.shape[0] == 3 for s in state)
+    torch.testing.assert_close(decoder.query(state, points), d, rtol=0, atol=1e-6)
+    # Row b of the points belongs to code b only.
+    d0 = decoder(z[:1], points[:1])
+    torch.testing.assert_close(d0, d[:1], rtol=1e-5, atol=1e-6)
+    assert not torch.allclose(decoder(z[1:2], points[:1]), d0)
+    # Large queries go in chunks, with the same answers.
+    decoder.query_chunk = 64
+    torch.testing.assert_close(decoder.query(state, points), d, rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize("decoder", small_decoders(), ids=["grid", "paper"])
+def test_gradients_reach_codes_and_points(decoder):
+    z = torch.randn(2, LATENT, requires_grad=True)
+    points = random_points(2, 200).requires_grad_(True)
+    decoder(z, points).sum().backward()
+    assert z.grad is not None and z.grad.abs().sum() > 0 and torch.isfinite(z.grad).all()
+    assert points.grad is not None and points.grad.abs().sum() > 0
+    # d D / d p by autograd agrees with central differences (in float64: the Fourier
+    # encoding's top octave makes float32 differences too coarse).
+    decoder = decoder.double()
+    state = decoder.prepare(z.detach().double())
+    p = random_points(2, 50).double()
+    _, g = distance_and_gradient(decoder, state, p)
+    h = 1e-6
+    for axis in range(3):
+        step = torch.zeros(3, dtype=torch.float64)
+        step[axis] = h
+        fd = (decoder.query(state, p + step) - decoder.query(state, p - step)) / (2 * h)
+        close = (fd - g[..., axis]).abs() < 1e-4 * (1 + fd.abs())
+        assert close.float().mean() > 0.95  # a kink of ReLU or abs may fall between
+
+
+def test_paper_decoder_code_share_equals_plain_concatenation():
+    dec = PaperDecoder(LATENT, hidden=128, layers=9)
+    z = torch.randn(2, LATENT)
+    points = random_points(2, 40)
+    enc = fourier_features(points, 6)
+    x = torch.cat([z[:, None].expand(-1, 40, -1), enc], dim=-1)
+    h = x
+    for k, lin in enumerate(dec.layers):
+        if k == dec.skip:
+            h = torch.cat([h, x], dim=-1)
+        h = lin(h)
+        if k < len(dec.layers) - 1:
+            h = F.relu(h)
+    torch.testing.assert_close(dec(z, points), h.squeeze(-1).abs(), rtol=1e-4, atol=1e-5)
+    assert len(dec.layers) == 9 and dec.layers[dec.skip].in_features == 128
+    assert dec.layers[0].in_features == LATENT + encoding_size(6)
+
+
+def test_grid_decoder_grid_size_and_fourier_values():
+    dec = GridDecoder(LATENT, (32, 16, 8, 4))
+    (grid,) = dec.prepare(torch.zeros(1, LATENT))
+    assert grid.shape == (1, 4, 32, 32, 32) and dec.resolution == 32
+    p = torch.tensor([[0.25, -0.5, 1.0]])
+    f = fourier_features(p, 2)
+    assert f.shape == (1, 15)
+    # [p, sin(pi p), sin(2 pi p), cos(pi p), cos(2 pi p)], octave-major within sin and cos.
+    expected_sin = [math.sin(math.pi * v * s) for s in (1, 2) for v in (0.25, -0.5, 1.0)]
+    torch.testing.assert_close(f[0, 3:9], torch.tensor(expected_sin), atol=1e-6, rtol=0)
+    torch.testing.assert_close(f[0, 9:12], torch.cos(math.pi * p[0]), atol=1e-6, rtol=0)
+
+
+def test_decoders_reject_bad_shapes():
+    dec = GridDecoder(LATENT, (32, 16, 8))
+    with pytest.raises(DecoderError, match="codes must be"):
+        dec.prepare(torch.zeros(2, LATENT + 1))
+    state = dec.prepare(torch.zeros(2, LATENT))
+    with pytest.raises(DecoderError, match="points must be"):
+        dec.query(state, torch.zeros(3, 10, 3))
+    with pytest.raises(DecoderError, match="points must be"):
+        dec.query(state, torch.zeros(2, 10))
+    with pytest.raises(DecoderError, match="hidden"):
+        PaperDecoder(256, hidden=256)
+
+
+# --------------------------------------------------------------------------------------------
+# Encoder and the whole model
+
+
+def test_encoder_shapes_and_input_check():
+    enc = SketchEncoder(LATENT, (8, 16, 16, 32), (1, 1, 1, 1)).eval()
+    out = enc(torch.rand(2, 1, 256, 256))
+    assert out.shape == (2, LATENT) and torch.isfinite(out).all()
+    with pytest.raises(EncoderError, match="sketches must be"):
+        enc(torch.rand(2, 3, 256, 256))
+    with pytest.raises(EncoderError, match="strides"):
+        SketchEncoder(LATENT, (8, 16), (1, 1), (1, 3))
+    with pytest.raises(EncoderError, match="norm"):
+        SketchEncoder(norm="layer")
+    group = SketchEncoder(LATENT, (8, 16), (1, 1), (2, 2), norm="group")
+    assert group(torch.rand(1, 1, 256, 256)).shape == (1, LATENT)
+
+
+def test_model_encode_and_forward():
+    model = Sketch2ClothModel(SMALL).eval()
+    sketches = torch.rand(2, 1, 256, 256)
+    z = model.encode(sketches)
+    assert z.shape == (2, LATENT)
+    points = random_points(2, 100)
+    torch.testing.assert_close(model(sketches, points), model.decoder(z, points))
+
+
+def test_model_config_round_trip_and_errors():
+    cfg = ModelConfig(decoder="paper", latent_dim=64, grid_channels=(64, 32, 16))
+    assert ModelConfig.from_dict(cfg.to_dict()) == cfg
+    assert "paper decoder" in cfg.architecture()
+    assert "16x16^3" in ModelConfig(grid_channels=(64, 32, 16)).architecture()
+    with pytest.raises(ModelConfigError, match="unknown"):
+        ModelConfig.from_dict({"latent_dim": 8, "colour": "red"})
+    with pytest.raises(ModelConfigError, match="decoder"):
+        ModelConfig(decoder="siren")
+
+
+# --------------------------------------------------------------------------------------------
+# Losses
+
+
+def test_clamped_l1_known_values_and_gradient():
+    pred = torch.tensor([[0.05, 0.2, 0.3, 0.0]], requires_grad=True)
+    target = torch.tensor([[0.1, 0.5, 0.05, 0.0]])
+    loss = clamped_l1(pred, target, delta=0.1)
+    # |0.05 - 0.1| + |0.1 - 0.1| + |0.1 - 0.05| + 0, over 4.
+    assert loss.item() == pytest.approx(0.1 / 4, abs=1e-7)
+    loss.backward()
+    # Above delta a prediction gets no gradient; below it the sign of the error.
+    torch.testing.assert_close(pred.grad, torch.tensor([[-0.25, 0.0, 0.0, 0.0]]))
+    with pytest.raises(LossError, match="one shape"):
+        clamped_l1(pred, target[:, :3])
+
+
+def test_latent_norm_and_geometric_regulariser():
+    z = torch.tensor([[3.0, 4.0], [0.0, 0.0]])
+    assert latent_norm(z, 1e-4).item() == pytest.approx(1e-4 * 2.5)
+    pred = torch.tensor([[0.0, 0.01, 0.2, 0.0]], requires_grad=True)
+    far = torch.tensor([[True, True, True, False]])
+    geo = geometric_regulariser(pred, far, gamma=100.0)
+    assert geo.item() == pytest.approx((1 + math.exp(-1) + math.exp(-20)) / 3, rel=1e-5)
+    geo.backward()
+    assert pred.grad[0, 0] < pred.grad[0, 1] < 0  # pushes small distances up, hardest at 0
+    assert pred.grad[0, 3] == 0 and abs(pred.grad[0, 2]) < 1e-6
+    assert geometric_regulariser(pred, torch.zeros_like(far)).item() == 0.0
+    with pytest.raises(LossError, match="bool"):
+        geometric_regulariser(pred, far.float())
+
+
+def test_objective_uses_only_far_uniform_points():
+    cfg = LossConfig()
+    pred = torch.zeros(1, 4, requires_grad=True)
+    target = torch.tensor([[0.0, 0.01, 0.3, 0.3]])
+    uniform = torch.tensor([[False, True, True, False]])
+    z = torch.zeros(1, 8)
+    loss, parts = udf_objective(pred, target, uniform, z, cfg)
+    # Only point 2 is uniform and far (>= far_min): geo = weight * exp(0) over 1 point.
+    assert parts["geo"] == pytest.approx(cfg.geo_weight)
+    assert parts["l1"] == pytest.approx((0.01 + 0.1 + 0.1) / 4)
+    assert loss.item() == pytest.approx(parts["l1"] + parts["geo"] + parts["latent"])
+    with pytest.raises(LossError):
+        LossConfig(delta=0.0)
+
+
+# --------------------------------------------------------------------------------------------
+# Checkpoints
+
+
+def test_checkpoint_round_trip_rebuilds_the_same_model(tmp_path):
+    model = Sketch2ClothModel(SMALL)
+    model.train()
+    model.encode(torch.rand(4, 1, 256, 256))  # move BatchNorm's running statistics
+    model.eval()
+    path = save_checkpoint(tmp_path / "m" / "model.pt", model, extra={"codes": torch.ones(3, 2)},
+                           name="test-model", version="9.9", training={"steps": 7})
+    assert [p.name for p in path.parent.iterdir()] == ["model.pt"]  # no temporary left over
+    loaded, info = load_model(path)
+    assert not loaded.training and loaded.config == SMALL
+    assert info["name"] == "test-model" and info["version"] == "9.9"
+    assert info["training"] == {"steps": 7} and info["architecture"] == SMALL.architecture()
+    sketches, points = torch.rand(2, 1, 256, 256), random_points(2, 300)
+    with torch.no_grad():
+        torch.testing.assert_close(loaded(sketches, points), model(sketches, points),
+                                   rtol=0, atol=0)
+
+
+def test_checkpoint_errors(tmp_path):
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        load_model(tmp_path / "missing.pt")
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a readable"):
+        load_model(junk)
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"state": 1}, foreign)
+    with pytest.raises(CheckpointError, match="not a Sketch2Cloth"):
+        load_model(foreign)
+    model = Sketch2ClothModel(SMALL)
+    with pytest.raises(CheckpointError, match="does not match"):
+        save_checkpoint(tmp_path / "x.pt", model, ModelConfig())
+    path = save_checkpoint(tmp_path / "ok.pt", model)
+    payload = torch.load(path, weights_only=True)
+    payload["config"]["grid_channels"] = [32, 16, 4]
+    torch.save(payload, path)
+    with pytest.raises(CheckpointError, match="do not fit"):
+        load_model(path)

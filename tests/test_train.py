@@ -1,0 +1,271 @@
+"""Training: draws, the schedule, overfitting two garments, exact resume, the command's flags,
+and two processes under torchrun."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from sketch2cloth.dataset.build import build_dataset
+from sketch2cloth.dataset.samples import SampleSpec
+from sketch2cloth.model import ModelConfig
+from sketch2cloth.model.checkpoint import load_checkpoint, load_model
+from sketch2cloth.model.decoders import GridDecoder
+from sketch2cloth.model.losses import udf_objective
+from sketch2cloth.train.data import (
+    FRONT_VIEWS,
+    PointSampler,
+    SketchSamples,
+    TrainDataError,
+    draw_generator,
+    draw_rng,
+    load_garments,
+    sample_view,
+    training_sketch,
+)
+from sketch2cloth.train.schedule import StepSchedule, stage_gamma, step_lr
+from sketch2cloth.train.trainer import (
+    AutoDecoder,
+    TrainConfig,
+    TrainError,
+    add_train_arguments,
+    config_from_args,
+    train,
+)
+
+SPEC = SampleSpec(near=800, mid=400, surface=400, uniform=400)
+TINY = ModelConfig(latent_dim=32, grid_channels=(32, 16, 8), grid_mlp_hidden=32,
+                   encoder_widths=(8, 16, 16, 32), encoder_blocks=(1, 1, 1, 1))
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    """One torch thread: on a shared two-core machine two threads can wait for each other."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    """Six garments (five train, one test) with 2,000 UDF samples each."""
+    root = tmp_path_factory.mktemp("data") / "ds"
+    report = build_dataset(root, count=6, seed=4, spec=SPEC, progress=False)
+    assert report.made == 6 and report.split["test"]
+    return root
+
+
+@pytest.fixture(scope="module")
+def garments(dataset):
+    return load_garments(dataset)
+
+
+def tiny_config(dataset: Path, out: Path, **kw) -> TrainConfig:
+    settings = {"stages": ("decoder", "encoder"), "epochs": {"decoder": 2, "encoder": 2},
+                "batch_size": 2, "points_per_shape": 256, "val_every": 1, "log_every": 1,
+                "progress": False, "model": TINY, "device": "cpu", "threads": 1}
+    settings.update(kw)
+    return TrainConfig(data=dataset, out=out, **settings)
+
+
+def step_losses(run: Path) -> list[tuple[str, int, float]]:
+    lines = [json.loads(x) for x in (run / "log.jsonl").read_text().splitlines()]
+    return [(r["stage"], r["step"], r["loss"]) for r in lines if r["event"] == "step"]
+
+
+# --------------------------------------------------------------------------------------------
+# Data
+
+
+def test_load_garments_layout(garments, dataset):
+    n = SPEC.total
+    assert len(garments) == 5 and garments.points.shape == (5, n, 3)
+    assert garments.points.dtype == torch.float16 and garments.udf.shape == (5, n)
+    assert garments.band_bounds == ((0, 800), (800, 1200), (1200, 1600), (1600, 2000))
+    assert garments.sketches[0].shape == (36, 3, 256, 32)
+    assert len(load_garments(dataset, split="test")) == 1
+    with pytest.raises(TrainDataError, match="split"):
+        load_garments(dataset, split="validation")
+    with pytest.raises(TrainDataError, match="no split.json"):
+        load_garments(dataset / "garments")
+
+
+def test_point_sampler_bands_and_determinism(garments):
+    sampler = PointSampler(garments.band_bounds, 1000)
+    assert sampler.counts == (500, 200, 200, 100)
+    rows = torch.tensor([3, 0])
+    points, udf, uniform = sampler.sample(garments, rows, draw_generator(1, 2))
+    assert points.shape == (2, 1000, 3) and points.dtype == torch.float32
+    assert udf.shape == (2, 1000) and uniform.shape == (2, 1000)
+    assert uniform.sum(dim=1).tolist() == [100, 100] and uniform[:, -100:].all()
+    # Near points are within the near band's width; surface points on the surface.
+    assert udf[:, :500].max() <= 0.05 + 1e-3 and udf[:, 700:900].max() < 1e-3
+    # Each row comes from its own garment: its points are among that garment's samples.
+    g3 = garments.points[3].float()
+    assert torch.cdist(points[0, :20], g3).min(dim=1).values.max() == 0
+    again = sampler.sample(garments, rows, draw_generator(1, 2))
+    assert torch.equal(again[0], points)
+    other = sampler.sample(garments, rows, draw_generator(1, 3))
+    assert not torch.equal(other[0], points)
+    with pytest.raises(TrainDataError, match="share"):
+        PointSampler(garments.band_bounds, 1000, mix=(1.0, 1.0))
+
+
+def test_views_are_mostly_front():
+    rng = np.random.default_rng(0)
+    views = np.array([sample_view(rng) for _ in range(4000)])
+    front = np.isin(views, FRONT_VIEWS).mean()
+    assert 0.85 <= front <= 0.9  # 85% drawn near the front, plus the random ones that land there
+    counts = np.bincount(views, minlength=36)
+    assert counts.argmax() == 0 and (counts > 0).sum() == 36
+
+
+def test_training_sketches_deterministic_and_independent_of_workers(garments):
+    a = training_sketch(garments.sketches[0], draw_rng(5, 1))
+    b = training_sketch(garments.sketches[0], draw_rng(5, 1))
+    assert a.shape == (256, 256) and a.dtype == np.float32
+    assert 0.0 <= a.min() and a.max() <= 1.0 and 50 < (a > 0.5).sum() < 0.3 * a.size
+    assert np.array_equal(a, b)
+    samples = SketchSamples(garments)
+    keys = [[(1, 0, 2, 0, 0), (4, 0, 2, 0, 1)], [(0, 0, 2, 0, 2)]]
+    main = list(torch.utils.data.DataLoader(samples, batch_sampler=keys))
+    worker = list(torch.utils.data.DataLoader(samples, batch_sampler=keys, num_workers=1))
+    for (s0, g0), (s1, g1) in zip(main, worker, strict=True):
+        assert s0.shape[1:] == (1, 256, 256) and torch.equal(s0, s1) and torch.equal(g0, g1)
+
+
+# --------------------------------------------------------------------------------------------
+# Schedule
+
+
+def test_schedule_values():
+    assert step_lr(1.0, 0, 500) == pytest.approx(5e-4)
+    assert step_lr(1.0, 499, 500) == pytest.approx(5e-4)
+    assert step_lr(0.1, 500, 500) == pytest.approx(2.5e-5)
+    assert step_lr(1.0, 1999, 500) == pytest.approx(5e-4 / 8)
+    assert stage_gamma(60) == 15 and stage_gamma(3) == 1 and stage_gamma(1) == 1
+    schedule = StepSchedule.for_stage("finetune", 8)
+    params = [torch.nn.Parameter(torch.zeros(1)), torch.nn.Parameter(torch.zeros(1))]
+    opt = torch.optim.Adam([{"name": "encoder", "params": [params[0]]},
+                            {"name": "decoder", "params": [params[1]]}])
+    rates = schedule.apply(opt, 3)  # gamma = 2: one halving
+    assert rates == pytest.approx({"encoder": 5e-5, "decoder": 2.5e-5})
+    assert [g["lr"] for g in opt.param_groups] == pytest.approx([5e-5, 2.5e-5])
+
+
+# --------------------------------------------------------------------------------------------
+# Fitting and the trainer
+
+
+def test_auto_decoder_overfits_two_garments(garments):
+    torch.manual_seed(0)
+    decoder = GridDecoder(32, (32, 16, 8), mlp_hidden=32)
+    codes = torch.nn.Embedding(2, 32)
+    torch.nn.init.normal_(codes.weight, 0.0, 0.01)
+    module = AutoDecoder(decoder, codes)
+    opt = torch.optim.Adam([{"params": decoder.parameters(), "lr": 2e-3},
+                            {"params": codes.parameters(), "lr": 1e-2}])
+    sampler = PointSampler(garments.band_bounds, 1024)
+    rows = torch.tensor([0, 1])
+    losses = []
+    for step in range(300):
+        points, target, uniform = sampler.sample(garments, rows, draw_generator(0, step))
+        pred, z = module(rows, points)
+        loss, parts = udf_objective(pred, target, uniform, z)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(parts["l1"])
+    first, last = losses[0], np.mean(losses[-10:])
+    assert last < first / 8, (first, last)
+
+
+def test_resume_repeats_the_uninterrupted_run(dataset, tmp_path):
+    full = tmp_path / "full"
+    result = train(tiny_config(dataset, full))
+    assert result.finished and result.done == ["decoder", "encoder"]
+    reference = step_losses(full)
+    assert len(reference) == 8  # 2 stages x 2 epochs x (5 garments // 2) steps
+
+    cut = tmp_path / "cut"
+    first = train(tiny_config(dataset, cut, max_steps=3))
+    assert not first.finished and first.steps == 3
+    saved = load_checkpoint(cut / "checkpoint.pt")["extra"]["progress"]
+    assert (saved["stage"], saved["epoch"], saved["batch"], saved["step"]) == ("decoder", 1, 1, 3)
+    with pytest.raises(TrainError, match="--resume"):
+        train(tiny_config(dataset, cut))
+    second = train(tiny_config(dataset, cut, resume=True, max_steps=2))  # into the encoder
+    assert not second.finished and second.done == ["decoder"]
+    third = train(tiny_config(dataset, cut, resume=True))
+    assert third.finished and third.steps == 3
+    assert step_losses(cut) == reference  # the same losses, bit for bit
+
+    model, info = load_model(cut / "model.pt")
+    ref_model, ref_info = load_model(full / "model.pt")
+    assert [h["final_loss"] for h in info["training"]["stages"]] == [
+        h["final_loss"] for h in ref_info["training"]["stages"]]
+    for a, b in zip(model.state_dict().values(), ref_model.state_dict().values(), strict=True):
+        assert torch.equal(a, b)
+    assert info["training"]["done"] == ["decoder", "encoder"]
+    assert info["training"]["stages"][0]["val"]["fit_l1"] > 0
+    assert "val_l1" in info["training"]["stages"][1]["val"]
+
+    with pytest.raises(TrainError, match="already done"):
+        train(tiny_config(dataset, cut))
+    finetune = train(tiny_config(dataset, cut, stages=("finetune",), epochs={"finetune": 1}))
+    assert finetune.finished and finetune.done == ["decoder", "encoder", "finetune"]
+    assert "val_l1" in finetune.last_val
+
+
+def test_stage_order_and_run_folder_errors(dataset, tmp_path):
+    with pytest.raises(TrainError, match="needs the decoder"):
+        train(tiny_config(dataset, tmp_path / "a", stages=("encoder",)))
+    with pytest.raises(TrainError, match="does not exist"):
+        train(tiny_config(dataset, tmp_path / "b", resume=True))
+    with pytest.raises(TrainError, match="bad training settings"):
+        tiny_config(dataset, tmp_path / "c", batch_size=0)
+
+
+def test_command_line_flags(tmp_path):
+    parser = argparse.ArgumentParser()
+    add_train_arguments(parser)
+    args = parser.parse_args(["--data", "d", "--out", "r", "--stage", "encoder",
+                              "--epochs", "7", "--decoder", "paper", "--quiet"])
+    cfg = config_from_args(args)
+    assert cfg.stages == ("encoder",) and cfg.epochs["encoder"] == 7
+    assert cfg.decoder == "paper" and not cfg.progress and cfg.batch_size == 16
+    args = parser.parse_args(["--data", "d", "--out", "r", "--epochs", "3,2,1"])
+    cfg = config_from_args(args)
+    assert cfg.stages == ("decoder", "encoder", "finetune")
+    assert cfg.epochs == {"decoder": 3, "encoder": 2, "finetune": 1}
+    with pytest.raises(TrainError, match="--epochs"):
+        config_from_args(parser.parse_args(["--data", "d", "--out", "r", "--epochs", "1,2"]))
+
+
+def test_two_processes_under_torchrun(dataset, tmp_path):
+    run = tmp_path / "ddp"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node",
+           "2", "-m", "sketch2cloth.train.trainer", "--data", str(dataset), "--out", str(run),
+           "--epochs", "2,1,1", "--batch-size", "2", "--points-per-shape", "256", "--quiet",
+           "--device", "cpu"]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert summary["finished"] and summary["done"] == ["decoder", "encoder", "finetune"]
+    model, info = load_model(run / "model.pt")
+    assert info["training"]["settings"]["world_size"] == 2
+    start = json.loads((run / "log.jsonl").read_text().splitlines()[0])
+    assert start["world"] == 2
+    with torch.no_grad():
+        d = model(torch.zeros(1, 1, 256, 256), torch.zeros(1, 5, 3))
+    assert d.shape == (1, 5) and (d >= 0).all()
