@@ -12,7 +12,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components as _graph_components
 
 from sketch2cloth.extract.parity import propagate_parity
-from sketch2cloth.geometry.topology import face_areas
+from sketch2cloth.geometry.topology import corner_fans, face_areas
 
 
 def _edge_groups(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -111,18 +111,8 @@ def split_non_manifold_vertices(faces: np.ndarray) -> tuple[np.ndarray, np.ndarr
     """
     if len(faces) == 0:
         return faces, np.zeros(0, dtype=np.int64)
-    half, h1, h2, manifold = _adjacent_half_edges(faces)
-    h1, h2 = h1[manifold], h2[manifold]
-    # Corner 3f + k holds faces[f, k]; half-edge 3f + k starts at corner 3f + k and ends at the
-    # next corner of its face.
-    start1, end1 = h1, h1 - h1 % 3 + (h1 + 1) % 3
-    start2, end2 = h2, h2 - h2 % 3 + (h2 + 1) % 3
-    same_dir = half[h1, 0] == half[h2, 0]
-    a = np.r_[start1, end1]
-    b = np.r_[np.where(same_dir, start2, end2), np.where(same_dir, end2, start2)]
+    fan = corner_fans(faces)
     n_corners = 3 * len(faces)
-    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n_corners, n_corners))
-    _, fan = _graph_components(graph, directed=False)
     # Number fans in the order of their vertices so an already manifold mesh keeps its indices.
     corner_vertex = faces.reshape(-1)
     order = np.lexsort((fan, corner_vertex))

@@ -206,6 +206,34 @@ def non_manifold_edges(faces: np.ndarray) -> int:
     return int((_edges(faces).counts > 2).sum())
 
 
+def corner_fans(faces: np.ndarray) -> np.ndarray:
+    """(3F,) int64 fan label of every face corner (corner 3f + k holds faces[f, k]).
+
+    The corners around a vertex are joined across the edges used by exactly two faces; each
+    connected set is one fan. A manifold vertex has one fan; a bow-tie vertex (two pieces of
+    surface touching at a point) has two or more.
+
+    Args:
+        faces: (F, 3) int array, F >= 1.
+    """
+    faces = as_faces(faces)
+    edges = _edges(faces)
+    sorted_edge = edges.inverse[edges.order]
+    counts = edges.counts[sorted_edge]
+    pair = (counts == 2) & np.r_[sorted_edge[1:] == sorted_edge[:-1], False]
+    h1, h2 = edges.order[pair], edges.order[np.flatnonzero(pair) + 1]
+    # Half-edge 3f + k starts at corner 3f + k and ends at corner 3f + (k + 1) % 3.
+    start1, end1 = h1, h1 - h1 % 3 + (h1 + 1) % 3
+    start2, end2 = h2, h2 - h2 % 3 + (h2 + 1) % 3
+    same_dir = edges.half[h1, 0] == edges.half[h2, 0]
+    a = np.r_[start1, end1]
+    b = np.r_[np.where(same_dir, start2, end2), np.where(same_dir, end2, start2)]
+    n_corners = 3 * len(faces)
+    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n_corners, n_corners))
+    _, fan = _graph_components(graph, directed=False)
+    return fan.astype(np.int64)
+
+
 def non_manifold_vertices(faces: np.ndarray) -> int:
     """Number of vertices whose faces do not form one disc or half-disc.
 
@@ -220,19 +248,7 @@ def non_manifold_vertices(faces: np.ndarray) -> int:
     if len(faces) == 0:
         return 0
     edges = _edges(faces)
-    sorted_edge = edges.inverse[edges.order]
-    counts = edges.counts[sorted_edge]
-    pair = (counts == 2) & np.r_[sorted_edge[1:] == sorted_edge[:-1], False]
-    h1, h2 = edges.order[pair], edges.order[np.flatnonzero(pair) + 1]
-    # Corner ids: half-edge 3f + k starts at corner 3f + k and ends at corner 3f + (k + 1) % 3.
-    start1, end1 = h1, h1 - h1 % 3 + (h1 + 1) % 3
-    start2, end2 = h2, h2 - h2 % 3 + (h2 + 1) % 3
-    same_dir = edges.half[h1, 0] == edges.half[h2, 0]
-    a = np.r_[start1, end1]
-    b = np.r_[np.where(same_dir, start2, end2), np.where(same_dir, end2, start2)]
-    n_corners = 3 * len(faces)
-    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n_corners, n_corners))
-    _, fan = _graph_components(graph, directed=False)
+    fan = corner_fans(faces)
     corner_vertex = faces.reshape(-1)
     fans = np.unique(np.stack([corner_vertex, fan], axis=1), axis=0)
     fan_count = np.bincount(fans[:, 0], minlength=int(faces.max()) + 1)

@@ -1,0 +1,87 @@
+"""Sketch -> garment with the shipped model: the pipeline facade and the generate command."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import trimesh
+
+from sketch2cloth.cli import main
+from sketch2cloth.garments.generate import generate_garment
+from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError
+from sketch2cloth.render.camera import azimuth_camera
+from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.sketch.preprocess import BlankSketchError
+
+
+@pytest.fixture(scope="module")
+def pipe():
+    return Pipeline.load()
+
+
+@pytest.fixture(scope="module")
+def sketches(tmp_path_factory):
+    """Front sketches of fresh procedural garments (not in any training set: seed 424242)."""
+    folder = tmp_path_factory.mktemp("sketches")
+    out = {}
+    for family in ("tshirt", "skirt", "trousers"):
+        g = generate_garment(family, 424242)
+        path = folder / f"{family}.png"
+        cv2.imwrite(str(path), render_sketch(g.vertices, g.faces, azimuth_camera(0)))
+        out[family] = (path, g)
+    blank = folder / "blank.png"
+    cv2.imwrite(str(blank), np.full((300, 200), 255, np.uint8))
+    out["blank"] = (blank, None)
+    return out
+
+
+def test_the_shipped_model_is_the_default(pipe):
+    assert DEFAULT_CHECKPOINT.is_file()
+    assert pipe.info["architecture"] and pipe.info["name"] and pipe.info["version"]
+
+
+def test_generate_gives_an_open_garment_in_garment_space(pipe, sketches):
+    path, truth = sketches["tshirt"]
+    g = pipe.generate(path)
+    assert len(g.faces) > 1000
+    assert np.isfinite(g.vertices).all() and np.abs(g.vertices).max() <= 1.0
+    # The garment's size follows the sketch: it spans most of the normalised width.
+    assert np.ptp(g.vertices[:, 0]) > 0.8
+    st = g.stats()
+    assert st["boundary_loops"] >= 1  # an open sheet, not a closed blob
+    assert set(g.timings) >= {"prepare", "encode", "extract", "total"}
+    assert g.latent.shape == (pipe.model.config.latent_dim,)
+
+
+def test_bad_resolution_and_blank_sketch_are_clear_errors(pipe, sketches):
+    with pytest.raises(PipelineError, match="resolution"):
+        pipe.generate(sketches["tshirt"][0], resolution=8)
+    with pytest.raises(BlankSketchError):
+        pipe.generate(sketches["blank"][0])
+
+
+def test_generate_command_batch(sketches, tmp_path, capsys):
+    paths = [str(sketches[k][0]) for k in ("tshirt", "blank", "skirt")]
+    code = main(["generate", *paths, "--out-dir", str(tmp_path), "--format", "glb"])
+    captured = capsys.readouterr()
+    assert code == 1  # one sketch failed
+    assert "blank.png" in captured.err
+    lines = [json.loads(x) for x in captured.out.strip().splitlines()]
+    assert [Path(x["sketch"]).stem for x in lines] == ["tshirt", "skirt"]
+    for line in lines:
+        mesh = trimesh.load(line["output"], force="mesh")
+        assert len(mesh.faces) == line["faces"] > 0
+        assert line["timings"]["total"] > 0
+    assert "load_model" in lines[0]["timings"]
+
+
+def test_generate_command_single_output_formats(sketches, tmp_path, capsys):
+    out = tmp_path / "pants.ply"
+    assert main(["generate", str(sketches["trousers"][0]), "-o", str(out)]) == 0
+    assert trimesh.load(out, force="mesh").faces.shape[0] > 0
+    assert main(["generate", str(sketches["trousers"][0]), str(sketches["skirt"][0]),
+                 "-o", str(out)]) == 2
