@@ -17,12 +17,14 @@ $(BIN)/sketch2cloth: pyproject.toml
 
 venv: $(BIN)/sketch2cloth
 
-# Until the web app exists this runs the pipeline's demo: eight procedural garments with their
-# UDF samples and sketches, and a contact sheet of what was made.
+# Until the web app exists this runs the pipeline's demo with the shipped model: the example
+# sketches (clean and doodle-style) become 3D garments, and eight procedural garments are made
+# with their UDF samples and sketches, with a contact sheet of them.
 run: venv
-	$(BIN)/sketch2cloth dataset build --out runs/demo --count 8
-	$(BIN)/sketch2cloth dataset preview runs/demo --out runs/demo/preview.png
-	@echo "Demo data set in runs/demo; contact sheet: runs/demo/preview.png"
+	$(BIN)/sketch2cloth generate examples/*.png --out-dir runs/demo/generated --format obj
+	$(BIN)/sketch2cloth dataset build --out runs/demo/data --count 8
+	$(BIN)/sketch2cloth dataset preview runs/demo/data --out runs/demo/preview.png
+	@echo "Generated garments: runs/demo/generated/*.obj; data set contact sheet: runs/demo/preview.png"
 
 test: venv
 	$(BIN)/pytest -q

@@ -97,16 +97,25 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _train(args: argparse.Namespace, rest: list[str]) -> int:
-    # The trainer (and torch) load only when training: every other command starts instantly.
-    from sketch2cloth.train.trainer import add_train_arguments, run_train
+# Commands whose modules load torch: their options are parsed only when they run, so every
+# other command starts at once. Each module has add_<name>_arguments(parser) and run_<name>(args).
+LAZY_COMMANDS = {
+    "train": ("sketch2cloth.train.trainer", "train the sketch encoder and UDF decoder "
+              "(staged, resumable; also under torchrun --nproc_per_node N -m "
+              "sketch2cloth.train.trainer)"),
+    "serve": ("sketch2cloth.server.serve", "serve the REST API and the web app (one machine; "
+              "gunicorn for production, see the README)"),
+}
 
-    parser = argparse.ArgumentParser(
-        prog="sketch2cloth train",
-        description="Train the sketch encoder and UDF decoder (staged; also under torchrun: "
-        "torchrun --nproc_per_node N -m sketch2cloth.train.trainer ...).")
-    add_train_arguments(parser)
-    return run_train(parser.parse_args(rest))
+
+def _run_lazy(command: str, rest: list[str]) -> int:
+    import importlib
+
+    module_name, description = LAZY_COMMANDS[command]
+    module = importlib.import_module(module_name)
+    parser = argparse.ArgumentParser(prog=f"sketch2cloth {command}", description=description)
+    getattr(module, f"add_{command}_arguments")(parser)
+    return int(getattr(module, f"run_{command}")(parser.parse_args(rest)) or 0)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -164,9 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--quiet", action="store_true", help="no progress bars")
     ev.set_defaults(func=_evaluate)
 
-    # Its options are the trainer's own (sketch2cloth train --help lists them).
-    sub.add_parser("train", add_help=False, help="train the sketch encoder and UDF decoder "
-                   "(resumable; also under torchrun)")
+    for command, (_module, description) in LAZY_COMMANDS.items():
+        sub.add_parser(command, add_help=False, help=description)
 
     g = sub.add_parser("garment", help="make one procedural garment as OBJ + JSON")
     g.add_argument("family", choices=sorted(FAMILIES))
@@ -180,8 +188,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args, rest = parser.parse_known_args(argv)
     try:
-        if args.command == "train":
-            return int(_train(args, rest) or 0)
+        if args.command in LAZY_COMMANDS:
+            return _run_lazy(args.command, rest)
         if rest:
             parser.error(f"unrecognized arguments: {' '.join(rest)}")
         return int(args.func(args) or 0)

@@ -1,0 +1,232 @@
+"""The REST API of conventions.md, under ``/api`` (its OpenAPI document: ``openapi.py``).
+
+Each view checks its input, runs the heavy part (the model, the renderer) behind the process's
+``InferenceGate`` and keeps every result in the ``GarmentStore``; a worker keeps no state of its
+own, so any number of them can serve one store.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import cv2
+from flask import Blueprint, Response, current_app, jsonify, request, url_for
+
+from sketch2cloth import __version__
+from sketch2cloth.extract.field import EmptySurfaceError
+from sketch2cloth.pipeline import EXPORT_FORMATS, MAX_RESOLUTION, PipelineError, export_bytes
+from sketch2cloth.render.camera import Camera, CameraError, RenderError
+from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.server.config import MIN_RESOLUTION
+from sketch2cloth.server.errors import ApiError
+from sketch2cloth.server.gate import GateBusyError
+from sketch2cloth.server.openapi import MESH_MEDIA_TYPES, openapi_document
+from sketch2cloth.server.store import GarmentNotFoundError, GarmentRecord, VersionRecord
+from sketch2cloth.server.uploads import json_body, sketch_from_request
+from sketch2cloth.sketch.preprocess import BlankSketchError, SketchError
+
+bp = Blueprint("api", __name__, url_prefix="/api")
+
+
+def _services():
+    return current_app.extensions["sketch2cloth"]
+
+
+def _not_found(error: GarmentNotFoundError) -> ApiError:
+    return ApiError(404, "not_found", str(error))
+
+
+def _busy(error: GateBusyError) -> ApiError:
+    return ApiError(503, "busy", str(error), {"Retry-After": str(error.retry_after)})
+
+
+def _resolution(raw: Any) -> int:
+    """The requested extraction resolution (the server's default if not given)."""
+    if raw is None or raw == "":
+        return _services().settings.default_resolution
+    if isinstance(raw, str) and raw.strip().isascii() and raw.strip().isdigit():
+        value = int(raw)
+    elif isinstance(raw, int) and not isinstance(raw, bool):
+        value = raw
+    else:
+        raise ApiError(400, "bad_request", f"resolution must be an integer, got {raw!r}")
+    if not MIN_RESOLUTION <= value <= MAX_RESOLUTION:
+        raise ApiError(400, "bad_request", f"resolution must lie in [{MIN_RESOLUTION}, "
+                       f"{MAX_RESOLUTION}], got {value}")
+    return value
+
+
+def _version_number(raw: str | None) -> int | None:
+    if raw is None:
+        return None
+    if not raw.isascii() or not raw.isdigit() or int(raw) < 1:
+        raise ApiError(400, "bad_request", f"version must be a positive integer, got {raw!r}")
+    return int(raw)
+
+
+def _files(garment_id: str, number: int | None) -> dict[str, str]:
+    args = {} if number is None else {"version": number}
+    return {fmt: url_for(f"api.mesh_{fmt}", garment_id=garment_id, **args)
+            for fmt in EXPORT_FORMATS}
+
+
+def _version_json(garment_id: str, version: VersionRecord) -> dict[str, Any]:
+    info = version.info
+    return {"version": version.number, "created": version.created, "source": version.source,
+            "resolution": info.get("resolution"), "stats": info["stats"],
+            "timings": info.get("timings", {}), "files": _files(garment_id, version.number)}
+
+
+def _garment_version_json(record: GarmentRecord, number: int | None = None) -> dict[str, Any]:
+    return {"id": record.id, **_version_json(record.id, record.version(number))}
+
+
+# ---------------------------------------------------------------------------- service
+
+
+@bp.get("/health")
+def health() -> Response:
+    services = _services()
+    info = services.pipeline.info
+    return jsonify({
+        "status": "ok", "api_version": __version__,
+        "model": {k: str(info.get(k, "")) for k in ("name", "version", "architecture")},
+        "queue": {"limit": services.gate.limit, "in_flight": services.gate.in_flight},
+    })
+
+
+@bp.get("/openapi.json")
+def openapi() -> Response:
+    return jsonify(openapi_document())
+
+
+# ---------------------------------------------------------------------------- garments
+
+
+@bp.post("/garments")
+def create_garment() -> tuple[Response, int, dict[str, str]]:
+    services = _services()
+    start = time.perf_counter()
+    upload, raw_resolution = sketch_from_request(request)
+    resolution = _resolution(raw_resolution)
+    try:
+        with services.gate.turn() as waited:
+            garment = services.pipeline.generate(upload.data, resolution=resolution)
+    except GateBusyError as error:
+        raise _busy(error) from None
+    except BlankSketchError as error:
+        raise ApiError(422, "blank_sketch", str(error)) from None
+    except SketchError as error:
+        raise ApiError(422, "unusable_sketch", str(error)) from None
+    except EmptySurfaceError as error:
+        raise ApiError(422, "no_surface", f"no garment surface could be extracted from this "
+                       f"sketch ({error}); try a clearer drawing") from None
+    except PipelineError as error:
+        raise ApiError(400, "bad_request", str(error)) from None
+    t = time.perf_counter()
+    timings = {"queue": waited, **garment.timings}
+    info = {"resolution": resolution, "stats": garment.stats(), "timings": timings}
+    record = services.store.create(garment.vertices, garment.faces, garment.latent,
+                                   sketch=upload.data, sketch_format=upload.format, info=info)
+    body = _garment_version_json(record)
+    body["timings"] = {**timings, "store": time.perf_counter() - t,
+                       "request": time.perf_counter() - start}
+    return jsonify(body), 201, {"Location": url_for("api.get_garment", garment_id=record.id)}
+
+
+@bp.get("/garments/<garment_id>")
+def get_garment(garment_id: str) -> Response:
+    try:
+        record = _services().store.get(garment_id)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    return jsonify({
+        "id": record.id, "created": record.created, "current_version": record.current,
+        "versions": [_version_json(record.id, v) for v in record.versions],
+        "files": _files(record.id, None),
+    })
+
+
+@bp.delete("/garments/<garment_id>")
+def delete_garment(garment_id: str) -> tuple[str, int]:
+    try:
+        _services().store.delete(garment_id)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    return "", 204
+
+
+def _mesh(garment_id: str, fmt: str) -> Response:
+    number = _version_number(request.args.get("version"))
+    try:
+        version, data = _services().store.mesh_file(garment_id, fmt, number, export_bytes)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    response = Response(data, mimetype=MESH_MEDIA_TYPES[fmt])
+    response.headers["Content-Disposition"] = (
+        f'attachment; filename="garment-{garment_id}-v{version.number}.{fmt}"')
+    # A version never changes: pinned URLs may be cached for good, the current one revalidated.
+    response.set_etag(f"{garment_id}-v{version.number}-{fmt}")
+    response.cache_control.no_cache = number is None
+    if number is not None:
+        response.cache_control.max_age = 31536000
+        response.cache_control.immutable = True
+    return response.make_conditional(request)
+
+
+def _register_mesh_views() -> None:
+    for fmt in EXPORT_FORMATS:
+        def view(garment_id: str, fmt: str = fmt) -> Response:
+            return _mesh(garment_id, fmt)
+        bp.add_url_rule(f"/garments/<garment_id>/mesh.{fmt}", f"mesh_{fmt}", view,
+                        methods=["GET"])
+
+
+_register_mesh_views()
+
+
+@bp.post("/garments/<garment_id>/capture")
+def capture(garment_id: str) -> Response:
+    services = _services()
+    try:
+        services.store.get(garment_id)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    body = json_body(request)
+    if "camera" not in body:
+        raise ApiError(400, "bad_request", "the JSON body needs 'camera' (conventions.md)")
+    try:
+        camera = Camera.from_json(body["camera"])
+    except CameraError as error:
+        raise ApiError(400, "invalid_camera", str(error)) from None
+    except OverflowError:  # a JSON integer too large for a float
+        raise ApiError(400, "invalid_camera", "camera numbers must be finite; one is too "
+                       "large for a float") from None
+    limit = services.settings.capture_max_side
+    if max(camera.image_size) > limit:
+        raise ApiError(422, "too_large", f"camera image_size {list(camera.image_size)} is "
+                       f"larger than this server renders: at most {limit} per side")
+    try:
+        _, mesh = services.store.mesh(garment_id)
+        with services.gate.turn():
+            image = render_sketch(mesh.vertices, mesh.faces, camera)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    except GateBusyError as error:
+        raise _busy(error) from None
+    except RenderError as error:
+        raise ApiError(422, "unrenderable", f"the mesh cannot be rendered: {error}") from None
+    ok, png = cv2.imencode(".png", image)
+    if not ok:
+        raise RuntimeError("OpenCV could not encode the captured sketch as PNG")
+    return Response(png.tobytes(), mimetype="image/png")
+
+
+@bp.post("/garments/<garment_id>/reset")
+def reset(garment_id: str) -> Response:
+    try:
+        record = _services().store.set_current(garment_id, 1)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    return jsonify(_garment_version_json(record))

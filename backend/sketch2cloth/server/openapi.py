@@ -1,0 +1,260 @@
+"""The OpenAPI 3.1 document of the REST API (conventions.md), served at ``/api/openapi.json``.
+
+The tests validate every real response against it, and fuzz every operation from it, so it is
+the API's checked description, not a sketch of one. ``POST /api/garments/{id}/edit`` belongs to
+the editing milestone and is not served (nor described) until it exists.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sketch2cloth import __version__
+from sketch2cloth.pipeline import EXPORT_FORMATS, MAX_RESOLUTION
+from sketch2cloth.render.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE, PROJECTIONS
+from sketch2cloth.server.config import MIN_RESOLUTION
+from sketch2cloth.server.store import ID_PATTERN
+
+MESH_MEDIA_TYPES = {"obj": "model/obj", "glb": "model/gltf-binary",
+                    "ply": "application/octet-stream"}
+"""Media type of each mesh download (PLY has no registered one)."""
+
+IMAGE_MEDIA_TYPES = ("image/png", "image/jpeg", "image/webp")
+
+
+def _ref(name: str) -> dict[str, str]:
+    return {"$ref": f"#/components/schemas/{name}"}
+
+
+def _error(description: str) -> dict[str, Any]:
+    return {"description": description,
+            "content": {"application/json": {"schema": _ref("Error")}}}
+
+
+def _json(description: str, schema: dict, headers: dict | None = None) -> dict[str, Any]:
+    out: dict[str, Any] = {"description": description,
+                           "content": {"application/json": {"schema": schema}}}
+    if headers:
+        out["headers"] = headers
+    return out
+
+
+_BUSY = {**_error("the server's queue is full, or the request waited too long; retry later"),
+         "headers": {"Retry-After": {"description": "seconds to wait before retrying",
+                                     "schema": {"type": "integer", "minimum": 1}}}}
+_NOT_FOUND = _error("no garment with this id (or no such version)")
+_VECTOR3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+_RESOLUTION = {"type": "integer", "minimum": MIN_RESOLUTION, "maximum": MAX_RESOLUTION,
+               "description": "extraction grid cells per axis (default 128)"}
+
+_FILES = {"type": "object", "required": list(EXPORT_FORMATS), "additionalProperties": False,
+          "properties": {fmt: {"type": "string", "format": "uri-reference"}
+                         for fmt in EXPORT_FORMATS},
+          "description": "URLs of this version's mesh files"}
+
+_VERSION_PROPERTIES = {
+    "version": {"type": "integer", "minimum": 1},
+    "created": {"type": "string", "format": "date-time"},
+    "source": {"type": "string", "description": "how it was made: 'sketch' for version 1"},
+    "resolution": {"type": ["integer", "null"]},
+    "stats": _ref("MeshStats"),
+    "timings": _ref("Timings"),
+    "files": _FILES,
+}
+
+SCHEMAS: dict[str, Any] = {
+    "Error": {
+        "type": "object", "required": ["error"], "additionalProperties": False,
+        "properties": {"error": {
+            "type": "object", "required": ["code", "message"], "additionalProperties": False,
+            "properties": {"code": {"type": "string", "pattern": "^[a-z0-9_]+$"},
+                           "message": {"type": "string", "minLength": 1}}}},
+    },
+    "Health": {
+        "type": "object", "required": ["status", "api_version", "model", "queue"],
+        "additionalProperties": False,
+        "properties": {
+            "status": {"const": "ok"},
+            "api_version": {"type": "string"},
+            "model": {"type": "object", "required": ["name", "version", "architecture"],
+                      "additionalProperties": False,
+                      "properties": {k: {"type": "string"}
+                                     for k in ("name", "version", "architecture")}},
+            "queue": {"type": "object", "required": ["limit", "in_flight"],
+                      "additionalProperties": False,
+                      "properties": {"limit": {"type": "integer", "minimum": 1},
+                                     "in_flight": {"type": "integer", "minimum": 0}}},
+        },
+    },
+    "MeshStats": {
+        "type": "object", "additionalProperties": False,
+        "required": ["vertices", "faces", "components", "boundary_loops", "non_manifold_edges",
+                     "non_manifold_vertices", "oriented", "area"],
+        "properties": {
+            **{k: {"type": "integer", "minimum": 0}
+               for k in ("vertices", "faces", "components", "boundary_loops",
+                         "non_manifold_edges", "non_manifold_vertices")},
+            "oriented": {"type": "boolean"},
+            "area": {"type": "number", "minimum": 0},
+        },
+    },
+    "Timings": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0},
+                "description": "seconds per stage (queue, prepare, encode, extract, store, "
+                               "total)"},
+    "Version": {"type": "object", "required": list(_VERSION_PROPERTIES),
+                "additionalProperties": False, "properties": _VERSION_PROPERTIES},
+    "GarmentVersion": {
+        "type": "object", "required": ["id", *_VERSION_PROPERTIES],
+        "additionalProperties": False,
+        "properties": {"id": _ref("GarmentId"), **_VERSION_PROPERTIES},
+        "description": "one version of a garment, with the garment's id",
+    },
+    "Garment": {
+        "type": "object", "additionalProperties": False,
+        "required": ["id", "created", "current_version", "versions", "files"],
+        "properties": {
+            "id": _ref("GarmentId"),
+            "created": {"type": "string", "format": "date-time"},
+            "current_version": {"type": "integer", "minimum": 1},
+            "versions": {"type": "array", "items": _ref("Version"), "minItems": 1},
+            "files": {**_FILES, "description": "URLs of the current version's mesh files"},
+        },
+    },
+    "GarmentId": {"type": "string", "pattern": f"^{ID_PATTERN.pattern}$"},
+    "Camera": {
+        "type": "object", "additionalProperties": False,
+        "description": "conventions.md's camera; missing fields take the training front view",
+        "properties": {
+            "position": _VECTOR3, "target": _VECTOR3, "up": _VECTOR3,
+            "projection": {"enum": list(PROJECTIONS)},
+            "ortho_height": {"type": "number", "exclusiveMinimum": 0},
+            "fov_deg": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 179},
+            "image_size": {"type": "array", "minItems": 2, "maxItems": 2,
+                           "items": {"type": "integer", "minimum": MIN_IMAGE_SIDE,
+                                     "maximum": MAX_IMAGE_SIDE}},
+        },
+    },
+    "CaptureRequest": {"type": "object", "required": ["camera"],
+                       "properties": {"camera": _ref("Camera")}},
+    "GenerateJson": {
+        "type": "object", "required": ["sketch"],
+        "properties": {"sketch": {"type": "string", "description": "the image in base64, or a "
+                                  "data URL data:image/png;base64,..."},
+                       "resolution": _RESOLUTION},
+    },
+    "GenerateMultipart": {
+        "type": "object", "required": ["sketch"],
+        "properties": {"sketch": {"type": "string", "contentMediaType": "image/png",
+                                  "description": "the image file (PNG, JPEG or WebP)"},
+                       "resolution": _RESOLUTION},
+    },
+}
+
+_ID = {"name": "id", "in": "path", "required": True, "schema": _ref("GarmentId")}
+_VERSION_QUERY = {"name": "version", "in": "query", "required": False,
+                  "schema": {"type": "integer", "minimum": 1},
+                  "description": "a version number (default: the current version)"}
+
+
+def _mesh_path(fmt: str) -> dict[str, Any]:
+    return {"get": {
+        "operationId": f"getMesh{fmt.upper()}", "tags": ["garments"],
+        "summary": f"the {fmt.upper()} file of the current version (or ?version=N)",
+        "parameters": [_ID, _VERSION_QUERY],
+        "responses": {
+            "200": {"description": f"the mesh as {fmt.upper()}", "content": {
+                MESH_MEDIA_TYPES[fmt]: {"schema": {"type": "string",
+                                                   "contentMediaType": MESH_MEDIA_TYPES[fmt]}}}},
+            "304": {"description": "not modified (If-None-Match matched the ETag)"},
+            "400": _error("version is not a positive integer"),
+            "404": _NOT_FOUND,
+        },
+    }}
+
+
+def openapi_document() -> dict[str, Any]:
+    """The API's OpenAPI 3.1 document as a JSON-able dict."""
+    paths: dict[str, Any] = {
+        "/api/health": {"get": {
+            "operationId": "getHealth", "tags": ["service"],
+            "summary": "status and the loaded model's name, version and architecture",
+            "responses": {"200": _json("the server is up", _ref("Health"))},
+        }},
+        "/api/openapi.json": {"get": {
+            "operationId": "getOpenApi", "tags": ["service"], "summary": "this document",
+            "responses": {"200": _json("the OpenAPI document", {"type": "object"})},
+        }},
+        "/api/garments": {"post": {
+            "operationId": "createGarment", "tags": ["garments"],
+            "summary": "generate a garment from a sketch",
+            "requestBody": {"required": True, "content": {
+                "multipart/form-data": {
+                    "schema": _ref("GenerateMultipart"),
+                    "encoding": {"sketch": {"contentType": ", ".join(IMAGE_MEDIA_TYPES)}}},
+                "application/json": {"schema": _ref("GenerateJson")},
+            }},
+            "responses": {
+                "201": _json("the garment was made and stored; this is its version 1",
+                             _ref("GarmentVersion"),
+                             {"Location": {"description": "the garment's URL",
+                                           "schema": {"type": "string"}}}),
+                "400": _error("malformed request: no sketch, bad base64, bad resolution"),
+                "413": _error("the body or the sketch is over 4 MB, or over 4096 pixels a "
+                              "side"),
+                "415": _error("not multipart or JSON, or the sketch is not PNG, JPEG or WebP"),
+                "422": _error("a valid image that cannot be used: blank, a photo, or no "
+                              "surface found"),
+                "503": _BUSY,
+            },
+        }},
+        "/api/garments/{id}": {
+            "get": {
+                "operationId": "getGarment", "tags": ["garments"],
+                "summary": "the garment's metadata and its versions", "parameters": [_ID],
+                "responses": {"200": _json("the garment", _ref("Garment")), "404": _NOT_FOUND},
+            },
+            "delete": {
+                "operationId": "deleteGarment", "tags": ["garments"],
+                "summary": "remove the garment", "parameters": [_ID],
+                "responses": {"204": {"description": "removed"}, "404": _NOT_FOUND},
+            },
+        },
+        **{f"/api/garments/{{id}}/mesh.{fmt}": _mesh_path(fmt) for fmt in EXPORT_FORMATS},
+        "/api/garments/{id}/capture": {"post": {
+            "operationId": "captureSketch", "tags": ["garments"],
+            "summary": "the contour sketch of the current mesh seen from a camera",
+            "parameters": [_ID],
+            "requestBody": {"required": True, "content": {
+                "application/json": {"schema": _ref("CaptureRequest")}}},
+            "responses": {
+                "200": {"description": "dark strokes on white, image_size pixels",
+                        "content": {"image/png": {"schema": {
+                            "type": "string", "contentMediaType": "image/png"}}}},
+                "400": _error("the body is not a JSON object with a valid camera"),
+                "404": _NOT_FOUND,
+                "413": _error("the body is too large"),
+                "415": _error("the body is not JSON"),
+                "422": _error("image_size is larger than this server renders"),
+                "503": _BUSY,
+            },
+        }},
+        "/api/garments/{id}/reset": {"post": {
+            "operationId": "resetGarment", "tags": ["garments"],
+            "summary": "make the version generated from the first sketch current again",
+            "parameters": [_ID],
+            "responses": {"200": _json("version 1, now current", _ref("GarmentVersion")),
+                          "404": _NOT_FOUND},
+        }},
+    }
+    return {
+        "openapi": "3.1.0",
+        "info": {
+            "title": "Sketch2Cloth REST API", "version": __version__,
+            "description": "Sketch -> 3D garment. Every error is "
+                           "{\"error\": {\"code\": ..., \"message\": ...}} with a 4xx status "
+                           "(503 with Retry-After when the queue is full); a 5xx is a bug.",
+        },
+        "tags": [{"name": "service"}, {"name": "garments"}],
+        "paths": paths,
+        "components": {"schemas": SCHEMAS},
+    }
