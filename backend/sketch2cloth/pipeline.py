@@ -115,8 +115,7 @@ class Pipeline:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
         t = time.perf_counter()
-        res = extract_open_surface(self.field(latent), resolution=int(resolution),
-                                   field_offset=self.info.get("field_offset", 0.0))
+        res = extract_open_surface(self.field(latent), resolution=int(resolution))
         return Garment3D(res.vertices, res.faces, np.asarray(latent, dtype=np.float32),
                          {"extract": time.perf_counter() - t}, res.points_evaluated)
 
