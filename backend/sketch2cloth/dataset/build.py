@@ -110,6 +110,23 @@ def unpack_views(packed: np.ndarray) -> np.ndarray:
     return np.unpackbits(packed, axis=-1).astype(bool)
 
 
+def stored_sketch(garment_dir: Path, view: int = 0) -> np.ndarray:
+    """A stored garment's training sketch of one view (0 = front), (256, 256) uint8 dark on
+    white: its outline and interior strokes as ``sketch_image`` draws them."""
+    from sketch2cloth.render.contours import ContourMaps, sketch_image
+
+    maps = unpack_views(np.load(Path(garment_dir) / "sketches.npy", mmap_mode="r")[view])
+    return sketch_image(ContourMaps(outline=maps[0], interior=maps[1], mask=maps[2]))
+
+
+def load_stored_mesh(garment_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    """A stored garment's mesh.obj: (V, 3) float64 vertices, (F, 3) int64 faces, as written."""
+    import trimesh
+
+    mesh = trimesh.load(Path(garment_dir) / "mesh.obj", force="mesh", process=False)
+    return np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
+
+
 def _write_garment(root: Path, gid: str, vertices: np.ndarray, faces: np.ndarray, meta: dict,
                    rng: np.random.Generator, spec: SampleSpec) -> dict:
     timings = {}

@@ -7,14 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sketch2cloth.dataset.build import finished_ids, unpack_views
-
-
-def _load_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    import trimesh
-
-    mesh = trimesh.load(path, force="mesh", process=False)
-    return np.asarray(mesh.vertices), np.asarray(mesh.faces)
+from sketch2cloth.dataset.build import finished_ids, load_stored_mesh, stored_sketch
 
 
 def write_preview(dataset: Path, out: Path, limit: int = 16, views: tuple[int, ...] = (0, 9, 4)
@@ -24,7 +17,6 @@ def write_preview(dataset: Path, out: Path, limit: int = 16, views: tuple[int, .
     import cv2
 
     from sketch2cloth.render.camera import azimuth_camera
-    from sketch2cloth.render.contours import ContourMaps, sketch_image
     from sketch2cloth.render.shade import contact_sheet, shade
 
     ids = sorted(finished_ids(dataset))[:limit]
@@ -34,13 +26,12 @@ def write_preview(dataset: Path, out: Path, limit: int = 16, views: tuple[int, .
     for gid in ids:
         gdir = dataset / "garments" / gid
         meta = json.loads((gdir / "meta.json").read_text())
-        v, f = _load_obj(gdir / "mesh.obj")
+        v, f = load_stored_mesh(gdir)
         tiles.append(shade(v, f, azimuth_camera(0)))
         loops = meta["stats"]["boundary_loops"]
         labels.append(f"{meta.get('family', '?')} ({loops} loops)")
-        sketches = unpack_views(np.load(gdir / "sketches.npy")[list(views)])
-        for k, view in zip(views, sketches, strict=True):
-            img = sketch_image(ContourMaps(outline=view[0], interior=view[1], mask=view[2]))
+        for k in views:
+            img = stored_sketch(gdir, k)
             tiles.append(np.repeat(img[:, :, None], 3, axis=2))
             labels.append(f"{k * 10} deg")
     sheet = contact_sheet(tiles, cols=len(views) + 1, labels=labels)

@@ -203,8 +203,7 @@ class RetrievalBaseline:
             BaselineError: no split.json, an unknown or empty split, or a garment folder
                 without its sketches, mesh or metadata.
         """
-        from sketch2cloth.dataset.build import unpack_views
-        from sketch2cloth.render.contours import ContourMaps, sketch_image
+        from sketch2cloth.dataset.build import stored_sketch
 
         root = Path(root)
         split_path = root / "split.json"
@@ -220,14 +219,13 @@ class RetrievalBaseline:
         for gid in ids:
             folder = root / "garments" / gid
             try:
-                front = unpack_views(np.load(folder / "sketches.npy", mmap_mode="r")[0])
+                front = stored_sketch(folder, 0)
                 meta = json.loads((folder / "meta.json").read_text())
             except (OSError, ValueError) as exc:
                 raise BaselineError(f"garment {gid} of {root} is unreadable: {exc}") from exc
             if not (folder / "mesh.obj").is_file():
                 raise BaselineError(f"garment {gid} of {root} has no mesh.obj")
-            maps = ContourMaps(outline=front[0], interior=front[1], mask=front[2])
-            descriptors.append(sketch_descriptor(normalize_sketch(sketch_image(maps))))
+            descriptors.append(sketch_descriptor(normalize_sketch(front)))
             meshes.append(folder / "mesh.obj")
             families.append(str(meta.get("family", "unknown")))
         return cls().fit(np.stack(descriptors), meshes, ids, families)

@@ -22,27 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sketch2cloth.dataset.build import guess_family, unpack_views
+from sketch2cloth.dataset.build import guess_family, load_stored_mesh, stored_sketch
 from sketch2cloth.evaluation.baselines import RetrievalBaseline, inflate_sketch
 from sketch2cloth.evaluation.metrics import evaluate_pair
 from sketch2cloth.evaluation.report import summarise, write_report
 
 METHODS = ("ours", "retrieval", "inflation")
-
-
-def front_sketch(garment_dir: Path) -> np.ndarray:
-    """The stored front-view training sketch of a data set garment, (256, 256) uint8."""
-    from sketch2cloth.render.contours import ContourMaps, sketch_image
-
-    view = unpack_views(np.load(garment_dir / "sketches.npy")[0])
-    return sketch_image(ContourMaps(outline=view[0], interior=view[1], mask=view[2]))
-
-
-def _load_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    import trimesh
-
-    m = trimesh.load(path, force="mesh", process=False)
-    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
 
 
 def _score(method: str, predict: Callable, sketch: np.ndarray, truth, gid: str, family: str,
@@ -94,8 +79,8 @@ def evaluate(
     for gid in tqdm(test_ids, desc="test split", unit="garment", disable=not progress):
         gdir = root / "garments" / gid
         meta = json.loads((gdir / "meta.json").read_text())
-        truth = _load_obj(gdir / "mesh.obj")
-        sketch = front_sketch(gdir)
+        truth = load_stored_mesh(gdir)
+        sketch = stored_sketch(gdir, 0)
         expected = meta.get("expected_boundary_loops")
         for method in METHODS:
             rows.append(_score(method, predictors[method], sketch, truth, gid,
