@@ -37,6 +37,8 @@ from jsonschema import Draft202012Validator
 from openapi_spec_validator import validate
 from PIL import Image
 
+from sketch2cloth.edit.contour import contour_samples, sketch_ink
+from sketch2cloth.edit.optimize import EditResult
 from sketch2cloth.extract.field import EmptySurfaceError
 from sketch2cloth.garments.generate import generate_garment
 from sketch2cloth.pipeline import Garment3D, Pipeline
@@ -75,6 +77,20 @@ class FakePipeline:
         g = _tshirt()
         return Garment3D(g.vertices, g.faces, np.zeros(16, np.float32),
                          {"prepare": time.perf_counter() - t, "total": time.perf_counter() - t})
+
+    def edit(self, latent, sketch, camera, *, mesh=None, settings=None,
+             resolution: int = 128) -> Garment3D:
+        """The checks of Pipeline.edit, then the next procedural t-shirt, latent + 1."""
+        t = time.perf_counter()
+        sketch_ink(sketch, camera)  # SketchError / BlankSketchError
+        contour_samples(*(mesh or (_tshirt().vertices, _tshirt().faces)), camera)
+        g = generate_garment("tshirt", 1)
+        z = np.asarray(latent, np.float32) + 1
+        result = EditResult(z, (g.vertices, g.faces), steps=1, fits=[1.0], start_fit=2.0,
+                            fit=1.0, seconds=time.perf_counter() - t, radius=1.0)
+        return Garment3D(g.vertices, g.faces, z, {"edit": result.seconds,
+                                                  "total": time.perf_counter() - t},
+                         edit=result)
 
 
 def _serve_fake(argv: list[str]) -> None:
@@ -334,7 +350,6 @@ def test_the_document_is_valid_openapi_and_lists_exactly_the_served_routes(app, 
             served |= {(path, m.lower()) for m in rule.methods - {"HEAD", "OPTIONS"}}
     documented = {(path, m) for path, item in doc["paths"].items() for m in item}
     assert served == documented
-    assert not any("edit" in path for path, _ in served)  # the editing milestone's endpoint
 
 
 # ------------------------------------------------------------------------- the garment lifecycle
@@ -375,16 +390,72 @@ def _lifecycle(api: ApiClient) -> None:
     assert image.shape == (150, 200) and (image < 128).sum() > 100
     np.testing.assert_array_equal(image, expected)
 
+    # Edit with the captured view (redrawn: the lower quarter erased), as the web app does.
+    redrawn = image.copy()
+    redrawn[110:] = 255
+    edited = api.json("POST", f"/api/garments/{gid}/edit", {
+        "sketch": "data:image/png;base64," + base64.b64encode(_encode(redrawn)).decode(),
+        "camera": camera, "steps": 3})
+    assert edited.status == 200
+    assert edited.json["version"] == 2 and edited.json["source"] == "edit"
+    assert edited.json["edit"]["changed"] and edited.json["stats"]["faces"] == len(
+        generate_garment("tshirt", 1).faces)
+    body, ctype = multipart({"sketch": ("v.png", _encode(redrawn), "image/png"),
+                             "camera": json.dumps(camera)})
+    assert api("POST", f"/api/garments/{gid}/edit", body, ctype).json["version"] == 3
+    garment = api("GET", f"/api/garments/{gid}").json
+    assert garment["current_version"] == 3
+    assert [v["source"] for v in garment["versions"]] == ["sketch", "edit", "edit"]
+    v1 = api("GET", f"/api/garments/{gid}/mesh.obj?version=1").data
+    assert api("GET", f"/api/garments/{gid}/mesh.obj").data != v1
+
     reset = api("POST", f"/api/garments/{gid}/reset")
     assert reset.status == 200 and reset.json["version"] == 1 and reset.json["id"] == gid
+    garment = api("GET", f"/api/garments/{gid}").json
+    assert garment["current_version"] == 1 and len(garment["versions"]) == 3  # history stays
+    assert api("GET", garment["files"]["obj"]).data == v1
 
     assert api("DELETE", f"/api/garments/{gid}").status == 204
     for method, path in [("GET", ""), ("GET", "/mesh.obj"), ("POST", "/reset"),
-                         ("DELETE", "")]:
+                         ("POST", "/edit"), ("DELETE", "")]:
         gone = api(method, f"/api/garments/{gid}{path}")
         assert gone.status == 404 and gone.error_code == "not_found"
     gone = api.json("POST", f"/api/garments/{gid}/capture", {"camera": {}})
     assert gone.status == 404
+
+
+def test_bad_edits_get_clear_errors_and_leave_the_garment_as_it_was(api):
+    gid = api.upload(sketch_png()).json["id"]
+    front = azimuth_camera(0).to_json()
+    shot = api.json("POST", f"/api/garments/{gid}/capture", {"camera": front}).data
+
+    def edit(**fields):
+        return api.json("POST", f"/api/garments/{gid}/edit", fields)
+
+    def b64(data):
+        return base64.b64encode(data).decode()
+
+    away = {**front, "position": [0, 0, 2.5], "target": [0, 0, 5]}  # looks away from it
+    nan_camera = json.dumps({"sketch": b64(shot), "camera": {**front, "fov_deg": 45}}
+                            ).replace("45", "NaN").encode()
+    cases = [
+        (edit(sketch=b64(blank_png()), camera=front), 422, "blank_sketch"),
+        (edit(sketch=b64(shot), camera=away), 422, "camera_sees_nothing"),
+        (api("POST", f"/api/garments/{gid}/edit", nan_camera, "application/json"), 400,
+         "invalid_camera"),
+        (edit(sketch=b64(shot), camera={**front, "position": [0, 0, 0]}), 400,
+         "invalid_camera"),
+        (edit(sketch=b64(shot)), 400, "bad_request"),
+        (edit(sketch=b64(shot), camera={**front, "image_size": [512, 256]}), 422,
+         "unusable_sketch"),
+        (edit(sketch=b64(shot), camera=front, steps=0), 400, "bad_request"),
+        (edit(sketch=b64(gif_bytes()), camera=front), 415, "unsupported_media_type"),
+    ]
+    for response, status, code in cases:
+        assert (response.status, response.error_code) == (status, code), response.json
+        assert response.json["error"]["message"]
+    garment = api("GET", f"/api/garments/{gid}").json
+    assert garment["current_version"] == 1 and len(garment["versions"]) == 1
 
 
 def test_lifecycle_in_process(api):
@@ -908,6 +979,12 @@ def _json_body(schema: dict, components: dict) -> st.SearchStrategy:
     if schema == {"$ref": "#/components/schemas/GenerateJson"}:
         valid = st.fixed_dictionaries({"sketch": SKETCH_TEXT},
                                       optional={"resolution": st.integers(0, 300) | JSON_VALUES})
+    if schema == {"$ref": "#/components/schemas/EditJson"}:
+        camera = _from_schema({"$ref": "#/components/schemas/Camera"}, components)
+        valid = st.fixed_dictionaries(
+            {"sketch": SKETCH_TEXT, "camera": camera | JSON_VALUES},
+            optional={"steps": st.integers(-1, 300) | JSON_VALUES,
+                      "resolution": st.integers(0, 300)})
     return st.one_of(valid, valid, JSON_VALUES).map(lambda v: json.dumps(v).encode())
 
 
@@ -926,9 +1003,14 @@ def _request(doc: dict, template: str, method: str) -> st.SearchStrategy:
         if media == "application/json":
             valid = st.tuples(_json_body(content["schema"], doc["components"]), st.just(media))
         else:
+            optional = {"resolution": st.integers(0, 300).map(str) | st.text(max_size=5)}
+            if template.endswith("/edit"):
+                camera = _from_schema({"$ref": "#/components/schemas/Camera"}, doc["components"])
+                optional["camera"] = camera.map(json.dumps) | st.text(max_size=20)
+                optional["steps"] = st.integers(-1, 300).map(str) | st.text(max_size=5)
             fields = st.fixed_dictionaries(
                 {"sketch": st.tuples(st.just("s.png"), IMAGE_BYTES, st.just("image/png"))},
-                optional={"resolution": st.integers(0, 300).map(str) | st.text(max_size=5)})
+                optional=optional)
             valid = fields.map(multipart)
         bodies += [valid, valid]
     bodies += [st.tuples(st.none(), st.none()),
@@ -942,7 +1024,8 @@ def _operations() -> list[tuple[str, str]]:
 
 
 FUZZ_EXAMPLES = {("/api/health", "get"): 4, ("/api/openapi.json", "get"): 2,
-                 ("/api/garments", "post"): 24, ("/api/garments/{id}/capture", "post"): 20}
+                 ("/api/garments", "post"): 24, ("/api/garments/{id}/capture", "post"): 20,
+                 ("/api/garments/{id}/edit", "post"): 24}
 """Examples per operation (others: 8); about 100 in all."""
 
 

@@ -78,10 +78,106 @@ def _generate(args: argparse.Namespace) -> int:
             continue
         if k == 0:
             timings["load_model"] = load_s
-        print(json.dumps({"sketch": str(src), "output": str(out), **garment.stats(),
+        extra = {}
+        if args.save_latent:
+            extra["latent"] = str(_save_latent(out, garment.latent))
+        print(json.dumps({"sketch": str(src), "output": str(out), **extra, **garment.stats(),
                           "timings": {k2: round(v, 4) for k2, v in timings.items()}}),
               flush=True)
     return 1 if failed else 0
+
+
+def _latent_path(mesh: Path) -> Path:
+    """Where a mesh's latent code is kept beside it: ``tshirt.obj`` -> ``tshirt.latent.npy``."""
+    return mesh.with_name(f"{mesh.stem}.latent.npy")
+
+
+def _save_latent(mesh: Path, latent) -> Path:
+    import numpy as np
+
+    path = _latent_path(mesh)
+    np.save(path, np.asarray(latent, dtype=np.float32))
+    return path
+
+
+def _load_latent(path: Path):
+    """A latent code from ``.npy`` (as ``generate --save-latent`` writes) or a store ``.npz``."""
+    import numpy as np
+
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"cannot read a latent code from {path}: {exc}") from None
+    if isinstance(data, np.lib.npyio.NpzFile):
+        with data:
+            if "latent" not in data:
+                raise ValueError(f"{path} holds no 'latent' array")
+            data = data["latent"]
+    return np.asarray(data, dtype=np.float32).reshape(-1)
+
+
+def _read_camera(text: str):
+    """A camera from a JSON file or from JSON text on the command line."""
+    from sketch2cloth.render.camera import Camera, CameraError
+
+    source = text if text.lstrip().startswith("{") else None
+    if source is None:
+        try:
+            source = Path(text).read_text()
+        except OSError as exc:
+            raise ValueError(f"cannot read the camera file {text}: {exc}") from None
+    try:
+        return Camera.from_json(json.loads(source))
+    except json.JSONDecodeError as exc:
+        raise CameraError(f"the camera is not valid JSON: {exc}") from None
+
+
+def _capture(args: argparse.Namespace) -> int:
+    import cv2
+    import trimesh
+
+    from sketch2cloth.render.contours import render_sketch
+
+    camera = _read_camera(args.camera)
+    try:
+        mesh = trimesh.load(args.mesh, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many types for a bad file
+        raise ValueError(f"cannot read the mesh {args.mesh}: {exc}") from None
+    image = render_sketch(mesh.vertices, mesh.faces, camera)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(out), image):
+        raise ValueError(f"cannot write {out} (use a .png, .jpg or .webp name)")
+    print(json.dumps({"mesh": str(args.mesh), "output": str(out),
+                      "ink_pixels": int((image < 128).sum())}))
+    return 0
+
+
+def _edit(args: argparse.Namespace) -> int:
+    import time
+
+    from sketch2cloth.edit.optimize import EditSettings
+    from sketch2cloth.pipeline import Pipeline
+
+    latent = _load_latent(Path(args.latent))
+    camera = _read_camera(args.camera)
+    defaults = EditSettings()
+    settings = EditSettings() if args.steps is None else EditSettings(
+        steps=args.steps, rounds=min(defaults.rounds, args.steps),
+        final_candidates=min(defaults.final_candidates, args.steps))
+    t = time.perf_counter()
+    pipe = Pipeline.load(args.checkpoint)
+    load_s = time.perf_counter() - t
+    garment = pipe.edit(latent, Path(args.sketch), camera, settings=settings,
+                        resolution=args.resolution)
+    out = Path(args.out)
+    garment.export(out)
+    latent_out = _save_latent(out, garment.latent)
+    print(json.dumps({"sketch": str(args.sketch), "output": str(out), "latent": str(latent_out),
+                      **garment.stats(), "edit": garment.edit.to_json(),
+                      "timings": {"load_model": round(load_s, 4),
+                                  **{k: round(v, 4) for k, v in garment.timings.items()}}}))
+    return 0
 
 
 def _evaluate(args: argparse.Namespace) -> int:
@@ -159,7 +255,35 @@ def build_parser() -> argparse.ArgumentParser:
                      help="mesh format (default obj; -o takes it from its suffix)")
     gen.add_argument("--resolution", type=int, default=128, help="grid cells per axis (128)")
     gen.add_argument("--checkpoint", help="model checkpoint (default: the shipped model)")
+    gen.add_argument("--save-latent", action="store_true",
+                     help="also write each garment's latent code as <mesh stem>.latent.npy "
+                          "(what `edit` takes)")
     gen.set_defaults(func=_generate)
+
+    cap = sub.add_parser("capture", help="a mesh's contour sketch seen from a camera (the view "
+                         "to redraw for `edit`)")
+    cap.add_argument("mesh", help="OBJ, GLB or PLY mesh")
+    cap.add_argument("--camera", required=True,
+                     help="camera JSON (conventions.md): a file, or the JSON text itself")
+    cap.add_argument("-o", "--out", required=True, help="PNG to write")
+    cap.set_defaults(func=_capture)
+
+    ed = sub.add_parser("edit", help="optimise a garment's latent so its contour seen from a "
+                        "camera follows a redrawn sketch")
+    ed.add_argument("--latent", required=True,
+                    help="the garment's latent code: .npy (generate --save-latent) or a store "
+                         "version's .npz")
+    ed.add_argument("--sketch", required=True, help="the redrawn view (PNG, JPEG or WebP) in "
+                    "the camera's aspect")
+    ed.add_argument("--camera", required=True,
+                    help="camera JSON of the view (a file, or the JSON text itself)")
+    ed.add_argument("-o", "--out", required=True,
+                    help="edited mesh (suffix = format: obj, glb, ply); its latent goes beside "
+                         "it as <stem>.latent.npy")
+    ed.add_argument("--steps", type=int, help="gradient steps (default 32)")
+    ed.add_argument("--resolution", type=int, default=128, help="grid cells per axis (128)")
+    ed.add_argument("--checkpoint", help="model checkpoint (default: the shipped model)")
+    ed.set_defaults(func=_edit)
 
     ev = sub.add_parser("evaluate", help="the model beside the retrieval and inflation "
                         "baselines on a data set's test split (and real meshes)")

@@ -19,10 +19,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from sketch2cloth.edit.contour import sketch_ink
+from sketch2cloth.edit.optimize import EditResult, EditSettings, LatentPrior, edit_latent
 from sketch2cloth.extract.udf_to_mesh import extract_open_surface
 from sketch2cloth.geometry.topology import mesh_stats
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
+from sketch2cloth.render.camera import Camera
 from sketch2cloth.sketch.preprocess import prepare_sketch
 
 #: The trained model shipped with the project; every command uses it unless told otherwise.
@@ -42,8 +45,10 @@ class Garment3D:
     Attributes:
         vertices: (V, 3) float64 in garment space; faces: (F, 3) int64.
         latent: (L,) float32 latent code it was decoded from.
-        timings: seconds per stage (``prepare``, ``encode``, ``extract``, ``total``).
+        timings: seconds per stage (``prepare``, ``encode``, ``extract``, ``total``; an edit:
+            ``edit``, ``total``).
         points_evaluated: decoder queries spent on extraction.
+        edit: how the code was optimised, for a garment made by ``Pipeline.edit``.
     """
 
     vertices: np.ndarray
@@ -51,6 +56,7 @@ class Garment3D:
     latent: np.ndarray
     timings: dict[str, float] = field(default_factory=dict)
     points_evaluated: int = 0
+    edit: EditResult | None = None
 
     def stats(self) -> dict:
         return mesh_stats(self.vertices, self.faces).to_json()
@@ -81,6 +87,9 @@ class Pipeline:
     def __init__(self, model, info: dict, threads: int | None = None) -> None:
         self.model = model.eval()
         self.info = info
+        codes = info.get("train_codes")
+        self.prior = (LatentPrior.from_codes(codes) if codes is not None and len(codes) >= 2
+                      else LatentPrior.isotropic(model.config.latent_dim, 0.1))
         if threads:
             torch.set_num_threads(threads)
 
@@ -131,3 +140,46 @@ class Pipeline:
         garment.timings = {"prepare": t1 - t0, "encode": t2 - t1, **garment.timings,
                            "total": time.perf_counter() - t0}
         return garment
+
+    def edit(self, latent: np.ndarray, sketch, camera: Camera, *,
+             mesh: tuple[np.ndarray, np.ndarray] | None = None,
+             settings: EditSettings | None = None, resolution: int = 128) -> Garment3D:
+        """Edit a garment by sketch: its contour from ``camera`` should follow ``sketch``.
+
+        Args:
+            latent: (L,) float32 the garment's code.
+            sketch: the redrawn view (as ``load_image`` takes it) in the camera's aspect.
+            camera: the camera the view was captured with.
+            mesh: the garment's current (vertices, faces) at ``resolution`` (extracted if None).
+            settings: ``EditSettings`` (steps, weights); defaults if None.
+            resolution: extraction grid of the edited mesh.
+
+        Returns:
+            the edited ``Garment3D`` (its ``edit`` says how the optimisation went).
+
+        Raises:
+            SketchError / BlankSketchError: the sketch is unreadable or has no strokes.
+            EditInputError: the camera sees none of the garment.
+            PipelineError: a bad resolution or latent.
+        """
+        t0 = time.perf_counter()
+        latent = np.asarray(latent, dtype=np.float32)
+        if latent.shape != (self.model.config.latent_dim,) or not np.isfinite(latent).all():
+            raise PipelineError(f"latent must be {self.model.config.latent_dim} finite numbers, "
+                                f"got shape {latent.shape}")
+        if not 32 <= int(resolution) <= MAX_RESOLUTION:
+            raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
+                                f"got {resolution}")
+        ink = sketch_ink(sketch, camera)
+
+        def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
+            garment = self.mesh_from_latent(z, res)
+            return garment.vertices, garment.faces
+
+        result = edit_latent(self.model.decoder, extract, latent, ink, camera, self.prior,
+                             settings, mesh=mesh, resolution=int(resolution))
+        garment = Garment3D(*result.mesh, result.latent)
+        garment.edit = result
+        garment.timings = {"edit": result.seconds, "total": time.perf_counter() - t0}
+        return garment
+

@@ -114,7 +114,8 @@ def load_model(path: str | Path, map_location: str | torch.device = "cpu"
 
     Returns:
         the model in eval mode, and its info: ``name``, ``version``, ``architecture``,
-        ``config`` (dict), ``training`` (summary dict) and ``path``.
+        ``config`` (dict), ``training`` (summary dict), ``path`` and ``train_codes`` (the
+        training garments' fitted codes, (K, L) float32, or None if the file has none).
 
     Raises:
         CheckpointError: no file, not a checkpoint, or weights that do not fit the config.
@@ -123,4 +124,6 @@ def load_model(path: str | Path, map_location: str | torch.device = "cpu"
     model = model_from_payload(payload).eval()
     info = {k: payload[k] for k in ("name", "version", "architecture", "config", "training")}
     info["path"] = str(path)
+    codes = payload.get("extra", {}).get("codes")
+    info["train_codes"] = codes.float().numpy() if isinstance(codes, torch.Tensor) else None
     return model, info

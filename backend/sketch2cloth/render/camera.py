@@ -53,7 +53,11 @@ def _vector3(name: str, value: Any) -> tuple[float, float, float]:
 def _real(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, Real):
         raise CameraError(f"camera field {name!r} must be numeric, got {value!r}")
-    out = float(value)
+    try:
+        out = float(value)
+    except OverflowError:  # an integer too large for a float (JSON allows any)
+        raise CameraError(f"camera field {name!r} must be finite; one of its numbers is too "
+                          f"large for a float") from None
     if not math.isfinite(out):
         raise CameraError(f"camera field {name!r} must be finite, got {value!r}")
     return out

@@ -14,6 +14,8 @@ import cv2
 from flask import Blueprint, Response, current_app, jsonify, request, url_for
 
 from sketch2cloth import __version__
+from sketch2cloth.edit.contour import EditInputError
+from sketch2cloth.edit.optimize import MAX_EDIT_STEPS, EditSettings
 from sketch2cloth.extract.field import EmptySurfaceError
 from sketch2cloth.pipeline import EXPORT_FORMATS, MAX_RESOLUTION, PipelineError, export_bytes
 from sketch2cloth.render.camera import Camera, CameraError, RenderError
@@ -23,7 +25,12 @@ from sketch2cloth.server.errors import ApiError
 from sketch2cloth.server.gate import GateBusyError
 from sketch2cloth.server.openapi import MESH_MEDIA_TYPES, openapi_document
 from sketch2cloth.server.store import GarmentNotFoundError, GarmentRecord, VersionRecord
-from sketch2cloth.server.uploads import json_body, sketch_from_request
+from sketch2cloth.server.uploads import (
+    json_body,
+    json_field,
+    sketch_and_fields,
+    sketch_from_request,
+)
 from sketch2cloth.sketch.preprocess import BlankSketchError, SketchError
 
 bp = Blueprint("api", __name__, url_prefix="/api")
@@ -80,6 +87,31 @@ def _version_json(garment_id: str, version: VersionRecord) -> dict[str, Any]:
 
 def _garment_version_json(record: GarmentRecord, number: int | None = None) -> dict[str, Any]:
     return {"id": record.id, **_version_json(record.id, record.version(number))}
+
+
+def _camera(raw: Any) -> Camera:
+    """The camera of a capture or edit request, within what this server renders."""
+    try:
+        camera = Camera.from_json(raw)
+    except CameraError as error:
+        raise ApiError(400, "invalid_camera", str(error)) from None
+    limit = _services().settings.capture_max_side
+    if max(camera.image_size) > limit:
+        raise ApiError(422, "too_large", f"camera image_size {list(camera.image_size)} is "
+                       f"larger than this server renders: at most {limit} per side")
+    return camera
+
+
+def _steps(raw: Any) -> int | None:
+    """The requested number of edit steps (None: the default)."""
+    if raw is None or raw == "":
+        return None
+    if isinstance(raw, str) and raw.strip().isascii() and raw.strip().isdigit():
+        raw = int(raw)
+    if isinstance(raw, bool) or not isinstance(raw, int) or not 1 <= raw <= MAX_EDIT_STEPS:
+        raise ApiError(400, "bad_request", f"steps must be an integer in [1, {MAX_EDIT_STEPS}]"
+                       f", got {raw!r}")
+    return raw
 
 
 # ---------------------------------------------------------------------------- service
@@ -196,17 +228,7 @@ def capture(garment_id: str) -> Response:
     body = json_body(request)
     if "camera" not in body:
         raise ApiError(400, "bad_request", "the JSON body needs 'camera' (conventions.md)")
-    try:
-        camera = Camera.from_json(body["camera"])
-    except CameraError as error:
-        raise ApiError(400, "invalid_camera", str(error)) from None
-    except OverflowError:  # a JSON integer too large for a float
-        raise ApiError(400, "invalid_camera", "camera numbers must be finite; one is too "
-                       "large for a float") from None
-    limit = services.settings.capture_max_side
-    if max(camera.image_size) > limit:
-        raise ApiError(422, "too_large", f"camera image_size {list(camera.image_size)} is "
-                       f"larger than this server renders: at most {limit} per side")
+    camera = _camera(body["camera"])
     try:
         _, mesh = services.store.mesh(garment_id)
         with services.gate.turn():
@@ -221,6 +243,62 @@ def capture(garment_id: str) -> Response:
     if not ok:
         raise RuntimeError("OpenCV could not encode the captured sketch as PNG")
     return Response(png.tobytes(), mimetype="image/png")
+
+
+@bp.post("/garments/<garment_id>/edit")
+def edit(garment_id: str) -> Response:
+    services = _services()
+    start = time.perf_counter()
+    try:
+        record = services.store.get(garment_id)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    upload, fields = sketch_and_fields(request)
+    camera = _camera(json_field(fields, "camera"))
+    steps = _steps(fields.get("steps"))
+    resolution = _resolution(fields.get("resolution",
+                                        record.version().info.get("resolution")))
+    settings = EditSettings() if steps is None else EditSettings(
+        steps=steps, rounds=min(EditSettings().rounds, steps),
+        final_candidates=min(EditSettings().final_candidates, steps))
+    try:
+        version, mesh = services.store.mesh(garment_id)
+        with services.gate.turn() as waited:
+            garment = services.pipeline.edit(mesh.latent, upload.data, camera,
+                                             mesh=(mesh.vertices, mesh.faces),
+                                             settings=settings, resolution=resolution)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    except GateBusyError as error:
+        raise _busy(error) from None
+    except BlankSketchError as error:
+        raise ApiError(422, "blank_sketch", str(error)) from None
+    except SketchError as error:
+        raise ApiError(422, "unusable_sketch", str(error)) from None
+    except EditInputError as error:
+        raise ApiError(422, "camera_sees_nothing", str(error)) from None
+    except RenderError as error:
+        raise ApiError(422, "unrenderable", f"the mesh cannot be rendered: {error}") from None
+    except EmptySurfaceError as error:
+        raise ApiError(422, "no_surface", f"the edited garment has no surface ({error})"
+                       ) from None
+    except PipelineError as error:
+        raise ApiError(400, "bad_request", str(error)) from None
+    t = time.perf_counter()
+    timings = {"queue": waited, **garment.timings}
+    info = {"resolution": resolution, "stats": garment.stats(), "timings": timings,
+            "parent": version.number, "camera": camera.to_json(), "edit": garment.edit.to_json()}
+    try:
+        record = services.store.add_version(garment_id, garment.vertices, garment.faces,
+                                            garment.latent, source="edit", sketch=upload.data,
+                                            sketch_format=upload.format, info=info)
+    except GarmentNotFoundError as error:  # deleted while it was being edited
+        raise _not_found(error) from None
+    body = _garment_version_json(record)
+    body["edit"] = info["edit"]
+    body["timings"] = {**timings, "store": time.perf_counter() - t,
+                       "request": time.perf_counter() - start}
+    return jsonify(body)
 
 
 @bp.post("/garments/<garment_id>/reset")

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from sketch2cloth import __version__
+from sketch2cloth.edit.optimize import MAX_EDIT_STEPS
 from sketch2cloth.pipeline import EXPORT_FORMATS, MAX_RESOLUTION
 from sketch2cloth.render.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE, PROJECTIONS
 from sketch2cloth.server.config import MIN_RESOLUTION
@@ -46,6 +47,9 @@ _NOT_FOUND = _error("no garment with this id (or no such version)")
 _VECTOR3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 _RESOLUTION = {"type": "integer", "minimum": MIN_RESOLUTION, "maximum": MAX_RESOLUTION,
                "description": "extraction grid cells per axis (default 128)"}
+
+_STEPS = {"type": "integer", "minimum": 1, "maximum": MAX_EDIT_STEPS,
+          "description": "gradient steps of the latent optimisation (default 32)"}
 
 _FILES = {"type": "object", "required": list(EXPORT_FORMATS), "additionalProperties": False,
           "properties": {fmt: {"type": "string", "format": "uri-reference"}
@@ -132,6 +136,52 @@ SCHEMAS: dict[str, Any] = {
             "image_size": {"type": "array", "minItems": 2, "maxItems": 2,
                            "items": {"type": "integer", "minimum": MIN_IMAGE_SIDE,
                                      "maximum": MAX_IMAGE_SIDE}},
+        },
+    },
+    "EditResult": {
+        "type": "object", "additionalProperties": False,
+        "required": ["steps", "changed", "chamfer_2d_px", "seconds", "latent_radius"],
+        "description": "how the latent was optimised",
+        "properties": {
+            "steps": {"type": "integer", "minimum": 0},
+            "changed": {"type": "boolean", "description": "false: nothing fitted the sketch "
+                        "better than the current garment, which was kept"},
+            "chamfer_2d_px": {
+                "type": "object", "additionalProperties": False,
+                "required": ["before", "after", "rounds"],
+                "description": "2D chamfer (pixels) between the sketch and the contour",
+                "properties": {"before": {"type": "number"}, "after": {"type": "number"},
+                               "rounds": {"type": "array", "items": {"type": "number"}}}},
+            "seconds": {"type": "number", "minimum": 0},
+            "latent_radius": {"type": "number", "minimum": 0},
+        },
+    },
+    "EditedVersion": {
+        "type": "object", "required": ["id", *_VERSION_PROPERTIES, "edit"],
+        "additionalProperties": False,
+        "properties": {"id": _ref("GarmentId"), **_VERSION_PROPERTIES,
+                       "edit": _ref("EditResult")},
+        "description": "the new version an edit made, now current",
+    },
+    "EditJson": {
+        "type": "object", "required": ["sketch", "camera"],
+        "properties": {
+            "sketch": {"type": "string", "description": "the redrawn view in base64, or a "
+                       "data URL; the camera's image_size or any size of its aspect"},
+            "camera": _ref("Camera"),
+            "steps": _STEPS,
+            "resolution": _RESOLUTION,
+        },
+    },
+    "EditMultipart": {
+        "type": "object", "required": ["sketch", "camera"],
+        "properties": {
+            "sketch": {"type": "string", "contentMediaType": "image/png",
+                       "description": "the redrawn view (PNG, JPEG or WebP)"},
+            "camera": {"type": "string", "contentMediaType": "application/json",
+                       "description": "the camera as JSON text"},
+            "steps": _STEPS,
+            "resolution": _RESOLUTION,
         },
     },
     "CaptureRequest": {"type": "object", "required": ["camera"],
@@ -235,6 +285,31 @@ def openapi_document() -> dict[str, Any]:
                 "413": _error("the body is too large"),
                 "415": _error("the body is not JSON"),
                 "422": _error("image_size is larger than this server renders"),
+                "503": _BUSY,
+            },
+        }},
+        "/api/garments/{id}/edit": {"post": {
+            "operationId": "editGarment", "tags": ["garments"],
+            "summary": "optimise the latent so the contour seen from a camera follows a "
+                       "redrawn sketch; makes a new version",
+            "parameters": [_ID],
+            "requestBody": {"required": True, "content": {
+                "multipart/form-data": {
+                    "schema": _ref("EditMultipart"),
+                    "encoding": {"sketch": {"contentType": ", ".join(IMAGE_MEDIA_TYPES)}}},
+                "application/json": {"schema": _ref("EditJson")},
+            }},
+            "responses": {
+                "200": _json("the edited garment, stored as a new current version",
+                             _ref("EditedVersion")),
+                "400": _error("malformed request: no sketch or camera, a bad camera, steps "
+                              "or resolution"),
+                "404": _NOT_FOUND,
+                "413": _error("the body or the sketch is over 4 MB, or over 4096 pixels a "
+                              "side"),
+                "415": _error("not multipart or JSON, or the sketch is not PNG, JPEG or WebP"),
+                "422": _error("a sketch that cannot be used (blank, another aspect than the "
+                              "camera's), a camera that sees none of the garment"),
                 "503": _BUSY,
             },
         }},

@@ -332,6 +332,48 @@ class GarmentStore:
             os.replace(tmp, folder / name)
             _fsync_dir(folder)
 
+    def add_version(self, garment_id: str, vertices: np.ndarray, faces: np.ndarray,
+                    latent: np.ndarray, *, source: str, sketch: bytes | None = None,
+                    sketch_format: str | None = None, info: dict | None = None
+                    ) -> GarmentRecord:
+        """Append a version (an edit) and make it the current one; returns the new record.
+
+        The mesh and sketch files are written first under names no record points to yet, then
+        the metadata is replaced atomically: a crash before that leaves the garment as it was
+        (the orphaned files are overwritten by the next version of that number).
+
+        Args:
+            garment_id: the garment.
+            vertices, faces, latent: the new version's mesh and code.
+            source: how it was made (e.g. "edit").
+            sketch, sketch_format: the sketch it was made from, as uploaded, and its format.
+            info: JSON-able details kept with the version.
+
+        Raises:
+            GarmentNotFoundError: no such garment. StoreValueError: bad arrays or info.
+        """
+        mesh = _mesh_bytes(vertices, faces, latent)
+        if sketch is not None and sketch_format not in SKETCH_EXTENSIONS:
+            raise StoreValueError(f"sketch_format must be one of {sorted(SKETCH_EXTENSIONS)}, "
+                                  f"got {sketch_format!r}")
+        with self._locked(garment_id) as folder:
+            record = self.get(garment_id)
+            number = max(v.number for v in record.versions) + 1
+            sketch_name = (None if sketch is None
+                           else f"v{number}-sketch.{SKETCH_EXTENSIONS[sketch_format]}")
+            version = VersionRecord(number, _now(), source, sketch_name, dict(info or {}))
+            updated = GarmentRecord(record.id, record.created, number,
+                                    record.versions + (version,))
+            try:
+                meta = json.dumps(updated.to_json(), allow_nan=False).encode()
+            except (TypeError, ValueError) as error:
+                raise StoreValueError(f"version info must be JSON-able: {error}") from error
+            self._replace_file(folder, f"v{number}.npz", mesh)
+            if sketch_name is not None:
+                self._replace_file(folder, sketch_name, bytes(sketch))
+            self._replace_file(folder, "meta.json", meta)
+        return updated
+
     def set_current(self, garment_id: str, number: int) -> GarmentRecord:
         """Make version ``number`` the current one; returns the updated record."""
         with self._locked(garment_id) as folder:

@@ -11,12 +11,15 @@ from __future__ import annotations
 import base64
 import binascii
 import io
+import json
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from flask import Request
 from PIL import Image, UnidentifiedImageError
+from werkzeug.datastructures import MultiDict
 
 from sketch2cloth.server.errors import ApiError
 from sketch2cloth.sketch.preprocess import MAX_SIDE
@@ -136,11 +139,11 @@ def json_body(request: Request) -> dict[str, Any]:
     return body
 
 
-def sketch_from_request(request: Request) -> tuple[SketchUpload, Any]:
-    """The sketch of a generate request and its raw ``resolution`` (None if not given).
+def sketch_and_fields(request: Request) -> tuple[SketchUpload, Mapping[str, Any]]:
+    """The request's sketch and its other fields (the JSON body, or the multipart form).
 
-    Multipart: a file field ``sketch`` (or a text field holding base64 / a data URL) and an
-    optional field ``resolution``. JSON: ``{"sketch": "<base64 or data URL>", "resolution": N}``.
+    Multipart: a file field ``sketch`` (or a text field holding base64 / a data URL) and other
+    text fields. JSON: ``{"sketch": "<base64 or data URL>", ...}``.
     """
     if request.mimetype == "multipart/form-data":
         upload = request.files.get("sketch")
@@ -150,14 +153,37 @@ def sketch_from_request(request: Request) -> tuple[SketchUpload, Any]:
             data = decode_base64_image(request.form["sketch"])
         else:
             raise ApiError(400, "bad_request", "the multipart body has no field 'sketch'")
-        return inspect_image(data), request.form.get("resolution")
+        return inspect_image(data), request.form
     if request.is_json:
         body = json_body(request)
         sketch = body.get("sketch")
         if not isinstance(sketch, str):
             raise ApiError(400, "bad_request", "the JSON body needs 'sketch': a base64 string "
                            "or a data URL of the image")
-        return inspect_image(decode_base64_image(sketch)), body.get("resolution")
+        return inspect_image(decode_base64_image(sketch)), body
     raise ApiError(415, "unsupported_media_type",
                    "send the sketch as multipart/form-data (file field 'sketch') or as JSON "
                    "{\"sketch\": \"<base64 or data URL>\"}")
+
+
+def sketch_from_request(request: Request) -> tuple[SketchUpload, Any]:
+    """The sketch of a generate request and its raw ``resolution`` (None if not given)."""
+    upload, fields = sketch_and_fields(request)
+    return upload, fields.get("resolution")
+
+
+def json_field(fields: Mapping[str, Any], name: str) -> Any:
+    """A field that holds JSON: as sent in a JSON body, or parsed from a multipart text field.
+
+    Raises:
+        ApiError: 400 if it is missing or (in a form) not valid JSON.
+    """
+    if name not in fields:
+        raise ApiError(400, "bad_request", f"the request needs the field {name!r}")
+    value = fields[name]
+    if not isinstance(fields, MultiDict):  # a JSON body: already parsed
+        return value
+    try:
+        return json.loads(value)
+    except (ValueError, RecursionError):
+        raise ApiError(400, "bad_request", f"the form field {name!r} must hold JSON") from None

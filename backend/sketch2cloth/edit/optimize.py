@@ -1,0 +1,372 @@
+"""Editing by sketch: optimise a garment's latent code so its contour follows redrawn strokes.
+
+The loss is the paper's 2D chamfer between the projected contour points of the current surface
+and the ink pixels of the edited sketch, in one camera's image. The decoder (and encoder) stay
+frozen; only the code moves. The gradient reaches the code as in the paper's equation: a point
+of the surface moves along the surface normal by as much as the field says the surface moved,
+
+    dL/dz = sum_v -(dL/dv . n_v) dD(v, z)/dz,
+
+which is what differentiating ``v(z) = v0 + n (D(v0 - h n, z) - D(v0 + h n, z)) / 2`` gives: the
+field is probed at a distance ``h`` on both sides of the sheet, where an unsigned field is
+smooth (on the sheet itself |.| has a kink), and the difference of the two distances is twice
+the surface's displacement along ``n`` for any displacement smaller than ``h``. Points on the
+garment's boundary (a hem, a cuff) also move across it: probed at ``h`` beyond the boundary in
+the surface, ``h - D`` is how far the surface now reaches past it, so a redrawn hem can pull the
+garment longer or shorter, not only wider. After each step the points are moved to where the
+surface now is, so steps add up beyond ``h``.
+
+The code is kept a garment's code: it is optimised in units of the training codes' spread per
+dimension (``LatentPrior``), with an L2 pull toward its start and a penalty on leaving the
+radius that holds 95% of the training codes; the best code seen is kept, and the optimisation
+stops early when the loss stops falling.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from sketch2cloth.edit.contour import ContourSamples, contour_samples, image_chamfer
+from sketch2cloth.geometry.topology import boundary_loops, connected_components
+from sketch2cloth.model.decoders import UDFDecoder
+from sketch2cloth.render.camera import Camera
+from sketch2cloth.render.contours import render_sketch
+
+MAX_EDIT_STEPS = 200
+"""Most gradient steps one edit may take."""
+
+
+class EditSettingsError(ValueError):
+    """Edit settings out of range."""
+
+
+@dataclass(frozen=True)
+class EditSettings:
+    """How an edit runs.
+
+    steps: gradient steps in all, split evenly over ``rounds``. lr: Adam step in units of the
+    codes' spread. probe: distance h at which the field is probed beside the sheet and
+    beyond its boundary (garment units); a round moves the surface at most this far.
+    anchor: weight of mean(u^2), u the code's offset from its start in units of the spread.
+    prior: weight of the squared excess of the code's radius over the training codes' 95%.
+    max_points: most contour points and most ink pixels in the chamfer (random subsets).
+    round_resolution: extraction grid of the meshes between rounds. topology_margin: how
+    many times better a code whose mesh changed topology must fit to rank first.
+    final_candidates: how many of the best-ranked codes are extracted at full resolution.
+    """
+
+    steps: int = 32
+    rounds: int = 4
+    lr: float = 0.05
+    probe: float = 0.06
+    anchor: float = 2e-4
+    prior: float = 1e-2
+    max_points: int = 1200
+    round_resolution: int = 64
+    topology_margin: float = 1.5
+    final_candidates: int = 2
+
+    def __post_init__(self) -> None:
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or \
+                not 1 <= self.steps <= MAX_EDIT_STEPS:
+            raise EditSettingsError(f"steps must be an integer in [1, {MAX_EDIT_STEPS}], got "
+                                    f"{self.steps!r}")
+        for name in ("lr", "probe"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and 0 < value < 1):
+                raise EditSettingsError(f"{name} must lie in (0, 1), got {value!r}")
+        for name in ("anchor", "prior"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and 0 <= value < float("inf")):
+                raise EditSettingsError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not 1 <= self.rounds <= self.steps:
+            raise EditSettingsError(f"rounds must lie in [1, steps], got {self.rounds!r}")
+        if self.max_points < 16 or not 32 <= self.round_resolution <= 256:
+            raise EditSettingsError("max_points must be >= 16 and round_resolution in "
+                                    "[32, 256]")
+        if not 1 <= self.final_candidates <= self.rounds:
+            raise EditSettingsError(f"final_candidates must lie in [1, rounds], got "
+                                    f"{self.final_candidates!r}")
+        if not self.topology_margin >= 1:
+            raise EditSettingsError(f"topology_margin must be >= 1, got "
+                                    f"{self.topology_margin!r}")
+
+
+@dataclass(frozen=True)
+class LatentPrior:
+    """Where the training codes lie: mean and spread per dimension, and their usual radius.
+
+    mean, std: (L,) float32. radius: the 95th percentile of the training codes' radius
+    sqrt(mean(((c - mean) / std)^2)).
+    """
+
+    mean: np.ndarray
+    std: np.ndarray
+    radius: float
+
+    @classmethod
+    def from_codes(cls, codes: np.ndarray) -> LatentPrior:
+        """The prior of (K, L) training codes (K >= 2)."""
+        codes = np.asarray(codes, dtype=np.float64)
+        if codes.ndim != 2 or len(codes) < 2:
+            raise EditSettingsError(f"training codes must be (K >= 2, L), got {codes.shape}")
+        mean, std = codes.mean(axis=0), codes.std(axis=0) + 1e-8
+        radii = np.sqrt((((codes - mean) / std) ** 2).mean(axis=1))
+        return cls(mean.astype(np.float32), std.astype(np.float32),
+                   float(np.quantile(radii, 0.95)))
+
+    @classmethod
+    def isotropic(cls, latent_dim: int, std: float) -> LatentPrior:
+        """A prior for a model without stored training codes: N(0, std^2) per dimension."""
+        return cls(np.zeros(latent_dim, np.float32), np.full(latent_dim, std, np.float32),
+                   float(np.sqrt(1 + 2 * 1.645 / np.sqrt(2 * latent_dim))))
+
+    def radius_of(self, z: np.ndarray) -> float:
+        """The code's radius in units of the spread (about 1 for a typical training code)."""
+        return float(np.sqrt((((np.asarray(z) - self.mean) / self.std) ** 2).mean()))
+
+
+@dataclass
+class EditResult:
+    """The optimised code and how it got there.
+
+    latent: (L,) float32 chosen code. mesh: its (vertices, faces) at the edit's resolution.
+    losses: the linearised chamfer term per step (squared image sizes). steps: gradient steps
+    run. fits: true 2D chamfer (pixels) of each round's code at the rounds' resolution.
+    start_fit, fit: 2D chamfer of the starting and of the chosen mesh (pixels). seconds: wall
+    time. radius: the chosen code's prior radius.
+    """
+
+    latent: np.ndarray
+    mesh: tuple[np.ndarray, np.ndarray]
+    losses: list[float] = field(default_factory=list)
+    steps: int = 0
+    fits: list[float] = field(default_factory=list)
+    start_fit: float = 0.0
+    fit: float = 0.0
+    seconds: float = 0.0
+    radius: float = 0.0
+
+    @property
+    def changed(self) -> bool:
+        """Whether the edit moved the code (False: nothing fitted the sketch better)."""
+        return self.fit < self.start_fit
+
+    def to_json(self) -> dict:
+        return {"steps": self.steps, "changed": self.changed,
+                "chamfer_2d_px": {"before": round(self.start_fit, 3),
+                                  "after": round(self.fit, 3),
+                                  "rounds": [round(f, 3) for f in self.fits]},
+                "seconds": round(self.seconds, 4), "latent_radius": round(self.radius, 4)}
+
+
+def project_points(points: torch.Tensor, camera: Camera) -> torch.Tensor:
+    """``Camera.project`` in torch, differentiable: (N, 3) world points -> (N, 2) pixels."""
+    basis = torch.as_tensor(camera.basis(), dtype=points.dtype)
+    position = torch.as_tensor(camera.position, dtype=points.dtype)
+    cam = (points - position) @ basis.T
+    s = camera.pixel_scale()
+    xy = cam[:, :2] * (s / cam[:, 2:3].clamp_min(1e-3) if camera.is_perspective else s)
+    return torch.stack([camera.width / 2 + xy[:, 0], camera.height / 2 - xy[:, 1]], dim=1)
+
+
+def chamfer_2d(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Squared 2D chamfer: mean nearest squared distance from a to b plus from b to a."""
+    d = torch.cdist(a, b).square()
+    return d.min(dim=1).values.mean() + d.min(dim=0).values.mean()
+
+
+def _subset(n: int, limit: int, rng: np.random.Generator) -> np.ndarray:
+    return np.arange(n) if n <= limit else np.sort(rng.choice(n, limit, replace=False))
+
+
+def optimise_round(decoder: UDFDecoder, latent: np.ndarray, anchor: np.ndarray,
+                   samples: ContourSamples, ink: np.ndarray, camera: Camera, prior: LatentPrior,
+                   settings: EditSettings, steps: int, seed: int = 0) -> tuple[np.ndarray, list]:
+    """One round of gradient steps on the code, linearised around ``latent``'s surface.
+
+    Args:
+        decoder: the frozen UDF decoder.
+        latent: (L,) float32 code the round starts from, whose surface ``samples`` came from.
+        anchor: (L,) float32 code the edit started from (the L2 pull is toward it).
+        samples: contour points of ``latent``'s surface from ``camera`` (``contour_samples``).
+        ink: (M, 2) float pixel coordinates of the edited sketch's strokes (``sketch_ink``).
+        camera: the camera of the sketch.
+        prior: the training codes' ``LatentPrior``.
+        settings: the edit's settings.
+        steps: gradient steps in this round.
+        seed: fixes the random subsets of points.
+
+    Returns:
+        the round's last code (L,) float32, and the chamfer term per step.
+    """
+    rng = np.random.default_rng(seed)
+    scale = float(max(camera.image_size))
+    keep = _subset(len(samples), settings.max_points, rng)
+    x = torch.as_tensor(samples.points[keep], dtype=torch.float32)
+    n = torch.as_tensor(samples.normals[keep], dtype=torch.float32)
+    t = torch.as_tensor(samples.tangents[keep], dtype=torch.float32)
+    edge = torch.nonzero(torch.as_tensor(samples.on_boundary[keep]))[:, 0]
+    target = torch.as_tensor(ink[_subset(len(ink), settings.max_points, rng)] / scale,
+                             dtype=torch.float32)
+    h = settings.probe
+    probes = torch.cat([x + h * n, x - h * n, x[edge] + h * t[edge]])
+    anchors = torch.cat([x, x, x[edge]])
+    z_start = torch.as_tensor(np.asarray(latent, dtype=np.float32))
+    z_anchor = torch.as_tensor(np.asarray(anchor, dtype=np.float32))
+    mean, std = torch.as_tensor(prior.mean), torch.as_tensor(prior.std)
+    with torch.no_grad():
+        base = _projected(decoder, z_start, probes)
+
+    u = ((z_start - z_anchor) / std).clone().requires_grad_(True)
+    optimizer = torch.optim.Adam([u], lr=settings.lr)
+    losses: list[float] = []
+    for _step in range(steps):
+        z = z_anchor + std * u
+        # Where each probe's nearest surface point went since the round began.
+        moved = anchors + (_projected(decoder, z, probes) - base)
+        fit = chamfer_2d(project_points(moved, camera) / scale, target)
+        radius = ((((z - mean) / std) ** 2).mean() + 1e-12).sqrt()
+        loss = (fit + settings.anchor * u.square().mean()
+                + settings.prior * torch.relu(radius - prior.radius).square())
+        losses.append(float(fit.detach()))
+        (grad,) = torch.autograd.grad(loss, u)
+        u.grad = grad
+        optimizer.step()
+    return (z_anchor + std * u.detach()).numpy().astype(np.float32), losses
+
+
+_STENCIL = torch.cat([torch.eye(3), -torch.eye(3)])
+"""The six axis offsets of a central difference."""
+
+GRADIENT_STEP = 4e-3
+"""Step of the central differences of the field's gradient (garment units; 1/2 of a cell at
+256^3, 1/8 of the grid decoder's feature cell)."""
+
+
+def _projected(decoder: UDFDecoder, z: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
+    """Nearest surface points q = p - D(p) grad D(p) / |grad D(p)| of (N, 3) points.
+
+    The gradient is a central difference of the decoder, so q is differentiable in the code
+    with one backward pass (autograd through an autograd gradient would need two).
+    """
+    stencil = (points[:, None] + GRADIENT_STEP * _STENCIL).reshape(-1, 3)
+    d = decoder.query(decoder.prepare(z[None]), torch.cat([points, stencil])[None])[0]
+    n = len(points)
+    side = d[n:].view(n, 6)
+    grad = (side[:, :3] - side[:, 3:]) / (2 * GRADIENT_STEP)
+    unit = grad / grad.norm(dim=1, keepdim=True).clamp_min(1e-6)
+    return points - d[:n, None] * unit
+
+
+def ink_image(ink: np.ndarray, camera: Camera) -> np.ndarray:
+    """(H, W) bool mask of the camera's image with the ink pixels of ``ink`` (M, 2) set."""
+    mask = np.zeros((camera.height, camera.width), dtype=bool)
+    cols = np.clip(np.floor(ink[:, 0]).astype(np.int64), 0, camera.width - 1)
+    rows = np.clip(np.floor(ink[:, 1]).astype(np.int64), 0, camera.height - 1)
+    mask[rows, cols] = True
+    return mask
+
+
+Extractor = Callable[[np.ndarray, int], tuple[np.ndarray, np.ndarray]]
+"""``extract(latent, resolution) -> (vertices (V, 3), faces (F, 3))``: a code's open mesh."""
+
+
+def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink: np.ndarray,
+                camera: Camera, prior: LatentPrior, settings: EditSettings | None = None, *,
+                mesh: tuple[np.ndarray, np.ndarray] | None = None, resolution: int = 128,
+                seed: int = 0) -> EditResult:
+    """Optimise a code so the contour its surface draws from ``camera`` follows ``ink``.
+
+    The steps run in ``settings.rounds`` rounds. Each round takes the contour points of the
+    current code's mesh (extracted at ``settings.round_resolution``), runs its gradient steps
+    linearised around that surface, and extracts the mesh of the code it reached; its true
+    contour (rendered, as Capture draws it) is scored against the sketch by the 2D chamfer. A
+    code whose mesh has other boundary loops or components than the start's must fit
+    ``settings.topology_margin`` times better to rank first.
+
+    The best-ranked codes are then extracted at ``resolution`` (at most
+    ``settings.final_candidates`` of them) and the first whose mesh fits the sketch better
+    than the starting mesh with the starting topology is the result; failing that, the
+    best-fitting of them if it fits better than the start; failing that, the starting code:
+    an edit never makes the contour fit worse.
+
+    Args:
+        decoder: the frozen UDF decoder.
+        extract: the code -> mesh extraction.
+        latent: (L,) float32 starting code.
+        ink: (M, 2) float pixel coordinates of the edited sketch's strokes (``sketch_ink``).
+        camera: the camera of the sketch.
+        prior: the training codes' ``LatentPrior``.
+        settings: ``EditSettings`` (defaults if None).
+        mesh: the starting code's mesh at ``resolution`` (extracted if None).
+        resolution: extraction grid of the result.
+        seed: fixes the random subsets of points.
+
+    Returns:
+        ``EditResult`` with the chosen code and its mesh.
+
+    Raises:
+        EditInputError: the camera sees none of the garment.
+    """
+    settings = settings or EditSettings()
+    t0 = time.perf_counter()
+    target = ink_image(ink, camera)
+    z0 = np.asarray(latent, dtype=np.float32)
+
+    def fit_of(vertices: np.ndarray, faces: np.ndarray) -> float:
+        sketch = render_sketch(vertices, faces, camera) < 128 if len(faces) else None
+        return image_chamfer(target, sketch) if sketch is not None and sketch.any() \
+            else float("inf")
+
+    def score(z: np.ndarray, res: int) -> tuple[float, tuple[int, int], tuple]:
+        vertices, faces = extract(z, res)
+        return fit_of(vertices, faces), topology_of(faces), (vertices, faces)
+
+    start = mesh if mesh is not None else extract(z0, resolution)
+    contour_samples(*start, camera)  # raises EditInputError if the camera sees nothing
+    start_fit, start_topology = fit_of(*start), topology_of(start[1])
+
+    fit0, topo0, round_mesh = score(z0, settings.round_resolution)
+    ranked: list[tuple[float, int, np.ndarray]] = []
+    losses: list[float] = []
+    fits: list[float] = []
+    z = z0
+    per_round = -(-settings.steps // settings.rounds)
+    for r in range(settings.rounds):
+        steps = min(per_round, settings.steps - len(losses))
+        if steps <= 0:
+            break
+        samples = contour_samples(*round_mesh, camera)
+        z, round_losses = optimise_round(decoder, z, z0, samples, ink, camera, prior,
+                                         settings, steps, seed + r)
+        losses += round_losses
+        fit, topo, round_mesh = score(z, settings.round_resolution)
+        fits.append(fit)
+        ranked.append((fit * (1.0 if topo == topo0 else settings.topology_margin), r, z))
+    ranked.sort(key=lambda item: (item[0], item[1]))
+
+    chosen, chosen_mesh, chosen_fit = z0, start, start_fit
+    tried: list[tuple[float, np.ndarray, tuple]] = []
+    for _value, _r, z in ranked[:settings.final_candidates]:
+        fit, topo, final = score(z, resolution)
+        tried.append((fit, z, final))
+        if fit < start_fit and topo == start_topology:
+            chosen, chosen_mesh, chosen_fit = z, final, fit
+            break
+    else:
+        better = [t for t in tried if t[0] < start_fit]
+        if better:
+            chosen_fit, chosen, chosen_mesh = min(better, key=lambda t: t[0])
+    return EditResult(chosen, chosen_mesh, losses, len(losses), fits, start_fit, chosen_fit,
+                      time.perf_counter() - t0, prior.radius_of(chosen))
+
+
+def topology_of(faces: np.ndarray) -> tuple[int, int]:
+    """(boundary loops, connected components) of a mesh's faces."""
+    return len(boundary_loops(faces)), connected_components(faces)[0]

@@ -1,0 +1,318 @@
+"""Editing by sketch: capture, the contour points, the latent optimisation, the CLI.
+
+The optimisation is checked twice: on an analytic field whose two-number code is an open tube's
+radius and height (so the right answer is known exactly), and on the shipped model with an edit
+pair of the benchmark's kind (garment A's front view replaced by a longer-sleeved garment B's).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from sketch2cloth.edit.contour import (
+    EditInputError,
+    contour_samples,
+    image_chamfer,
+    sketch_ink,
+    unproject,
+)
+from sketch2cloth.edit.optimize import (
+    EditSettings,
+    EditSettingsError,
+    LatentPrior,
+    edit_latent,
+    project_points,
+    topology_of,
+)
+from sketch2cloth.garments.generate import generate_garment
+from sketch2cloth.geometry.distance import unsigned_distance
+from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline
+from sketch2cloth.render.camera import Camera, azimuth_camera
+from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.sketch.preprocess import BlankSketchError, SketchError
+
+REPO = Path(__file__).resolve().parents[1]
+PERSPECTIVE = Camera(position=(0.9, 0.4, 2.3), projection="perspective", fov_deg=40.0,
+                     image_size=(320, 240))
+CAMERAS = [azimuth_camera(0.0), azimuth_camera(40.0, image_size=(200, 300)), PERSPECTIVE]
+
+
+# ------------------------------------------------------------------ an analytic garment
+
+
+def tube_mesh(radius: float, half_height: float, n_theta: int = 96, n_y: int = 24):
+    """An open tube around +y: (vertices (V, 3), faces (F, 3)), two boundary loops."""
+    theta = np.linspace(0, 2 * np.pi, n_theta, endpoint=False)
+    ys = np.linspace(-half_height, half_height, n_y)
+    t, y = np.meshgrid(theta, ys)
+    vertices = np.stack([radius * np.cos(t), y, radius * np.sin(t)], axis=-1).reshape(-1, 3)
+    faces = []
+    for j in range(n_y - 1):
+        for i in range(n_theta):
+            a, b = j * n_theta + i, j * n_theta + (i + 1) % n_theta
+            c, d = a + n_theta, b + n_theta
+            faces += [[a, c, b], [b, c, d]]
+    return vertices, np.asarray(faces, dtype=np.int64)
+
+
+def tube_shape(z) -> tuple[float, float]:
+    """(radius, half height) of code z: both grow with their own code number."""
+    return 0.3 + 0.1 * float(z[0]), 0.4 + 0.1 * float(z[1])
+
+
+class TubeDecoder:
+    """The exact UDF of ``tube_shape(z)``'s open tube, behind the decoder interface."""
+
+    latent_dim = 2
+
+    def prepare(self, z: torch.Tensor):
+        return (z,)
+
+    def query(self, state, points: torch.Tensor) -> torch.Tensor:
+        z = state[0][:, None]
+        radius, half = 0.3 + 0.1 * z[..., 0], 0.4 + 0.1 * z[..., 1]
+        rho = torch.sqrt(points[..., 0] ** 2 + points[..., 2] ** 2 + 1e-12)
+        radial = rho - radius
+        over = (points[..., 1].abs() - half).clamp_min(0)
+        return torch.sqrt(radial ** 2 + over ** 2 + 1e-12)
+
+
+def tube_extract(z, resolution):
+    return tube_mesh(*tube_shape(z))
+
+
+TUBE_PRIOR = LatentPrior(np.zeros(2, np.float32), np.ones(2, np.float32), 3.0)
+
+
+# ------------------------------------------------------------------ capture and contours
+
+
+@pytest.mark.parametrize("camera", CAMERAS, ids=["front", "azimuth40", "perspective"])
+def test_capture_draws_the_silhouette_where_the_camera_projects_the_mesh(camera):
+    """The captured sketch's outline lies on the projected silhouette, for either projection."""
+    vertices, faces = tube_mesh(0.45, 0.5)
+    image = render_sketch(vertices, faces, camera)
+    ink = image < 128
+    pixels, _ = camera.project(vertices)
+    # The projected mesh's footprint, filled, then its boundary: what the outline must trace.
+    footprint = np.zeros(ink.shape, np.uint8)
+    hull = cv2.convexHull(np.round(pixels * 16).astype(np.int32))
+    cv2.fillConvexPoly(footprint, hull, 1, lineType=cv2.LINE_8, shift=4)
+    edge = footprint - cv2.erode(footprint, np.ones((3, 3), np.uint8))
+    assert image_chamfer(ink & cv2.dilate(footprint, np.ones((5, 5))).astype(bool),
+                         edge.astype(bool)) < 3.0
+    assert not (ink & ~cv2.dilate(footprint, np.ones((5, 5), np.uint8)).astype(bool)).any()
+
+
+@pytest.mark.parametrize("camera", CAMERAS, ids=["front", "azimuth40", "perspective"])
+def test_contour_points_lie_on_the_surface_and_project_onto_the_strokes(camera):
+    g = generate_garment("tshirt", 2)
+    samples = contour_samples(g.vertices, g.faces, camera)
+    ink = render_sketch(g.vertices, g.faces, camera) < 128
+    pixels, _ = camera.project(samples.points)
+    cols, rows = np.floor(pixels).astype(int).T
+    near = cv2.dilate(ink.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    assert near[rows, cols].mean() > 0.99
+    # On the surface (up to the float32 depth buffer).
+    assert unsigned_distance(samples.points, g.vertices, g.faces).max() < 1e-4
+    np.testing.assert_allclose(np.linalg.norm(samples.normals, axis=1), 1.0, atol=1e-6)
+    edge = samples.on_boundary
+    assert 0 < edge.sum() < len(samples)
+    np.testing.assert_allclose(np.linalg.norm(samples.tangents[edge], axis=1), 1.0, atol=1e-6)
+    assert np.abs((samples.tangents * samples.normals).sum(axis=1)).max() < 1e-6
+
+
+def test_boundary_tangents_point_out_of_the_garment():
+    vertices, faces = tube_mesh(0.4, 0.5)
+    samples = contour_samples(vertices, faces, azimuth_camera(0.0))
+    edge = samples.on_boundary
+    # The tube's rims are at y = +-0.5: outward is +y at the top, -y at the bottom.
+    np.testing.assert_allclose(samples.tangents[edge, 1], np.sign(samples.points[edge, 1]),
+                               atol=0.02)
+
+
+@pytest.mark.parametrize("camera", CAMERAS, ids=["front", "azimuth40", "perspective"])
+def test_unproject_inverts_project_and_torch_projection_matches(camera):
+    points = np.random.default_rng(0).uniform(-0.8, 0.8, (50, 3))
+    pixels, depth = camera.project(points)
+    np.testing.assert_allclose(unproject(camera, pixels, depth), points, atol=1e-9)
+    torch_pixels = project_points(torch.as_tensor(points), camera).numpy()
+    np.testing.assert_allclose(torch_pixels, pixels, atol=1e-9)
+
+
+def test_a_camera_that_sees_nothing_is_an_edit_input_error():
+    g = generate_garment("skirt", 1)
+    away = Camera(position=(0, 0, 2.5), target=(0, 0, 5))
+    with pytest.raises(EditInputError, match="sees none"):
+        contour_samples(g.vertices, g.faces, away)
+
+
+def test_sketch_ink_reads_any_size_of_the_cameras_aspect_and_refuses_others():
+    camera = azimuth_camera(0.0)
+    g = generate_garment("skirt", 1)
+    sketch = render_sketch(g.vertices, g.faces, azimuth_camera(0.0, image_size=(512, 512)))
+    ink = sketch_ink(cv2.imencode(".png", sketch)[1].tobytes(), camera)
+    assert ink.shape[1] == 2 and 0 <= ink.min() and ink.max() <= 256
+    at_size = sketch_ink(render_sketch(g.vertices, g.faces, camera), camera)
+    assert abs(len(ink) - len(at_size)) < 0.5 * len(at_size)
+    with pytest.raises(SketchError, match="aspect"):
+        sketch_ink(sketch[:, :300], camera)
+    with pytest.raises(BlankSketchError):
+        sketch_ink(np.full((256, 256), 255, np.uint8), camera)
+
+
+def test_image_chamfer_is_zero_for_equal_sketches_and_grows_with_a_shift():
+    image = np.full((100, 100), 255, np.uint8)
+    cv2.circle(image, (50, 50), 30, 0, 2)
+    assert image_chamfer(image, image) == 0.0
+    shifted = np.roll(image, 4, axis=1)
+    assert 2.0 < image_chamfer(image, shifted) < 8.0
+    assert image_chamfer(image, np.roll(image, 8, axis=1)) > image_chamfer(image, shifted)
+
+
+# ------------------------------------------------------------------ the optimisation
+
+
+def _tube_edit(z0, z_target, camera, **settings):
+    target = render_sketch(*tube_mesh(*tube_shape(z_target)), camera)
+    ink = sketch_ink(target, camera)
+    return edit_latent(TubeDecoder(), tube_extract, np.asarray(z0, np.float32), ink, camera,
+                       TUBE_PRIOR, EditSettings(anchor=0.0, **settings))
+
+
+@pytest.mark.parametrize("camera", [azimuth_camera(0.0), PERSPECTIVE], ids=["ortho", "persp"])
+def test_a_wider_contour_widens_the_tube(camera):
+    result = _tube_edit([0.0, 0.0], [1.0, 0.0], camera)
+    radius, half = tube_shape(result.latent)
+    assert result.changed and result.fit < 0.5 * result.start_fit
+    assert radius == pytest.approx(0.4, abs=0.03)
+    assert half == pytest.approx(0.4, abs=0.04)
+
+
+def test_a_longer_contour_lengthens_the_tube_through_its_boundary():
+    """Only the rims can tell a taller tube: the boundary's outward reach moves the code."""
+    result = _tube_edit([0.0, 0.0], [0.0, 1.5], azimuth_camera(0.0))
+    radius, half = tube_shape(result.latent)
+    assert result.fit < 0.5 * result.start_fit
+    assert half == pytest.approx(0.55, abs=0.04)
+    assert radius == pytest.approx(0.3, abs=0.03)
+
+
+def test_the_anchor_and_the_prior_hold_the_code_near_its_start():
+    camera = azimuth_camera(0.0)
+    target = render_sketch(*tube_mesh(*tube_shape([3.0, 0.0])), camera)
+    ink = sketch_ink(target, camera)
+    free = edit_latent(TubeDecoder(), tube_extract, np.zeros(2, np.float32), ink, camera,
+                       TUBE_PRIOR, EditSettings(anchor=0.0, prior=0.0))
+    held = edit_latent(TubeDecoder(), tube_extract, np.zeros(2, np.float32), ink, camera,
+                       LatentPrior(np.zeros(2, np.float32), np.ones(2, np.float32), 0.5),
+                       EditSettings(anchor=0.0, prior=1.0))
+    assert TUBE_PRIOR.radius_of(held.latent) < TUBE_PRIOR.radius_of(free.latent)
+
+
+def test_an_edit_that_fits_nothing_better_keeps_the_garment():
+    camera = azimuth_camera(0.0)
+    result = _tube_edit([0.0, 0.0], [0.0, 0.0], camera, steps=4, rounds=2)
+    assert not result.changed
+    np.testing.assert_array_equal(result.latent, [0.0, 0.0])
+
+
+def test_topology_of_counts_loops_and_components():
+    vertices, faces = tube_mesh(0.3, 0.4)
+    assert topology_of(faces) == (2, 1)
+    two = np.concatenate([faces, faces + len(vertices)])
+    assert topology_of(two) == (4, 2)
+
+
+def test_edit_settings_are_checked():
+    for bad in [{"steps": 0}, {"steps": 10_000}, {"lr": 0}, {"probe": 2.0}, {"anchor": -1},
+                {"rounds": 0}, {"rounds": 5, "steps": 4}, {"round_resolution": 8},
+                {"topology_margin": 0.5}, {"final_candidates": 9}]:
+        with pytest.raises(EditSettingsError):
+            EditSettings(**bad)
+
+
+def test_prior_from_codes_puts_most_training_codes_inside_its_radius():
+    codes = np.random.default_rng(0).normal(0.5, 0.2, (400, 16))
+    prior = LatentPrior.from_codes(codes)
+    radii = np.array([prior.radius_of(c) for c in codes])
+    assert (radii <= prior.radius + 1e-9).mean() == pytest.approx(0.95, abs=0.01)
+    assert prior.radius_of(codes.mean(axis=0) + 5 * codes.std(axis=0)) > 4
+
+
+# ------------------------------------------------------------------ the shipped model
+
+
+@pytest.fixture(scope="module")
+def pipeline():
+    if not DEFAULT_CHECKPOINT.exists():
+        pytest.skip("the shipped model is not in models/")
+    return Pipeline.load()
+
+
+def test_the_shipped_model_follows_a_longer_sleeve(pipeline):
+    """An edit pair of the benchmark: the front view of a t-shirt with 12 cm longer sleeves."""
+    front = azimuth_camera(0.0)
+    a = generate_garment("tshirt", 50_000)
+    b = generate_garment("tshirt", 50_000, params={
+        **a.params, "sleeve_length_cm": a.params["sleeve_length_cm"] + 12.0})
+    start = pipeline.generate(render_sketch(a.vertices, a.faces, front))
+    target = render_sketch(b.vertices, b.faces, front)
+    edited = pipeline.edit(start.latent, target, front, mesh=(start.vertices, start.faces))
+    before = image_chamfer(target, render_sketch(start.vertices, start.faces, front))
+    after = image_chamfer(target, render_sketch(edited.vertices, edited.faces, front))
+    assert after < 0.5 * before
+    assert edited.edit.fit == pytest.approx(after, rel=1e-6)
+    assert topology_of(edited.faces)[1] == 1
+    assert edited.timings["total"] > 0
+
+
+def test_bad_edit_input_raises_before_any_work(pipeline):
+    g = generate_garment("skirt", 4)
+    front = azimuth_camera(0.0)
+    z = pipeline.encode(render_sketch(g.vertices, g.faces, front))
+    mesh = pipeline.mesh_from_latent(z, 64)
+    sketch = render_sketch(mesh.vertices, mesh.faces, front)
+    with pytest.raises(BlankSketchError):
+        pipeline.edit(z, np.full((256, 256), 255, np.uint8), front)
+    with pytest.raises(EditInputError):
+        pipeline.edit(z, sketch, Camera(position=(0, 0, 2.5), target=(0, 0, 5)),
+                      mesh=(mesh.vertices, mesh.faces))
+    with pytest.raises(ValueError, match="latent"):
+        pipeline.edit(np.full_like(z, np.nan), sketch, front)
+
+
+def test_edit_command_writes_the_mesh_and_its_latent(tmp_path, pipeline):
+    g = generate_garment("trousers", 2)
+    front = azimuth_camera(0.0)
+    z = pipeline.encode(render_sketch(g.vertices, g.faces, front))
+    np.save(tmp_path / "a.latent.npy", z)
+    mesh = pipeline.mesh_from_latent(z, 64)
+    sketch = render_sketch(mesh.vertices, mesh.faces, front)
+    sketch[200:] = 255  # shorter legs
+    cv2.imwrite(str(tmp_path / "view.png"), sketch)
+    command = [sys.executable, "-m", "sketch2cloth.cli", "edit", "--latent",
+               str(tmp_path / "a.latent.npy"), "--sketch", str(tmp_path / "view.png"),
+               "--camera", json.dumps(front.to_json()), "-o", str(tmp_path / "b.obj"),
+               "--steps", "4", "--resolution", "64"]
+    done = subprocess.run(command, capture_output=True, text=True, cwd=REPO, timeout=300,
+                          env={"PYTHONPATH": str(REPO / "backend"), "OMP_NUM_THREADS": "1",
+                               "PATH": "/usr/bin:/bin"})
+    assert done.returncode == 0, done.stderr
+    line = json.loads(done.stdout.strip().splitlines()[-1])
+    assert line["faces"] > 0 and line["edit"]["steps"] == 4
+    assert np.load(tmp_path / "b.latent.npy").shape == z.shape
+    assert (tmp_path / "b.obj").stat().st_size > 0
+    bad = subprocess.run(command[:-4] + ["--steps", "0"], capture_output=True, text=True,
+                         cwd=REPO, timeout=300, env={"PYTHONPATH": str(REPO / "backend"),
+                                                     "PATH": "/usr/bin:/bin"})
+    assert bad.returncode == 2 and "steps" in bad.stderr and "Traceback" not in bad.stderr
+
