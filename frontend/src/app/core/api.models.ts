@@ -1,0 +1,39 @@
+/** The shapes of the REST API (docs/conventions.md; the OpenAPI document at /api/openapi.json). */
+
+/** A camera in the JSON form of conventions.md, as capture and edit take it. */
+export interface CameraJson {
+  position: [number, number, number];
+  target: [number, number, number];
+  up: [number, number, number];
+  projection: 'orthographic' | 'perspective';
+  /** World height that the image spans (orthographic). */
+  ortho_height: number;
+  /** Vertical field of view in degrees (perspective). */
+  fov_deg: number;
+  /** [width, height] in pixels. */
+  image_size: [number, number];
+}
+
+export type MeshFormat = 'obj' | 'glb' | 'ply';
+
+export interface MeshStats {
+  vertices: number;
+  faces: number;
+  boundary_loops: number;
+  components: number;
+  area: number;
+}
+
+/** One version of a garment, as create, edit and reset return it. */
+export interface GarmentVersion {
+  id: string;
+  version: number;
+  created: string;
+  /** How it was made: 'sketch' for version 1. */
+  source: string;
+  resolution: number | null;
+  stats: MeshStats;
+  timings: Record<string, number>;
+  /** URLs of this version's mesh files. */
+  files: Record<MeshFormat, string>;
+}

@@ -1,0 +1,132 @@
+import { HttpErrorResponse, provideHttpClient } from '@angular/common/http';
+import { HttpTestingController, provideHttpClientTesting } from '@angular/common/http/testing';
+import { TestBed } from '@angular/core/testing';
+import { firstValueFrom } from 'rxjs';
+
+import { ApiError, describeError, toApiError } from './api-error';
+import { CameraJson, GarmentVersion } from './api.models';
+import { ApiService } from './api.service';
+
+const CAMERA: CameraJson = {
+  position: [0, 0, 2.5],
+  target: [0, 0, 0],
+  up: [0, 1, 0],
+  projection: 'perspective',
+  ortho_height: 2,
+  fov_deg: 35,
+  image_size: [512, 384],
+};
+
+const VERSION = { id: 'abc', version: 2, files: { glb: '/api/garments/abc/mesh.glb?version=2' } };
+
+describe('ApiService', () => {
+  let api: ApiService;
+  let http: HttpTestingController;
+
+  beforeEach(() => {
+    TestBed.configureTestingModule({
+      providers: [provideHttpClient(), provideHttpClientTesting()],
+    });
+    api = TestBed.inject(ApiService);
+    http = TestBed.inject(HttpTestingController);
+  });
+
+  afterEach(() => http.verify());
+
+  it('creates a garment from a sketch data URL', async () => {
+    const reply = firstValueFrom(api.createGarment('data:image/png;base64,AAAA'));
+    const request = http.expectOne('/api/garments');
+    expect(request.request.method).toBe('POST');
+    expect(request.request.body).toEqual({ sketch: 'data:image/png;base64,AAAA' });
+    request.flush(VERSION, { status: 201, statusText: 'Created' });
+    expect(await reply).toEqual(VERSION);
+  });
+
+  it('edits with the sketch and the captured camera', async () => {
+    const reply = firstValueFrom(api.editGarment('a/b', 'data:image/png;base64,BB', CAMERA));
+    const request = http.expectOne('/api/garments/a%2Fb/edit');
+    expect(request.request.method).toBe('POST');
+    expect(request.request.body).toEqual({ sketch: 'data:image/png;base64,BB', camera: CAMERA });
+    request.flush(VERSION);
+    expect((await reply).version).toBe(2);
+  });
+
+  it('captures a view as a PNG blob', async () => {
+    const reply = firstValueFrom(api.capture('abc', CAMERA));
+    const request = http.expectOne('/api/garments/abc/capture');
+    expect(request.request.body).toEqual({ camera: CAMERA });
+    expect(request.request.responseType).toBe('blob');
+    request.flush(new Blob([new Uint8Array([137, 80, 78, 71])], { type: 'image/png' }));
+    expect((await reply).size).toBe(4);
+  });
+
+  it('resets and downloads mesh files by their URLs', async () => {
+    const reset = firstValueFrom(api.reset('abc'));
+    http.expectOne({ method: 'POST', url: '/api/garments/abc/reset' }).flush(VERSION);
+    expect((await reset).id).toBe('abc');
+    const file = firstValueFrom(api.meshFile(VERSION.files.glb));
+    const request = http.expectOne(VERSION.files.glb);
+    expect(request.request.method).toBe('GET');
+    request.flush(new Blob(['glTF']));
+    expect(await (await file).text()).toBe('glTF');
+  });
+
+  it("turns the server's JSON error into an ApiError with its message", async () => {
+    const reply = firstValueFrom(api.createGarment('data:image/png;base64,'));
+    http
+      .expectOne('/api/garments')
+      .flush(
+        { error: { code: 'blank_sketch', message: 'the sketch is blank' } },
+        { status: 422, statusText: 'Unprocessable Entity' },
+      );
+    const error = await reply.catch((e: unknown) => e);
+    expect(error).toBeInstanceOf(ApiError);
+    expect(error).toMatchObject({
+      status: 422,
+      code: 'blank_sketch',
+      message: 'The sketch is blank.',
+    });
+  });
+
+  it('reads the JSON error of a request that expected a blob', async () => {
+    const reply = firstValueFrom(api.capture('gone', CAMERA));
+    const body = JSON.stringify({ error: { code: 'not_found', message: 'no garment gone' } });
+    http
+      .expectOne('/api/garments/gone/capture')
+      .flush(new Blob([body], { type: 'application/json' }), {
+        status: 404,
+        statusText: 'NOT FOUND',
+      });
+    await expect(reply).rejects.toMatchObject({ code: 'not_found', message: 'No garment gone.' });
+  });
+});
+
+describe('toApiError', () => {
+  it('explains an unreachable server', async () => {
+    const error = await toApiError(
+      new HttpErrorResponse({ status: 0, error: new ProgressEvent('error') }),
+    );
+    expect(error.message).toBe(
+      'The server could not be reached. Check that Sketch2Cloth is running, then try again.',
+    );
+  });
+
+  it('asks to retry when the server is busy', async () => {
+    const body = { error: { code: 'busy', message: 'the queue is full' } };
+    const error = await toApiError(new HttpErrorResponse({ status: 503, error: body }));
+    expect(error.message).toBe('The queue is full. Please try again in a moment.');
+  });
+
+  it('falls back to the status line for a body that is not the API error', async () => {
+    const error = await toApiError(
+      new HttpErrorResponse({ status: 502, statusText: 'Bad Gateway', error: '<html>' }),
+    );
+    expect(error.message).toBe('The server could not do this (it answered 502 Bad Gateway).');
+    expect(error.code).toBe('http_error');
+  });
+
+  it('describes errors that are not from the API', () => {
+    expect(describeError(new ApiError('Gone.', 404, 'not_found'))).toBe('Gone.');
+    expect(describeError(new Error('bad glTF'))).toBe('Something went wrong in the app: bad glTF.');
+  });
+});

@@ -1,0 +1,56 @@
+import { HttpClient, HttpErrorResponse } from '@angular/common/http';
+import { Injectable, inject } from '@angular/core';
+import { Observable, catchError, from, switchMap, throwError } from 'rxjs';
+
+import { toApiError } from './api-error';
+import { CameraJson, GarmentVersion } from './api.models';
+
+const API = '/api';
+
+/** Every HTTP call of the app. Failures arrive as `ApiError`s with a message in plain words. */
+@Injectable({ providedIn: 'root' })
+export class ApiService {
+  private readonly http = inject(HttpClient);
+
+  /** Generates a garment from a sketch (a PNG data URL). */
+  createGarment(sketch: string): Observable<GarmentVersion> {
+    return this.call(this.http.post<GarmentVersion>(`${API}/garments`, { sketch }));
+  }
+
+  /** Edits a garment so that its contour seen from `camera` follows `sketch`. */
+  editGarment(id: string, sketch: string, camera: CameraJson): Observable<GarmentVersion> {
+    return this.call(
+      this.http.post<GarmentVersion>(`${API}/garments/${encodeURIComponent(id)}/edit`, {
+        sketch,
+        camera,
+      }),
+    );
+  }
+
+  /** The contour sketch (PNG) of the garment's current mesh seen from `camera`. */
+  capture(id: string, camera: CameraJson): Observable<Blob> {
+    const url = `${API}/garments/${encodeURIComponent(id)}/capture`;
+    return this.call(this.http.post(url, { camera }, { responseType: 'blob' }));
+  }
+
+  /** Back to the version generated from the first sketch. */
+  reset(id: string): Observable<GarmentVersion> {
+    const url = `${API}/garments/${encodeURIComponent(id)}/reset`;
+    return this.call(this.http.post<GarmentVersion>(url, {}));
+  }
+
+  /** A mesh file, by one of the URLs in `GarmentVersion.files`. */
+  meshFile(url: string): Observable<Blob> {
+    return this.call(this.http.get(url, { responseType: 'blob' }));
+  }
+
+  private call<T>(request: Observable<T>): Observable<T> {
+    return request.pipe(
+      catchError((error: unknown) =>
+        error instanceof HttpErrorResponse
+          ? from(toApiError(error)).pipe(switchMap((apiError) => throwError(() => apiError)))
+          : throwError(() => error),
+      ),
+    );
+  }
+}

@@ -1,0 +1,155 @@
+import { TestBed } from '@angular/core/testing';
+import { Observable, Subject, of, throwError } from 'rxjs';
+
+import { ApiError } from '../core/api-error';
+import { CameraJson, GarmentVersion } from '../core/api.models';
+import { ApiService } from '../core/api.service';
+import { GarmentStore } from './garment.store';
+
+const SKETCH = 'data:image/png;base64,AAAA';
+const CAMERA = { position: [2, 0, 0], image_size: [512, 384] } as unknown as CameraJson;
+
+function version(number: number): GarmentVersion {
+  return {
+    id: 'g1',
+    version: number,
+    source: number === 1 ? 'sketch' : 'edit',
+    files: {
+      obj: `/api/garments/g1/mesh.obj?version=${number}`,
+      glb: `/api/garments/g1/mesh.glb?version=${number}`,
+      ply: `/api/garments/g1/mesh.ply?version=${number}`,
+    },
+  } as GarmentVersion;
+}
+
+/** An ApiService whose answers each test sets. */
+class FakeApi {
+  createGarment = vi.fn((): Observable<GarmentVersion> => of(version(1)));
+  editGarment = vi.fn((): Observable<GarmentVersion> => of(version(2)));
+  capture = vi.fn((): Observable<Blob> => of(new Blob(['png'])));
+  reset = vi.fn((): Observable<GarmentVersion> => of(version(1)));
+  meshFile = vi.fn((url: string): Observable<Blob> => of(new Blob([url])));
+}
+
+describe('GarmentStore', () => {
+  let store: GarmentStore;
+  let api: FakeApi;
+  const bitmap = { width: 512, height: 384 } as ImageBitmap;
+
+  beforeEach(() => {
+    vi.stubGlobal(
+      'createImageBitmap',
+      vi.fn(async () => bitmap),
+    );
+    api = new FakeApi();
+    TestBed.configureTestingModule({ providers: [{ provide: ApiService, useValue: api }] });
+    store = TestBed.inject(GarmentStore);
+  });
+
+  afterEach(() => {
+    vi.unstubAllGlobals();
+    vi.useRealTimers();
+  });
+
+  it('generates a garment on the first Save and asks the viewer to frame it', async () => {
+    await store.save(SKETCH);
+    expect(api.createGarment).toHaveBeenCalledWith(SKETCH);
+    expect(api.meshFile).toHaveBeenCalledWith(version(1).files.glb);
+    expect(store.garment()?.version).toBe(1);
+    expect(store.mesh()?.frame).toBe(true);
+    expect(new TextDecoder().decode(store.mesh()?.glb)).toBe(version(1).files.glb);
+    expect(store.editing()).toBe(false);
+    expect(store.busy()).toBe(false);
+    expect(store.error()).toBeNull();
+  });
+
+  it('edits with the captured camera once a view was captured', async () => {
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    expect(api.capture).toHaveBeenCalledWith('g1', CAMERA);
+    expect(store.contour()).toBe(bitmap);
+    expect(store.editing()).toBe(true);
+
+    await store.save('data:image/png;base64,EDIT');
+    expect(api.editGarment).toHaveBeenCalledWith('g1', 'data:image/png;base64,EDIT', CAMERA);
+    expect(api.createGarment).toHaveBeenCalledTimes(1);
+    expect(store.garment()?.version).toBe(2);
+    expect(store.mesh()?.frame).toBe(false);
+  });
+
+  it('generates a new garment again after Start a new garment', async () => {
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    store.startNew();
+    expect(store.editing()).toBe(false);
+    await store.save(SKETCH);
+    expect(api.createGarment).toHaveBeenCalledTimes(2);
+    expect(api.editGarment).not.toHaveBeenCalled();
+  });
+
+  it('says what failed and keeps the garment and the captured view', async () => {
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    const mesh = store.mesh();
+    api.editGarment.mockReturnValue(
+      throwError(() => new ApiError('The sketch is blank.', 422, 'blank_sketch')),
+    );
+    await store.save(SKETCH);
+    expect(store.error()).toBe('Editing the garment failed. The sketch is blank.');
+    expect(store.mesh()).toBe(mesh);
+    expect(store.editing()).toBe(true);
+    expect(store.busy()).toBe(false);
+    store.dismissError();
+    expect(store.error()).toBeNull();
+  });
+
+  it('counts the seconds of the running task and runs one task at a time', async () => {
+    vi.useFakeTimers();
+    const reply = new Subject<GarmentVersion>();
+    api.createGarment.mockReturnValue(reply);
+    const saving = store.save(SKETCH);
+    expect(store.task()?.label).toBe('Generating the garment');
+    await vi.advanceTimersByTimeAsync(1500);
+    expect(store.elapsed()).toBeCloseTo(1.5, 1);
+
+    await store.save(SKETCH);
+    expect(api.createGarment).toHaveBeenCalledTimes(1);
+
+    reply.next(version(1));
+    reply.complete();
+    await saving;
+    expect(store.task()).toBeNull();
+    expect(store.elapsed()).toBe(0);
+  });
+
+  it('does nothing for Capture, Reset and Save Model before there is a garment', async () => {
+    await store.capture(CAMERA);
+    await store.reset();
+    await store.download('obj');
+    expect(api.capture).not.toHaveBeenCalled();
+    expect(api.reset).not.toHaveBeenCalled();
+    expect(api.meshFile).not.toHaveBeenCalled();
+  });
+
+  it('resets to the first version without moving the camera', async () => {
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    await store.save(SKETCH);
+    await store.reset();
+    expect(api.reset).toHaveBeenCalledWith('g1');
+    expect(store.garment()?.version).toBe(1);
+    expect(store.mesh()?.frame).toBe(false);
+  });
+
+  it('downloads the mesh of the version on show under its name', async () => {
+    const click = vi.spyOn(HTMLAnchorElement.prototype, 'click').mockImplementation(() => {});
+    vi.stubGlobal('URL', { createObjectURL: vi.fn(() => 'blob:mesh'), revokeObjectURL: vi.fn() });
+    await store.save(SKETCH);
+    await store.download('obj');
+    expect(api.meshFile).toHaveBeenLastCalledWith(version(1).files.obj);
+    const link = click.mock.contexts[0] as HTMLAnchorElement;
+    expect(link.download).toBe('garment-g1-v1.obj');
+    expect(link.getAttribute('href')).toBe('blob:mesh');
+    click.mockRestore();
+  });
+});

@@ -1,0 +1,132 @@
+import { Injectable, computed, inject, signal } from '@angular/core';
+import { firstValueFrom } from 'rxjs';
+
+import { describeError } from '../core/api-error';
+import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
+import { ApiService } from '../core/api.service';
+import { saveFile } from '../core/save-file';
+
+/** The GLB of the version on show; `frame` asks the viewer to frame it with the camera. */
+export interface ShownMesh {
+  readonly version: GarmentVersion;
+  readonly glb: ArrayBuffer;
+  readonly frame: boolean;
+}
+
+interface Task {
+  readonly label: string;
+  readonly started: number;
+}
+
+const TICK_MS = 100;
+
+/**
+ * The garment being made and everything the server is asked about it. One action runs at a
+ * time; while it runs, `task` names it and `elapsed` counts its seconds. A failed action leaves
+ * the garment, the Sketch Pad and the captured view as they were and sets `error`.
+ */
+@Injectable({ providedIn: 'root' })
+export class GarmentStore {
+  private readonly api = inject(ApiService);
+  private readonly now = signal(Date.now());
+  private ticker: ReturnType<typeof setInterval> | undefined;
+
+  private readonly shownMesh = signal<ShownMesh | null>(null);
+  private readonly capturedContour = signal<ImageBitmap | null>(null);
+  private readonly editView = signal<CameraJson | null>(null);
+  private readonly running = signal<Task | null>(null);
+  private readonly failure = signal<string | null>(null);
+
+  /** The version on show, with its mesh. */
+  readonly mesh = this.shownMesh.asReadonly();
+  readonly garment = computed(() => this.shownMesh()?.version ?? null);
+  /** The latest captured view as a contour sketch; the Sketch Pad takes each new one. */
+  readonly contour = this.capturedContour.asReadonly();
+  /** Whether Save edits the garment (after a Capture) rather than generating a new one. */
+  readonly editing = computed(() => this.editView() !== null && this.garment() !== null);
+  readonly task = this.running.asReadonly();
+  readonly busy = computed(() => this.running() !== null);
+  /** Seconds the running task has taken so far (0 when idle). */
+  readonly elapsed = computed(() => {
+    const task = this.running();
+    return task ? Math.max(0, this.now() - task.started) / 1000 : 0;
+  });
+  /** What went wrong last, in plain words (the action, then why); cleared by a dismissal and
+   * whenever an action starts. */
+  readonly error = this.failure.asReadonly();
+
+  /** Save of the Sketch Pad: generates a garment, or after a Capture edits it from that view. */
+  save(sketch: string): Promise<void> {
+    const garment = this.garment();
+    const camera = this.editView();
+    if (garment && camera) {
+      return this.run('Editing the garment', async () => {
+        const version = await firstValueFrom(this.api.editGarment(garment.id, sketch, camera));
+        await this.show(version, false);
+      });
+    }
+    return this.run('Generating the garment', async () => {
+      await this.show(await firstValueFrom(this.api.createGarment(sketch)), true);
+    });
+  }
+
+  /** Renders the garment from `camera` as a contour sketch and makes Save edit from that view. */
+  capture(camera: CameraJson): Promise<void> {
+    const garment = this.garment();
+    if (!garment) return Promise.resolve();
+    return this.run('Capturing the view', async () => {
+      const png = await firstValueFrom(this.api.capture(garment.id, camera));
+      this.capturedContour.set(await createImageBitmap(png));
+      this.editView.set(camera);
+    });
+  }
+
+  /** Back to the garment generated from the first sketch. */
+  reset(): Promise<void> {
+    const garment = this.garment();
+    if (!garment) return Promise.resolve();
+    return this.run('Resetting the garment', async () => {
+      await this.show(await firstValueFrom(this.api.reset(garment.id)), false);
+    });
+  }
+
+  /** Downloads the mesh of the version on show. */
+  download(format: MeshFormat): Promise<void> {
+    const garment = this.garment();
+    if (!garment) return Promise.resolve();
+    return this.run('Preparing the download', async () => {
+      const file = await firstValueFrom(this.api.meshFile(garment.files[format]));
+      saveFile(file, `garment-${garment.id}-v${garment.version}.${format}`);
+    });
+  }
+
+  /** Leaves editing: the next Save generates a new garment. */
+  startNew(): void {
+    this.editView.set(null);
+  }
+
+  dismissError(): void {
+    this.failure.set(null);
+  }
+
+  private async show(version: GarmentVersion, frame: boolean): Promise<void> {
+    const glb = await (await firstValueFrom(this.api.meshFile(version.files.glb))).arrayBuffer();
+    this.shownMesh.set({ version, glb, frame });
+  }
+
+  private async run(label: string, work: () => Promise<void>): Promise<void> {
+    if (this.running()) return;
+    this.failure.set(null);
+    this.now.set(Date.now());
+    this.running.set({ label, started: this.now() });
+    this.ticker = setInterval(() => this.now.set(Date.now()), TICK_MS);
+    try {
+      await work();
+    } catch (error) {
+      this.failure.set(`${label} failed. ${describeError(error)}`);
+    } finally {
+      clearInterval(this.ticker);
+      this.running.set(null);
+    }
+  }
+}

@@ -1,0 +1,122 @@
+import { ComponentFixture, TestBed } from '@angular/core/testing';
+
+import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
+import { ShownMesh } from '../garment/garment.store';
+import { ModelViewer } from './model-viewer';
+import { VIEWER_SCENE, ViewerScene } from './viewer-scene';
+
+const CAMERA = { position: [0, 0, 3] } as unknown as CameraJson;
+
+function shown(version: number): ShownMesh {
+  const stats = { faces: 1200, boundary_loops: 4 };
+  return {
+    version: { id: 'g', version, source: 'sketch', stats } as unknown as GarmentVersion,
+    glb: new ArrayBuffer(8),
+    frame: version === 1,
+  };
+}
+
+describe('ModelViewer', () => {
+  let fixture: ComponentFixture<ModelViewer>;
+  let host: HTMLElement;
+  let scene: { [K in keyof ViewerScene]: ReturnType<typeof vi.fn> };
+
+  const button = (name: string) =>
+    [...host.querySelectorAll('button')].find((b) => b.textContent?.trim() === name)!;
+  const canvas = () => host.querySelector('canvas')!;
+
+  beforeEach(async () => {
+    scene = {
+      show: vi.fn(async () => true),
+      cameraJson: vi.fn(() => CAMERA),
+      key: vi.fn((key: string) => key === 'ArrowLeft'),
+      dispose: vi.fn(),
+    };
+    TestBed.configureTestingModule({
+      providers: [{ provide: VIEWER_SCENE, useValue: () => scene }],
+    });
+    fixture = TestBed.createComponent(ModelViewer);
+    host = fixture.nativeElement;
+    await fixture.whenStable();
+  });
+
+  async function show(version: number): Promise<void> {
+    fixture.componentRef.setInput('mesh', shown(version));
+    await fixture.whenStable();
+  }
+
+  it('has Capture, Reset and Save Model, idle until a garment is shown', () => {
+    const names = [...host.querySelectorAll('button')].map((b) => b.textContent?.trim());
+    expect(names).toEqual(['Capture', 'Reset', 'Save Model']);
+    expect(names.every((name) => button(name!).disabled)).toBe(true);
+    expect(host.querySelector('.hint')?.textContent).toContain('Draw a garment');
+  });
+
+  it('shows each new mesh, framing it only when asked', async () => {
+    await show(1);
+    expect(scene.show).toHaveBeenLastCalledWith(expect.any(ArrayBuffer), true);
+    expect(canvas().dataset['version']).toBe('1');
+    expect(host.querySelector('.facts')?.textContent).toContain('Version 1 (sketch)');
+    expect(button('Reset').disabled).toBe(true);
+    await show(2);
+    expect(scene.show).toHaveBeenLastCalledWith(expect.any(ArrayBuffer), false);
+    expect(canvas().dataset['version']).toBe('2');
+    expect(button('Reset').disabled).toBe(false);
+  });
+
+  it("sends the scene's camera on Capture, by button and by C", async () => {
+    const captures: CameraJson[] = [];
+    fixture.componentInstance.capture.subscribe((c) => captures.push(c));
+    await show(1);
+    button('Capture').click();
+    document.dispatchEvent(new KeyboardEvent('keydown', { key: 'c' }));
+    expect(captures).toEqual([CAMERA, CAMERA]);
+  });
+
+  it('saves the model in the chosen format', async () => {
+    const formats: MeshFormat[] = [];
+    fixture.componentInstance.saveModel.subscribe((f) => formats.push(f));
+    await show(1);
+    button('Save Model').click();
+    const select = host.querySelector('select')!;
+    select.value = 'glb';
+    select.dispatchEvent(new Event('change'));
+    document.dispatchEvent(new KeyboardEvent('keydown', { key: 's', ctrlKey: true }));
+    expect(formats).toEqual(['obj', 'glb']);
+  });
+
+  it('shows the running task with its seconds and waits for it', async () => {
+    await show(2);
+    fixture.componentRef.setInput('task', 'Editing the garment');
+    fixture.componentRef.setInput('elapsed', 3.27);
+    await fixture.whenStable();
+    expect(host.querySelector('[role=status]')?.textContent).toContain(
+      'Editing the garment… 3.3 s',
+    );
+    expect(button('Capture').disabled).toBe(true);
+    expect(button('Reset').disabled).toBe(true);
+  });
+
+  it('turns the view with keys on the canvas and lets other keys through', () => {
+    const left = new KeyboardEvent('keydown', { key: 'ArrowLeft', cancelable: true });
+    canvas().dispatchEvent(left);
+    expect(scene.key).toHaveBeenCalledWith('ArrowLeft');
+    expect(left.defaultPrevented).toBe(true);
+    const tab = new KeyboardEvent('keydown', { key: 'Tab', cancelable: true });
+    canvas().dispatchEvent(tab);
+    expect(tab.defaultPrevented).toBe(false);
+  });
+
+  it('says so when a mesh cannot be shown', async () => {
+    scene.show.mockRejectedValue(new Error('no mesh in the file'));
+    await show(1);
+    expect(host.querySelector('[role=alert]')?.textContent).toContain(
+      'The garment could not be shown: no mesh in the file.',
+    );
+  });
+
+  it('disposes of the scene with the component', () => {
+    fixture.destroy();
+    expect(scene.dispose).toHaveBeenCalled();
+  });
+});

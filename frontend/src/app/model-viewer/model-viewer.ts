@@ -1,0 +1,126 @@
+import { DecimalPipe } from '@angular/common';
+import {
+  ChangeDetectionStrategy,
+  Component,
+  DestroyRef,
+  ElementRef,
+  afterNextRender,
+  computed,
+  effect,
+  inject,
+  input,
+  output,
+  signal,
+  untracked,
+  viewChild,
+} from '@angular/core';
+
+import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
+import { Shortcut, findShortcut } from '../core/shortcuts';
+import { ShownMesh } from '../garment/garment.store';
+import { VIEWER_SCENE, ViewerScene } from './viewer-scene';
+
+type ViewerCommand = 'capture' | 'saveModel';
+
+const SHORTCUTS: readonly Shortcut<ViewerCommand>[] = [
+  { key: 'c', command: 'capture' },
+  { key: 's', ctrl: true, command: 'saveModel' },
+];
+
+const FORMATS: readonly { value: MeshFormat; label: string }[] = [
+  { value: 'obj', label: 'OBJ' },
+  { value: 'glb', label: 'GLB' },
+];
+
+/** The right half of the app: the garment in 3D, with Capture, Reset and Save Model. */
+@Component({
+  selector: 'app-model-viewer',
+  imports: [DecimalPipe],
+  templateUrl: './model-viewer.html',
+  styleUrl: './model-viewer.css',
+  changeDetection: ChangeDetectionStrategy.OnPush,
+  host: { '(document:keydown)': 'onShortcut($event)' },
+})
+export class ModelViewer {
+  /** The garment version to show, with its GLB. */
+  readonly mesh = input<ShownMesh | null>(null);
+  /** What the server is doing, if anything, and for how many seconds so far. */
+  readonly task = input<string | null>(null);
+  readonly elapsed = input(0);
+
+  /** The camera of the view on screen, for the server to render as a sketch. */
+  readonly capture = output<CameraJson>();
+  readonly reset = output<void>();
+  readonly saveModel = output<MeshFormat>();
+
+  protected readonly formats = FORMATS;
+  protected readonly format = signal<MeshFormat>('obj');
+  /** The version drawn on the canvas (the one in `mesh` once it is parsed and shown). */
+  protected readonly shown = signal<GarmentVersion | null>(null);
+  protected readonly problem = signal<string | null>(null);
+  protected readonly ready = computed(() => this.shown() !== null && this.task() === null);
+  protected readonly canReset = computed(() => this.ready() && this.shown()?.version !== 1);
+
+  private readonly canvas = viewChild.required<ElementRef<HTMLCanvasElement>>('canvas');
+  private readonly createScene = inject(VIEWER_SCENE);
+  private readonly scene = signal<ViewerScene | null>(null);
+
+  constructor() {
+    afterNextRender(() => {
+      try {
+        this.scene.set(this.createScene(this.canvas().nativeElement));
+      } catch {
+        this.problem.set('This browser cannot show 3D graphics (WebGL is not available).');
+      }
+    });
+    effect(() => {
+      const scene = this.scene();
+      const mesh = this.mesh();
+      if (scene && mesh) untracked(() => this.display(scene, mesh));
+    });
+    inject(DestroyRef).onDestroy(() => this.scene()?.dispose());
+  }
+
+  protected requestCapture(): void {
+    const scene = this.scene();
+    if (scene && this.ready()) this.capture.emit(scene.cameraJson());
+  }
+
+  protected requestSave(): void {
+    if (this.ready()) this.saveModel.emit(this.format());
+  }
+
+  protected requestReset(): void {
+    if (this.canReset()) this.reset.emit();
+  }
+
+  protected chooseFormat(event: Event): void {
+    this.format.set((event.target as HTMLSelectElement).value as MeshFormat);
+  }
+
+  protected onCanvasKey(event: KeyboardEvent): void {
+    if (!event.ctrlKey && !event.metaKey && !event.altKey && this.scene()?.key(event.key)) {
+      event.preventDefault();
+    }
+  }
+
+  protected onShortcut(event: KeyboardEvent): void {
+    const command = findShortcut(event, SHORTCUTS);
+    if (!command) return;
+    event.preventDefault();
+    if (command === 'capture') this.requestCapture();
+    else this.requestSave();
+  }
+
+  private async display(scene: ViewerScene, mesh: ShownMesh): Promise<void> {
+    try {
+      if (await scene.show(mesh.glb, mesh.frame)) {
+        this.shown.set(mesh.version);
+        this.problem.set(null);
+      }
+    } catch (error) {
+      const detail = error instanceof Error ? error.message : String(error);
+      this.problem.set(`The garment could not be shown: ${detail}.`);
+    }
+  }
+}

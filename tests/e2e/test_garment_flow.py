@@ -1,0 +1,146 @@
+"""The paper's whole interaction in a real browser against a real server with the shipped model:
+draw -> Save -> a mesh -> turn it -> Capture -> redraw the contour -> Save -> an edited mesh ->
+Save Model -> Reset.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+from app_driver import (
+    REPO,
+    TSHIRT,
+    VIEWER,
+    drag,
+    draw,
+    garment_mask,
+    pad_pixels,
+    viewer_pixels,
+    wait_for_version,
+)
+from PIL import Image
+from playwright.sync_api import Page, Request, expect
+
+SCREENSHOTS = REPO / "docs" if os.environ.get("SKETCH2CLOTH_UPDATE_SCREENSHOTS") == "1" else None
+EDIT_TIMEOUT_S = 120
+
+
+def screenshot(page: Page, tmp_path: Path, name: str) -> None:
+    """Keeps a screenshot with the test's files, and in docs/ when asked to update those."""
+    page.mouse.move(0, 0)  # no hover highlight in the picture
+    page.screenshot(path=tmp_path / name)
+    if SCREENSHOTS is not None:
+        page.screenshot(path=SCREENSHOTS / name)
+
+
+def dark_box(pixels: np.ndarray) -> tuple[int, int, int, int]:
+    """(x0, y0, x1, y1): the bounding box of the dark pixels of a grey image."""
+    ys, xs = np.nonzero(pixels < 128)
+    assert xs.size > 0, "the image has no dark pixel"
+    return int(xs.min()), int(ys.min()), int(xs.max()), int(ys.max())
+
+
+def parse_obj(text: str) -> tuple[int, list[list[int]]]:
+    """(vertex count, faces as 1-based vertex indices) of an OBJ file."""
+    vertices = 0
+    faces = []
+    for line in text.splitlines():
+        if line.startswith("v "):
+            assert len(line.split()) >= 4, f"bad vertex line {line!r}"
+            vertices += 1
+        elif line.startswith("f "):
+            faces.append([int(item.split("/")[0]) for item in line.split()[1:]])
+    return vertices, faces
+
+
+def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) -> None:
+    posts: list[Request] = []
+    page.on("request", lambda r: posts.append(r) if r.method == "POST" else None)
+
+    # Draw a t-shirt with mouse strokes and Save: a garment is generated and shown.
+    draw(page, TSHIRT)
+    page.get_by_role("button", name="Save", exact=True).click()
+    wait_for_version(page, 1)
+    assert posts[-1].url.endswith("/api/garments")
+    assert posts[-1].post_data_json["sketch"].startswith("data:image/png;base64,")
+    front = viewer_pixels(page)
+    assert garment_mask(front).mean() > 0.05, "the WebGL canvas shows no garment after Save"
+    screenshot(page, tmp_path, "webapp.png")
+
+    # Turn it with the right mouse button (the paper's binding): the picture changes.
+    drag(page, VIEWER, 70, 0, button="right")
+    turned = viewer_pixels(page)
+    assert (garment_mask(turned) != garment_mask(front)).mean() > 0.01, "dragging did not turn it"
+
+    # Capture: the viewer's camera goes to the server and its contour lands in the Sketch Pad.
+    page.get_by_role("button", name="Capture").click()
+    expect(page.get_by_text("Save edits the garment")).to_be_visible()
+    capture = posts[-1]
+    assert capture.url.endswith("/capture")
+    camera = capture.post_data_json["camera"]
+    assert camera["projection"] == "perspective"
+    assert camera["up"] == [0, 1, 0]
+    x, _, z = np.subtract(camera["position"], camera["target"])
+    assert math.degrees(abs(math.atan2(x, z))) > 15, f"the camera was not turned: {camera}"
+    box = page.locator(VIEWER).bounding_box()
+    width, height = camera["image_size"]
+    assert max(width, height) == 512
+    assert abs(width / height - box["width"] / box["height"]) < 0.01
+    contour = pad_pixels(page)
+    assert contour.shape == (height, width), "the pad did not take the captured view's size"
+    served = page.request.post(capture.url, data={"camera": camera})
+    assert served.ok
+    expected = np.asarray(Image.open(io.BytesIO(served.body())).convert("L"))
+    assert (np.abs(contour.astype(int) - expected) > 64).mean() < 0.002, \
+        "the pad does not show the captured contour"
+
+    # Redraw part of it: erase the hem and continue the sides down to a longer one.
+    x0, y0, x1, y1 = dark_box(contour)
+    cut = y1 - 0.12 * (y1 - y0)
+    page.get_by_role("button", name="Eraser").click()
+    page.get_by_label("Width").fill("40")
+    for y in np.arange(cut + 24, y1 + 24, 16):  # a 40 px eraser reaches 20 px either side
+        draw(page, [[((x0 - 24) / width, y / height), ((x1 + 24) / width, y / height)]])
+    sides = np.nonzero(pad_pixels(page)[int(cut)] < 128)[0]
+    left, right, low = sides.min(), sides.max(), y1 + 0.12 * (y1 - y0)
+    page.get_by_role("button", name="Brush").click()
+    draw(page, [[(left / width, cut / height), (left / width, low / height),
+                 (right / width, low / height), (right / width, cut / height)]])
+    redrawn = pad_pixels(page)
+    assert dark_box(redrawn)[3] > y1 + 0.1 * (y1 - y0), "the new hem is not on the pad"
+
+    # Save again: this time the garment is edited from the captured view, and the mesh changes.
+    page.get_by_role("button", name="Save", exact=True).click()
+    progress = page.get_by_role("region", name="Model Viewer").get_by_role("status")
+    expect(progress).to_contain_text(re.compile(r"Editing the garment… \d+\.\d s"))
+    wait_for_version(page, 2, timeout_s=EDIT_TIMEOUT_S)
+    expect(progress).to_have_text("")
+    edit = posts[-1]
+    assert edit.url.endswith("/edit")
+    assert edit.post_data_json["camera"] == camera
+    assert edit.post_data_json["sketch"].startswith("data:image/png;base64,")
+    edited_version = edit.response().json()
+    edited = viewer_pixels(page)
+    assert (garment_mask(edited) != garment_mask(turned)).mean() > 0.002, "the mesh did not change"
+    screenshot(page, tmp_path, "webapp-edit.png")
+
+    # Save Model downloads a valid OBJ of the version on show.
+    page.get_by_label("Model file format").select_option("obj")
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Save Model").click()
+    assert download.value.suggested_filename.endswith("-v2.obj")
+    vertices, faces = parse_obj(Path(download.value.path()).read_text())
+    assert vertices == edited_version["stats"]["vertices"]
+    assert len(faces) == edited_version["stats"]["faces"]
+    indices = np.array(faces)
+    assert indices.shape[1] == 3 and indices.min() >= 1 and indices.max() <= vertices
+
+    # Reset returns to the first garment.
+    page.get_by_role("button", name="Reset").click()
+    wait_for_version(page, 1)
+    expect(page.get_by_role("button", name="Reset")).to_be_disabled()
