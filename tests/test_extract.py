@@ -399,3 +399,37 @@ def test_real_garment_udf_gives_one_sheet_with_its_openings(garment, openings):
     assert len(boundary_loops(result.faces)) == openings
     assert non_manifold_edges(result.faces) == 0
     assert is_consistently_oriented(result.faces)
+
+
+def _sheet_with_holes(radii: tuple[float, ...], n: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """A flat 1 x 1 grid sheet in z = 0 with round holes of the given radii punched in it."""
+    from sketch2cloth.extract.repair import remove_unreferenced_vertices
+
+    xs = np.linspace(-0.5, 0.5, n)
+    x, y = np.meshgrid(xs, xs)
+    vertices = np.stack([x.ravel(), y.ravel(), np.zeros(n * n)], axis=1)
+    quads = [(j * n + i, j * n + i + 1, (j + 1) * n + i, (j + 1) * n + i + 1)
+             for j in range(n - 1) for i in range(n - 1)]
+    faces = np.array([f for a, b, c, d in quads for f in ((a, b, d), (a, d, c))], np.int64)
+    centres = np.array([[-0.25 + 0.5 * k, 0.0] for k in range(len(radii))])
+    mid = vertices[faces].mean(axis=1)[:, :2]
+    keep = np.ones(len(faces), bool)
+    for c, r in zip(centres, radii, strict=True):
+        keep &= np.linalg.norm(mid - c, axis=1) > r
+    vertices, faces, _ = remove_unreferenced_vertices(vertices, faces[keep])
+    return vertices, faces
+
+
+def test_holes_shorter_than_the_limit_are_closed_and_the_sheet_stays_clean():
+    from sketch2cloth.extract.repair import fill_holes_by_perimeter
+
+    vertices, faces = _sheet_with_holes((0.03, 0.12))
+    loops = boundary_loops(faces)
+    assert len(loops) == 3  # the rim and two holes
+    closed_v, closed_f = fill_holes_by_perimeter(vertices, faces, 0.4)
+    assert len(boundary_loops(closed_f)) == 2  # the small hole (perimeter ~0.2) only
+    assert len(closed_v) == len(vertices) + 1
+    assert non_manifold_edges(closed_f) == 0 and is_consistently_oriented(closed_f)
+    np.testing.assert_array_equal(closed_f[:len(faces)], faces)
+    same_v, same_f = fill_holes_by_perimeter(vertices, faces, 0.0)
+    assert same_f is faces and same_v is vertices

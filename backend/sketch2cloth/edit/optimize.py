@@ -2,19 +2,21 @@
 
 The loss is the paper's 2D chamfer between the projected contour points of the current surface
 and the ink pixels of the edited sketch, in one camera's image. The decoder (and encoder) stay
-frozen; only the code moves. The gradient reaches the code as in the paper's equation: a point
-of the surface moves along the surface normal by as much as the field says the surface moved,
+frozen; only the code moves. The gradient reaches the code as in the paper's equation: surface
+points move along the field's gradient by as much as the field changed,
 
-    dL/dz = sum_v -(dL/dv . n_v) dD(v, z)/dz,
+    dL/dz = sum_v -(dL/dv . grad_v D) dD(v, z)/dz.
 
-which is what differentiating ``v(z) = v0 + n (D(v0 - h n, z) - D(v0 + h n, z)) / 2`` gives: the
-field is probed at a distance ``h`` on both sides of the sheet, where an unsigned field is
-smooth (on the sheet itself |.| has a kink), and the difference of the two distances is twice
-the surface's displacement along ``n`` for any displacement smaller than ``h``. Points on the
-garment's boundary (a hem, a cuff) also move across it: probed at ``h`` beyond the boundary in
-the surface, ``h - D`` is how far the surface now reaches past it, so a redrawn hem can pull the
-garment longer or shorter, not only wider. After each step the points are moved to where the
-surface now is, so steps add up beyond ``h``.
+The surface points are the nearest surface points q = p - D(p) grad D(p) of probes p a
+distance ``h`` beside the contour on both sides of the sheet (on the sheet an unsigned field has
+a kink), and beyond the garment's boundary in its surface: when the code moves, q moves along
+the (fixed) unit gradient by the change of D(p), so a redrawn hem can pull the garment longer
+or shorter, not only wider. One backward pass per step; the gradient directions are central
+differences taken once per round.
+
+The steps run in rounds. Each round starts from a fresh mesh of the current code, so its
+contour points are where the surface now draws its contour, and ends by scoring the code it
+reached with its true rendered contour; the best code is kept, never worse than the start.
 
 The code is kept a garment's code: it is optimised in units of the training codes' spread per
 dimension (``LatentPrior``), with an L2 pull toward its start and a penalty on leaving the
@@ -221,23 +223,24 @@ def optimise_round(decoder: UDFDecoder, latent: np.ndarray, anchor: np.ndarray,
     z_anchor = torch.as_tensor(np.asarray(anchor, dtype=np.float32))
     mean, std = torch.as_tensor(prior.mean), torch.as_tensor(prior.std)
     with torch.no_grad():
-        base = _projected(decoder, z_start, probes)
+        base, toward = _distance_and_direction(decoder, z_start, probes)
 
     u = ((z_start - z_anchor) / std).clone().requires_grad_(True)
-    optimizer = torch.optim.Adam([u], lr=settings.lr)
+    adam = _Adam(u, settings.lr)
     losses: list[float] = []
     for _step in range(steps):
         z = z_anchor + std * u
-        # Where each probe's nearest surface point went since the round began.
-        moved = anchors + (_projected(decoder, z, probes) - base)
+        # Each probe's nearest surface point, q = p - D(p) grad D(p), moves along grad D by
+        # as much as the distance to it changed since the round began.
+        d = decoder.query(decoder.prepare(z[None]), probes[None])[0]
+        moved = anchors - (d - base)[:, None] * toward
         fit = chamfer_2d(project_points(moved, camera) / scale, target)
         radius = ((((z - mean) / std) ** 2).mean() + 1e-12).sqrt()
         loss = (fit + settings.anchor * u.square().mean()
                 + settings.prior * torch.relu(radius - prior.radius).square())
         losses.append(float(fit.detach()))
         (grad,) = torch.autograd.grad(loss, u)
-        u.grad = grad
-        optimizer.step()
+        adam.step(grad)
     return (z_anchor + std * u.detach()).numpy().astype(np.float32), losses
 
 
@@ -249,19 +252,39 @@ GRADIENT_STEP = 4e-3
 256^3, 1/8 of the grid decoder's feature cell)."""
 
 
-def _projected(decoder: UDFDecoder, z: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
-    """Nearest surface points q = p - D(p) grad D(p) / |grad D(p)| of (N, 3) points.
+def _distance_and_direction(decoder: UDFDecoder, z: torch.Tensor, points: torch.Tensor
+                            ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Distances (N,) at (N, 3) points and the unit field gradients there (N, 3).
 
-    The gradient is a central difference of the decoder, so q is differentiable in the code
-    with one backward pass (autograd through an autograd gradient would need two).
+    The gradient is a central difference of the decoder (no autograd through it needed).
     """
     stencil = (points[:, None] + GRADIENT_STEP * _STENCIL).reshape(-1, 3)
     d = decoder.query(decoder.prepare(z[None]), torch.cat([points, stencil])[None])[0]
     n = len(points)
     side = d[n:].view(n, 6)
     grad = (side[:, :3] - side[:, 3:]) / (2 * GRADIENT_STEP)
-    unit = grad / grad.norm(dim=1, keepdim=True).clamp_min(1e-6)
-    return points - d[:n, None] * unit
+    return d[:n], grad / grad.norm(dim=1, keepdim=True).clamp_min(1e-6)
+
+
+class _Adam:
+    """Adam (Kingma and Ba) on one tensor, in place: torch.optim's first use imports dynamo,
+    which costs seconds."""
+
+    def __init__(self, param: torch.Tensor, lr: float, betas=(0.9, 0.999), eps=1e-8) -> None:
+        self.param, self.lr, self.betas, self.eps = param, lr, betas, eps
+        self.m = torch.zeros_like(param)
+        self.v = torch.zeros_like(param)
+        self.t = 0
+
+    @torch.no_grad()
+    def step(self, grad: torch.Tensor) -> None:
+        b1, b2 = self.betas
+        self.t += 1
+        self.m.mul_(b1).add_(grad, alpha=1 - b1)
+        self.v.mul_(b2).addcmul_(grad, grad, value=1 - b2)
+        m_hat = self.m / (1 - b1 ** self.t)
+        v_hat = self.v / (1 - b2 ** self.t)
+        self.param.sub_(self.lr * m_hat / (v_hat.sqrt() + self.eps))
 
 
 def ink_image(ink: np.ndarray, camera: Camera) -> np.ndarray:

@@ -87,7 +87,8 @@ def evaluate_edit(pipeline, pair: EditPair, settings=None) -> dict:
     Returns:
         a JSON-able dict: kind, family, 2D chamfer before/after (pixels), 3D chamfer to B
         before/after (x1e-3), the change of the edited view and of the side view (pixels),
-        topology before/after, and the edit's timings.
+        topology before/after, the edit's timings, and a baseline: the garment generated
+        anew from the edited view alone (``regenerate_*``).
     """
     front = azimuth_camera(0.0)
     start = pipeline.generate(render_sketch(pair.a.vertices, pair.a.faces, front))
@@ -103,6 +104,8 @@ def evaluate_edit(pipeline, pair: EditPair, settings=None) -> dict:
     before_2d = image_chamfer(target, view(start, pair.camera))
     after_2d = image_chamfer(target, view(edited, pair.camera))
     truth = (pair.b.vertices, pair.b.faces)
+    # Baseline: forget the garment and generate anew from the edited view alone.
+    fresh = pipeline.generate(target)
     return {
         "kind": pair.kind, "family": pair.family, "parameter": pair.parameter,
         "camera": pair.camera.projection,
@@ -111,7 +114,11 @@ def evaluate_edit(pipeline, pair: EditPair, settings=None) -> dict:
         "chamfer_3d_after": 1e3 * chamfer((edited.vertices, edited.faces), truth),
         "change_edited_view": image_chamfer(view(start, pair.camera), view(edited, pair.camera)),
         "change_side_view": image_chamfer(view(start, side), view(edited, side)),
+        "expected_loops": pair.b.expected_loops,
         "topology_before": topology_of(start.faces),
         "topology_after": topology_of(edited.faces),
+        "regenerate_chamfer_2d": image_chamfer(target, view(fresh, pair.camera)),
+        "regenerate_chamfer_3d": 1e3 * chamfer((fresh.vertices, fresh.faces), truth),
+        "regenerate_topology": topology_of(fresh.faces),
         "edit": edited.edit.to_json(), "timings": edited.timings,
     }

@@ -268,3 +268,60 @@ def _fan(ring: list[int], edge_keys: np.ndarray, n: int) -> list[list[int]] | No
         if not np.any(edge_keys[pos] == keys):
             return [[apex, turned[i], turned[i + 1]] for i in range(1, len(turned) - 1)]
     return None
+
+
+def fill_holes_by_perimeter(vertices: np.ndarray, faces: np.ndarray, max_perimeter: float
+                            ) -> tuple[np.ndarray, np.ndarray]:
+    """Close boundary loops shorter than ``max_perimeter`` with a fan around their centroid.
+
+    For the holes a noisy field leaves in a sheet, wider than the few edges
+    ``fill_small_holes`` closes but smaller than any opening the sheet really has (for a
+    garment: a neckline, a cuff, an ankle). One vertex is added at each hole's centroid and
+    joined to every edge of the loop, with the orientation of the faces around it. Only simple
+    loops are filled, never the rim of a lone triangle.
+
+    Args:
+        vertices: (V, 3) float. faces: (F, 3) int64, consistently oriented.
+        max_perimeter: longest loop closed, in the vertices' units (0 closes none).
+
+    Returns:
+        vertices (V + added, 3) and faces (F + added faces, 3) int64: the old ones first.
+    """
+    if len(faces) == 0 or max_perimeter <= 0:
+        return vertices, faces
+    half, order, count, _ = _edge_groups(faces)
+    boundary = half[order[count == 1]]
+    if len(boundary) == 0:
+        return vertices, faces
+    n = len(vertices)
+    outgoing = np.bincount(boundary[:, 0], minlength=n)
+    incoming = np.bincount(boundary[:, 1], minlength=n)
+    graph = coo_matrix(
+        (np.ones(len(boundary), dtype=np.int8), (boundary[:, 0], boundary[:, 1])), shape=(n, n)
+    )
+    _, loop_of = _graph_components(graph, directed=False)
+    length = np.linalg.norm(vertices[boundary[:, 1]] - vertices[boundary[:, 0]], axis=1)
+    perimeter = np.bincount(loop_of[boundary[:, 0]], weights=length)
+    edges_per_loop = np.bincount(loop_of[boundary[:, 0]])
+    simple = np.ones(len(perimeter), dtype=bool)
+    on_loop = np.unique(boundary)
+    simple[loop_of[on_loop[(outgoing[on_loop] != 1) | (incoming[on_loop] != 1)]]] = False
+    wanted = set(np.flatnonzero(simple & (edges_per_loop > 3) & (perimeter <= max_perimeter))
+                 .tolist())
+    if not wanted:
+        return vertices, faces
+    successor = dict(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist(), strict=True))
+    centres, added = [], []
+    for start in boundary[:, 0].tolist():
+        if int(loop_of[start]) not in wanted:
+            continue
+        wanted.discard(int(loop_of[start]))
+        loop = [start]
+        while successor[loop[-1]] != start:
+            loop.append(successor[loop[-1]])
+        centre = n + len(centres)
+        centres.append(vertices[loop].mean(axis=0))
+        ring = loop[::-1]  # against the boundary's direction, as the faces around it run
+        added += [[ring[i], ring[(i + 1) % len(ring)], centre] for i in range(len(ring))]
+    return (np.concatenate([vertices, np.asarray(centres, dtype=vertices.dtype)]),
+            np.concatenate([faces, np.asarray(added, dtype=np.int64)]))

@@ -202,6 +202,7 @@ def extract_open_surface(
     max_distance: float = 0.5,
     min_component_fraction: float = 0.01,
     max_hole_edges: int = 8,
+    max_hole_perimeter: float = 0.0,
     project: bool = False,
     max_batch: int | None = None,
 ) -> ExtractResult:
@@ -224,6 +225,9 @@ def extract_open_surface(
         min_component_fraction: pieces with less than this fraction of the area are removed.
         max_hole_edges: boundary loops with at most this many edges are filled (3: one-triangle
             holes; 8: also the hole left where one vertex's ring of faces was removed).
+        max_hole_perimeter: loops shorter than this (garment units) are closed as well, with a
+            fan around their centroid: holes a noisy learned field leaves, when they are smaller
+            than any opening the sheet really has (0: none).
         project: move every vertex to p - D(p) grad D(p); needs a field with gradients.
         max_batch: most points per field call (None: no limit).
 
@@ -238,6 +242,7 @@ def extract_open_surface(
     for name, value in (
         ("max_distance", max_distance),
         ("min_component_fraction", min_component_fraction),
+        ("max_hole_perimeter", max_hole_perimeter),
     ):
         number = isinstance(value, int | float | np.number)
         if not (number and np.isfinite(value) and value >= 0):
@@ -272,6 +277,7 @@ def extract_open_surface(
     if project:
         vertex = source[kept]
         vertices = vertices - vertex_dist[vertex, None] * vertex_grad[vertex]
+    vertices, faces = repair.fill_holes_by_perimeter(vertices, faces, max_hole_perimeter)
     clock.lap("repair")
     return ExtractResult(
         vertices=vertices,
