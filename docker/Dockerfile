@@ -10,20 +10,16 @@
 # as in the README's .venv. The image leaves out the [dev] extras and adds gunicorn.
 
 # ---- 1. the web app ------------------------------------------------------------------------
-# Node 20: the newest Angular that runs on it is 21.2, the front end's version. While
-# frontend/ has no package.json (the web app is not written yet) this stage makes an empty
-# folder and the image serves the API alone; once it has one, the app is built into
+# The Makefile's `frontend` target: Node 20 (Angular 21.2, the newest that runs on it), the
+# packages exactly as package-lock.json pins them, then the production build into
 # frontend/dist/browser, where the server looks for it (SKETCH2CLOTH_WEB_ROOT).
 FROM node:20-slim AS web
 ENV NG_CLI_ANALYTICS=false
 WORKDIR /src/frontend
-# README.md only makes the COPY valid when frontend/ is absent (git keeps no empty folder).
-COPY README.md frontend* ./
-RUN if [ -f package.json ]; then \
-        npm ci && npx ng build --configuration production --output-path dist; \
-    else \
-        mkdir -p dist/browser; \
-    fi
+COPY frontend/package.json frontend/package-lock.json ./
+RUN npm ci --no-audit --no-fund
+COPY frontend/ ./
+RUN ./node_modules/.bin/ng build
 
 # ---- 2. the server -------------------------------------------------------------------------
 FROM python:3.11-slim AS server

@@ -433,3 +433,35 @@ def test_holes_shorter_than_the_limit_are_closed_and_the_sheet_stays_clean():
     np.testing.assert_array_equal(closed_f[:len(faces)], faces)
     same_v, same_f = fill_holes_by_perimeter(vertices, faces, 0.0)
     assert same_f is faces and same_v is vertices
+
+
+def test_tears_the_field_has_cloth_across_are_closed_and_real_openings_stay():
+    from sketch2cloth.extract.udf_to_mesh import _close_holes
+
+    vertices, faces = _sheet_with_holes((0.03, 0.12))
+
+    def plane(points):  # the exact field of the whole plane z = 0: cloth across both holes
+        d = np.abs(points[:, 2])
+        g = np.zeros_like(points)
+        g[:, 2] = np.where(points[:, 2] >= 0, 1.0, -1.0)
+        return d, g
+
+    closed_v, closed_f = _close_holes(FieldProbe(plane), vertices, faces, 0.0, 0.5, 1.5)
+    assert len(boundary_loops(closed_f)) == 1  # the outer rim (perimeter 4) stays
+    assert len(closed_v) == len(vertices) + 2
+    assert non_manifold_edges(closed_f) == 0 and is_consistently_oriented(closed_f)
+
+    # An open tube's rims: across them the nearest surface is the rim itself, a radius away.
+    theta = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    ring = np.stack([0.2 * np.cos(theta), np.zeros_like(theta), 0.2 * np.sin(theta)], axis=1)
+    tube = np.concatenate([ring, ring + [0, 0.5, 0]])
+    tube_faces = np.array([f for i in range(48) for f in
+                           ((i, 48 + i, (i + 1) % 48), ((i + 1) % 48, 48 + i, 48 + (i + 1) % 48))])
+
+    def cylinder(points):
+        rho = np.linalg.norm(points[:, [0, 2]], axis=1)
+        over = np.maximum(np.abs(points[:, 1] - 0.25) - 0.25, 0)
+        return np.hypot(rho - 0.2, over)
+
+    kept_v, kept_f = _close_holes(FieldProbe(cylinder), tube, tube_faces, 0.0, 0.5, 2.0)
+    assert len(boundary_loops(kept_f)) == 2 and len(kept_v) == len(tube)

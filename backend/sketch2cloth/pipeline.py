@@ -39,6 +39,19 @@ opening a garment has. The narrowest openings of the procedural garments are lon
 down to 0.23 (12 seeds per family; the next narrowest, jacket cuffs, 0.34); the noisy field of
 the shipped model leaves holes of 0.12 to 0.3 in otherwise whole cloth."""
 
+OFF_SURFACE_CELLS = 0.5
+"""Extraction drops faces where the field is this many cells above its value on the surface."""
+
+EDIT_OFF_SURFACE_CELLS = 1.0
+"""The same for edited codes: their fields are less sharp than those the encoder gives, and at
+half a cell the extraction tore away exactly what an edit added (a longer hem)."""
+
+HOLE_FIELD_RATIO = 0.5
+"""A loop whose centroid the field puts nearer to the surface than half the loop's radius is a
+tear in the cloth and is closed (across a real opening the nearest surface is its rim, about a
+radius away). On 24 test garments real openings had a ratio of 0.66 or more, the shipped
+model's tears 0.49 or less."""
+
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
 terraces without shrinking the garment. On 16 test garments it lowered EMD from 8.2 to 6.2
@@ -142,14 +155,21 @@ class Pipeline:
 
         return udf
 
-    def mesh_from_latent(self, latent: np.ndarray, resolution: int = 128) -> Garment3D:
-        """Extract the open mesh of a latent code at ``resolution`` cells per axis."""
+    def mesh_from_latent(self, latent: np.ndarray, resolution: int = 128,
+                         off_surface: float = OFF_SURFACE_CELLS) -> Garment3D:
+        """Extract the open mesh of a latent code at ``resolution`` cells per axis.
+
+        ``off_surface``: faces are dropped where the field is this many cells above its value
+        on the surface (``extract_open_surface``'s ``max_distance``).
+        """
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
         t = time.perf_counter()
         res = extract_open_surface(self.field(latent), resolution=int(resolution),
-                                   max_hole_perimeter=HOLE_PERIMETER)
+                                   max_hole_perimeter=HOLE_PERIMETER,
+                                   hole_field_ratio=HOLE_FIELD_RATIO,
+                                   max_distance=off_surface)
         t1 = time.perf_counter()
         vertices = smooth(res.vertices, res.faces)
         return Garment3D(vertices, res.faces, np.asarray(latent, dtype=np.float32),
@@ -201,7 +221,7 @@ class Pipeline:
         ink = sketch_ink(sketch, camera)
 
         def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
-            garment = self.mesh_from_latent(z, res)
+            garment = self.mesh_from_latent(z, res, EDIT_OFF_SURFACE_CELLS)
             return garment.vertices, garment.faces
 
         result = edit_latent(self.model.decoder, extract, latent, ink, camera, self.prior,

@@ -65,7 +65,7 @@ class EditSettings:
     steps: int = 32
     rounds: int = 4
     lr: float = 0.05
-    probe: float = 0.06
+    probe: float = 0.08
     anchor: float = 2e-4
     prior: float = 1e-2
     max_points: int = 1200

@@ -270,15 +270,89 @@ def _fan(ring: list[int], edge_keys: np.ndarray, n: int) -> list[list[int]] | No
     return None
 
 
+def boundary_rings(faces: np.ndarray) -> list[np.ndarray]:
+    """The simple boundary loops of a mesh, each as its vertices in boundary order.
+
+    Simple: every vertex of the loop has one incoming and one outgoing boundary edge (every
+    loop of a consistently oriented mesh without bow-tie vertices). The rim of a lone triangle
+    is not a hole and is left out.
+
+    Args:
+        faces: (F, 3) int64, consistently oriented.
+
+    Returns:
+        one (k,) int64 array per loop, k >= 3, in the direction of the loop's half-edges.
+    """
+    if len(faces) == 0:
+        return []
+    half, order, count, _ = _edge_groups(faces)
+    boundary = half[order[count == 1]]
+    if len(boundary) == 0:
+        return []
+    n = int(faces.max()) + 1
+    outgoing = np.bincount(boundary[:, 0], minlength=n)
+    incoming = np.bincount(boundary[:, 1], minlength=n)
+    graph = coo_matrix(
+        (np.ones(len(boundary), dtype=np.int8), (boundary[:, 0], boundary[:, 1])), shape=(n, n)
+    )
+    _, loop_of = _graph_components(graph, directed=False)
+    simple = np.ones(int(loop_of.max()) + 1, dtype=bool)
+    on_loop = np.unique(boundary)
+    simple[loop_of[on_loop[(outgoing[on_loop] != 1) | (incoming[on_loop] != 1)]]] = False
+    successor = dict(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist(), strict=True))
+    sorted_faces = np.sort(faces, axis=1)
+    rings, seen = [], set()
+    for start in boundary[:, 0].tolist():
+        label = int(loop_of[start])
+        if label in seen or not simple[label]:
+            continue
+        seen.add(label)
+        ring = [start]
+        while successor[ring[-1]] != start:
+            ring.append(successor[ring[-1]])
+        if len(ring) == 3 and (sorted_faces == sorted(ring)).all(axis=1).any():
+            continue  # the rim of a lone triangle
+        rings.append(np.asarray(ring, dtype=np.int64))
+    return rings
+
+
+def ring_perimeter(vertices: np.ndarray, ring: np.ndarray) -> float:
+    """Length of a closed ring of vertices."""
+    v = vertices[ring]
+    return float(np.linalg.norm(v - np.roll(v, -1, axis=0), axis=1).sum())
+
+
+def close_rings(vertices: np.ndarray, faces: np.ndarray, rings: list[np.ndarray],
+                centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Close boundary rings with a fan of triangles around a new vertex each.
+
+    Args:
+        vertices: (V, 3) float. faces: (F, 3) int64, consistently oriented.
+        rings: boundary rings as ``boundary_rings`` gives them.
+        centres: (len(rings), 3) float, the new vertex of each ring (e.g. its centroid).
+
+    Returns:
+        vertices (V + len(rings), 3) and faces (F + added, 3) int64: the old ones first; the new
+        faces run against each ring's boundary direction, as the faces around it do.
+    """
+    if not len(rings):
+        return vertices, faces
+    n = len(vertices)
+    added = []
+    for k, ring in enumerate(rings):
+        back = ring[::-1]
+        added += [[back[i], back[(i + 1) % len(back)], n + k] for i in range(len(back))]
+    return (np.concatenate([vertices, np.asarray(centres, dtype=vertices.dtype).reshape(-1, 3)]),
+            np.concatenate([faces, np.asarray(added, dtype=np.int64)]))
+
+
 def fill_holes_by_perimeter(vertices: np.ndarray, faces: np.ndarray, max_perimeter: float
                             ) -> tuple[np.ndarray, np.ndarray]:
     """Close boundary loops shorter than ``max_perimeter`` with a fan around their centroid.
 
     For the holes a noisy field leaves in a sheet, wider than the few edges
     ``fill_small_holes`` closes but smaller than any opening the sheet really has (for a
-    garment: a neckline, a cuff, an ankle). One vertex is added at each hole's centroid and
-    joined to every edge of the loop, with the orientation of the faces around it. Only simple
-    loops are filled, never the rim of a lone triangle.
+    garment: a neckline, a cuff, an ankle). Only simple loops (``boundary_rings``) are closed.
 
     Args:
         vertices: (V, 3) float. faces: (F, 3) int64, consistently oriented.
@@ -287,41 +361,11 @@ def fill_holes_by_perimeter(vertices: np.ndarray, faces: np.ndarray, max_perimet
     Returns:
         vertices (V + added, 3) and faces (F + added faces, 3) int64: the old ones first.
     """
-    if len(faces) == 0 or max_perimeter <= 0:
+    if max_perimeter <= 0:
         return vertices, faces
-    half, order, count, _ = _edge_groups(faces)
-    boundary = half[order[count == 1]]
-    if len(boundary) == 0:
+    rings = [r for r in boundary_rings(faces) if len(r) > 3
+             and ring_perimeter(vertices, r) <= max_perimeter]
+    if not rings:
         return vertices, faces
-    n = len(vertices)
-    outgoing = np.bincount(boundary[:, 0], minlength=n)
-    incoming = np.bincount(boundary[:, 1], minlength=n)
-    graph = coo_matrix(
-        (np.ones(len(boundary), dtype=np.int8), (boundary[:, 0], boundary[:, 1])), shape=(n, n)
-    )
-    _, loop_of = _graph_components(graph, directed=False)
-    length = np.linalg.norm(vertices[boundary[:, 1]] - vertices[boundary[:, 0]], axis=1)
-    perimeter = np.bincount(loop_of[boundary[:, 0]], weights=length)
-    edges_per_loop = np.bincount(loop_of[boundary[:, 0]])
-    simple = np.ones(len(perimeter), dtype=bool)
-    on_loop = np.unique(boundary)
-    simple[loop_of[on_loop[(outgoing[on_loop] != 1) | (incoming[on_loop] != 1)]]] = False
-    wanted = set(np.flatnonzero(simple & (edges_per_loop > 3) & (perimeter <= max_perimeter))
-                 .tolist())
-    if not wanted:
-        return vertices, faces
-    successor = dict(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist(), strict=True))
-    centres, added = [], []
-    for start in boundary[:, 0].tolist():
-        if int(loop_of[start]) not in wanted:
-            continue
-        wanted.discard(int(loop_of[start]))
-        loop = [start]
-        while successor[loop[-1]] != start:
-            loop.append(successor[loop[-1]])
-        centre = n + len(centres)
-        centres.append(vertices[loop].mean(axis=0))
-        ring = loop[::-1]  # against the boundary's direction, as the faces around it run
-        added += [[ring[i], ring[(i + 1) % len(ring)], centre] for i in range(len(ring))]
-    return (np.concatenate([vertices, np.asarray(centres, dtype=vertices.dtype)]),
-            np.concatenate([faces, np.asarray(added, dtype=np.int64)]))
+    return close_rings(vertices, faces, rings, np.stack([vertices[r].mean(axis=0)
+                                                         for r in rings]))

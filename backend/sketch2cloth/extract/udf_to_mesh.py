@@ -191,6 +191,30 @@ def _off_surface(
     return far
 
 
+def _close_holes(probe: FieldProbe, vertices: np.ndarray, faces: np.ndarray,
+                 max_perimeter: float, field_ratio: float, max_field_perimeter: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Close the loops ``extract_open_surface``'s hole options select (see there)."""
+    if max_perimeter <= 0 and field_ratio <= 0:
+        return vertices, faces
+    rings = [r for r in repair.boundary_rings(faces) if len(r) > 3]
+    if not rings:
+        return vertices, faces
+    perimeter = np.array([repair.ring_perimeter(vertices, r) for r in rings])
+    centres = np.stack([vertices[r].mean(axis=0) for r in rings])
+    radius = np.array([np.linalg.norm(vertices[r] - c, axis=1).mean()
+                       for r, c in zip(rings, centres, strict=True)])
+    close = perimeter <= max_perimeter
+    if field_ratio > 0:
+        d, g = probe(centres.astype(np.float32))
+        across = (perimeter <= max_field_perimeter) & (d < field_ratio * radius)
+        close |= across
+        if probe.has_gradients:  # put the new vertex on the sheet the field sees there
+            centres = np.where(across[:, None], centres - d[:, None] * g, centres)
+    picked = np.flatnonzero(close)
+    return repair.close_rings(vertices, faces, [rings[i] for i in picked], centres[picked])
+
+
 def extract_open_surface(
     udf: Callable,
     resolution: int = 128,
@@ -203,6 +227,8 @@ def extract_open_surface(
     min_component_fraction: float = 0.01,
     max_hole_edges: int = 8,
     max_hole_perimeter: float = 0.0,
+    hole_field_ratio: float = 0.0,
+    max_hole_field_perimeter: float = 1.0,
     project: bool = False,
     max_batch: int | None = None,
 ) -> ExtractResult:
@@ -228,6 +254,11 @@ def extract_open_surface(
         max_hole_perimeter: loops shorter than this (garment units) are closed as well, with a
             fan around their centroid: holes a noisy learned field leaves, when they are smaller
             than any opening the sheet really has (0: none).
+        hole_field_ratio: a loop (of at most ``max_hole_field_perimeter``) is closed when the
+            field at its centroid is below this share of the loop's mean radius: the field has
+            a sheet across it, so it is a hole the extraction tore, not an opening (across a
+            real opening the nearest surface is its rim, a radius away). 0: off.
+        max_hole_field_perimeter: longest loop the field test may close.
         project: move every vertex to p - D(p) grad D(p); needs a field with gradients.
         max_batch: most points per field call (None: no limit).
 
@@ -243,6 +274,8 @@ def extract_open_surface(
         ("max_distance", max_distance),
         ("min_component_fraction", min_component_fraction),
         ("max_hole_perimeter", max_hole_perimeter),
+        ("hole_field_ratio", hole_field_ratio),
+        ("max_hole_field_perimeter", max_hole_field_perimeter),
     ):
         number = isinstance(value, int | float | np.number)
         if not (number and np.isfinite(value) and value >= 0):
@@ -277,7 +310,8 @@ def extract_open_surface(
     if project:
         vertex = source[kept]
         vertices = vertices - vertex_dist[vertex, None] * vertex_grad[vertex]
-    vertices, faces = repair.fill_holes_by_perimeter(vertices, faces, max_hole_perimeter)
+    vertices, faces = _close_holes(probe, vertices, faces, max_hole_perimeter, hole_field_ratio,
+                                   max_hole_field_perimeter)
     clock.lap("repair")
     return ExtractResult(
         vertices=vertices,
