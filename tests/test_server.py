@@ -65,6 +65,11 @@ def _tshirt():
     return generate_garment("tshirt", 0)
 
 
+@functools.cache
+def _edited_tshirt():
+    return generate_garment("tshirt", 1)
+
+
 class FakePipeline:
     """The pipeline's interface with a fixed procedural garment instead of a model."""
 
@@ -84,7 +89,7 @@ class FakePipeline:
         t = time.perf_counter()
         sketch_ink(sketch, camera)  # SketchError / BlankSketchError
         contour_samples(*(mesh or (_tshirt().vertices, _tshirt().faces)), camera)
-        g = generate_garment("tshirt", 1)
+        g = _edited_tshirt()
         z = np.asarray(latent, np.float32) + 1
         result = EditResult(z, (g.vertices, g.faces), steps=1, fits=[1.0], start_fit=2.0,
                             fit=1.0, seconds=time.perf_counter() - t, radius=1.0)
@@ -399,7 +404,7 @@ def _lifecycle(api: ApiClient) -> None:
     assert edited.status == 200
     assert edited.json["version"] == 2 and edited.json["source"] == "edit"
     assert edited.json["edit"]["changed"] and edited.json["stats"]["faces"] == len(
-        generate_garment("tshirt", 1).faces)
+        _edited_tshirt().faces)
     body, ctype = multipart({"sketch": ("v.png", _encode(redrawn), "image/png"),
                              "camera": json.dumps(camera)})
     assert api("POST", f"/api/garments/{gid}/edit", body, ctype).json["version"] == 3
@@ -822,13 +827,18 @@ def _check_store(root: Path) -> set[str]:
         names = {"meta.json"}
         for version in record.versions:
             _, mesh = store.mesh(record.id, version.number)
-            assert mesh.faces.shape == _tshirt().faces.shape
+            made = _edited_tshirt() if version.source == "edit" else _tshirt()
+            assert mesh.faces.shape == made.faces.shape
             names |= {f"v{version.number}.npz", version.sketch}
             names |= {f"v{version.number}.{f}" for f in ("obj", "glb", "ply")
                       if (folder / f"v{version.number}.{f}").exists()}
             with Image.open(io.BytesIO(store.sketch(record.id, version.number))) as image:
                 image.load()
-        assert {p.name for p in folder.iterdir()} == names
+        # A killed edit may leave the complete files of the version it was adding, unreferenced
+        # (the garment's next edit removes them); nothing else.
+        last = max(v.number for v in record.versions)
+        extra = {p.name for p in folder.iterdir()} - names
+        assert all(name.startswith((f"v{last + 1}.", f"v{last + 1}-")) for name in extra), extra
         ids.add(record.id)
     return ids
 
@@ -841,7 +851,12 @@ def test_sigkill_during_writes_loses_no_acknowledged_garment(live, tmp_path, doc
     send = _http_sender(victim.url, timeout=20)
     body, ctype = multipart({"sketch": ("s.png", sketch_png(), "image/png")})
     acknowledged: list[str] = []
+    edited: list[tuple[str, int]] = []
     stop = threading.Event()
+    target = json.loads(send("POST", "/api/garments", body, ctype, {})[2])["id"]
+    front = azimuth_camera(0).to_json()
+    view = first_api.json("POST", f"/api/garments/{target}/capture", {"camera": front}).data
+    edit_body = json.dumps({"sketch": base64.b64encode(view).decode(), "camera": front}).encode()
 
     def client() -> None:
         while not stop.is_set():
@@ -852,21 +867,33 @@ def test_sigkill_during_writes_loses_no_acknowledged_garment(live, tmp_path, doc
             if status == 201:
                 acknowledged.append(json.loads(data)["id"])
 
-    threads = [threading.Thread(target=client) for _ in range(6)]
+    def editor() -> None:
+        while not stop.is_set():
+            try:
+                status, _, data = send("POST", f"/api/garments/{target}/edit", edit_body,
+                                       "application/json", {})
+            except OSError:
+                return
+            if status == 200:
+                edited.append((target, json.loads(data)["version"]))
+
+    threads = [threading.Thread(target=client) for _ in range(4)]
+    threads += [threading.Thread(target=editor) for _ in range(2)]
     for t in threads:
         t.start()
     staging = store / "staging"
     deadline = time.monotonic() + 30
     caught = False
     while time.monotonic() < deadline:
-        if len(acknowledged) >= 5 and any(p.is_dir() for p in staging.iterdir()):
+        if len(acknowledged) >= 5 and len(edited) >= 3 and any(
+                p.is_dir() for p in staging.iterdir()):
             victim.kill()  # in the middle of a write
             caught = True
             break
     stop.set()
     for t in threads:
         t.join()
-    assert caught and len(acknowledged) >= 5
+    assert caught and len(acknowledged) >= 5 and len(edited) >= 3
     assert any(staging.iterdir())  # the dead writer's leftovers
 
     restarted = fake_server(store, tmp_path / "restarted.log").ready()
@@ -879,6 +906,16 @@ def test_sigkill_during_writes_loses_no_acknowledged_garment(live, tmp_path, doc
         for gid in acknowledged:
             for api in (first_api, other_api):
                 assert api("GET", f"/api/garments/{gid}").json["current_version"] == 1
+        versions = {v["version"] for v in first_api("GET", f"/api/garments/{target}").json[
+            "versions"]}
+        assert {number for _, number in edited} <= versions
+        for _, number in edited:  # every acknowledged edit is there, whole
+            mesh = other_api("GET", f"/api/garments/{target}/mesh.ply?version={number}")
+            assert mesh.status == 200 and len(mesh.data) > 1000
+        # The next edit sweeps what a killed edit of this garment may have left.
+        assert other_api("POST", f"/api/garments/{target}/edit", edit_body,
+                         "application/json").status == 200
+        _check_store(store)
         # The workers share everything: one deletes what the other made.
         gid = acknowledged[0]
         assert other_api("DELETE", f"/api/garments/{gid}").status == 204

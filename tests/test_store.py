@@ -94,6 +94,43 @@ def test_versions_and_reset(store):
     assert GarmentStore(store.root).get(record.id).current == 1
 
 
+def test_edits_add_versions_and_reset_keeps_the_history(store):
+    record = store.create(*_mesh(), sketch=b"\x89PNG one", sketch_format="PNG")
+    v, f, z = _mesh(6)
+    edited = store.add_version(record.id, v, f, z + 1, source="edit", sketch=b"\x89PNG two",
+                               sketch_format="PNG", info={"parent": 1})
+    assert edited.current == 2 and [x.source for x in edited.versions] == ["sketch", "edit"]
+    again = store.add_version(record.id, v, f, z + 2, source="edit")
+    assert again.current == 3 and again.version(3).sketch is None
+    _, mesh = store.mesh(record.id)
+    np.testing.assert_array_equal(mesh.latent, z + 2)
+    assert store.sketch(record.id, 2) == b"\x89PNG two"
+    assert store.get(record.id).version(2).info == {"parent": 1}
+    reset = store.set_current(record.id, 1)
+    assert reset.current == 1 and len(GarmentStore(store.root).get(record.id).versions) == 3
+    _, first = store.mesh(record.id)
+    assert len(first.faces) == len(_mesh()[1])
+    with pytest.raises(GarmentNotFoundError):
+        store.add_version("A" * 22, v, f, z, source="edit")
+    with pytest.raises(StoreValueError):
+        store.add_version(record.id, v, f, z, source="edit", info={"x": float("nan")})
+    with pytest.raises(StoreValueError):
+        store.add_version(record.id, v[:, :2], f, z, source="edit")
+    assert store.get(record.id).current == 1 and len(store.get(record.id).versions) == 3
+
+
+def test_an_edit_killed_before_its_commit_leaves_the_garment_as_it_was(store):
+    record = store.create(*_mesh())
+    folder = store.garments / record.id
+    (folder / "v2.npz").write_bytes(b"half of a killed edit")  # unreferenced: no record
+    (folder / "v2-sketch.png").write_bytes(b"x")
+    assert store.get(record.id).current == 1
+    store.add_version(record.id, *_mesh(5), source="edit")
+    assert sorted(p.name for p in folder.iterdir()) == ["meta.json", "v1.npz", "v2.npz"]
+    _, mesh = store.mesh(record.id, 2)
+    assert len(mesh.faces) == len(_mesh(5)[1])
+
+
 def test_mesh_files_are_exported_once_and_kept(store):
     record = store.create(*_mesh())
     calls = []

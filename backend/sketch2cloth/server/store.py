@@ -339,8 +339,9 @@ class GarmentStore:
         """Append a version (an edit) and make it the current one; returns the new record.
 
         The mesh and sketch files are written first under names no record points to yet, then
-        the metadata is replaced atomically: a crash before that leaves the garment as it was
-        (the orphaned files are overwritten by the next version of that number).
+        the metadata is replaced atomically: a crash before that leaves the garment as it was,
+        with at most the complete but unreferenced files of the version it was adding, which
+        the garment's next edit removes.
 
         Args:
             garment_id: the garment.
@@ -359,6 +360,8 @@ class GarmentStore:
         with self._locked(garment_id) as folder:
             record = self.get(garment_id)
             number = max(v.number for v in record.versions) + 1
+            for orphan in folder.glob(f"v{number}[.-]*"):  # left by a writer that died
+                orphan.unlink(missing_ok=True)
             sketch_name = (None if sketch is None
                            else f"v{number}-sketch.{SKETCH_EXTENSIONS[sketch_format]}")
             version = VersionRecord(number, _now(), source, sketch_name, dict(info or {}))
