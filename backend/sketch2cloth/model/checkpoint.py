@@ -114,8 +114,9 @@ def load_model(path: str | Path, map_location: str | torch.device = "cpu"
 
     Returns:
         the model in eval mode, and its info: ``name``, ``version``, ``architecture``,
-        ``config`` (dict), ``training`` (summary dict), ``path`` and ``train_codes`` (the
-        training garments' fitted codes, (K, L) float32, or None if the file has none).
+        ``config`` (dict), ``training`` (summary dict), ``path``, ``train_codes`` (the
+        training garments' fitted codes, (K, L) float32, or None if the file has none) and
+        ``train_ids`` (their garment ids, ``<index>_<family>``; empty if none).
 
     Raises:
         CheckpointError: no file, not a checkpoint, or weights that do not fit the config.
@@ -124,6 +125,8 @@ def load_model(path: str | Path, map_location: str | torch.device = "cpu"
     model = model_from_payload(payload).eval()
     info = {k: payload[k] for k in ("name", "version", "architecture", "config", "training")}
     info["path"] = str(path)
-    codes = payload.get("extra", {}).get("codes")
+    extra = payload.get("extra", {})
+    codes = extra.get("codes")
     info["train_codes"] = codes.float().numpy() if isinstance(codes, torch.Tensor) else None
+    info["train_ids"] = list(extra.get("train_ids") or [])
     return model, info

@@ -1,0 +1,138 @@
+"""Hand-drawn doodles -> garments: is it the drawn kind, does its silhouette follow the drawing.
+
+    .venv/bin/python benchmarks/doodles.py [--doodles ../shared/data/doodles-dev]
+        [--data DATA] [--checkpoint C]
+
+Every Quick, Draw! doodle of the folder (``<word>.ndjson``: t-shirt, sweater, jacket, pants,
+shorts) is rasterised as a person's front-view sketch and turned into a garment.
+
+- Kind: the family of the training garments whose fitted codes lie nearest the garment's code
+  (5 nearest, majority), against the families the word allows (a sweater may come out as a
+  long-sleeve top or a closed jacket).
+- Silhouette: intersection over union of the drawing's filled outline (gaps closed) and the
+  garment's front silhouette, both cropped to their bounding box and scaled into one 128 x 128
+  frame (the drawing's size and position are the person's, so only its shape is compared).
+- Baseline in the same run, with ``--data`` (the training data set): retrieval of the nearest
+  training garment by the sketch's HOG descriptor (its family is its kind).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+from collections import Counter
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+
+from sketch2cloth.pipeline import Pipeline
+from sketch2cloth.render.camera import azimuth_camera
+from sketch2cloth.render.contours import render_contours
+from sketch2cloth.sketch.doodles import load_quickdraw, rasterize_strokes
+
+REPO = Path(__file__).resolve().parents[1]
+WORD_FAMILIES = {"t-shirt": {"tshirt"}, "sweater": {"longsleeve", "jacket"},
+                 "jacket": {"jacket", "longsleeve"}, "pants": {"trousers"},
+                 "shorts": {"shorts"}}
+FRAME = 128
+
+
+def framed(mask: np.ndarray) -> np.ndarray:
+    """A silhouette cropped to its bounding box, scaled into a FRAME x FRAME square, centred."""
+    rows, cols = np.nonzero(mask)
+    crop = mask[rows.min():rows.max() + 1, cols.min():cols.max() + 1].astype(np.uint8)
+    h, w = crop.shape
+    scale = (FRAME - 8) / max(h, w)
+    size = (max(1, round(w * scale)), max(1, round(h * scale)))
+    resized = cv2.resize(crop * 255, size, interpolation=cv2.INTER_AREA) > 127
+    out = np.zeros((FRAME, FRAME), bool)
+    y, x = (FRAME - size[1]) // 2, (FRAME - size[0]) // 2
+    out[y:y + size[1], x:x + size[0]] = resized
+    return out
+
+
+def drawing_silhouette(image: np.ndarray) -> np.ndarray:
+    """The filled outline of a drawing: everything the background cannot reach from the border,
+    once the ink is closed over gaps. Doodles leave gaps; the closing grows until the outline
+    holds (the filled area is at least twice the ink's), else the ink's convex hull is used."""
+    ink = (image < 128).astype(np.uint8)
+    for size in (7, 15, 25, 41):
+        closed = cv2.morphologyEx(ink, cv2.MORPH_CLOSE, np.ones((size, size), np.uint8))
+        flood = np.pad(1 - closed, 1, constant_values=1).astype(np.uint8)
+        cv2.floodFill(flood, None, (0, 0), 2)
+        filled = flood[1:-1, 1:-1] != 2
+        if filled.sum() >= 2 * closed.sum():
+            return filled
+    hull = cv2.convexHull(np.argwhere(ink > 0)[:, ::-1].astype(np.int32))
+    mask = np.zeros_like(ink)
+    cv2.fillConvexPoly(mask, hull, 1)
+    return mask.astype(bool)
+
+
+def iou(a: np.ndarray, b: np.ndarray) -> float:
+    return float((a & b).sum() / max((a | b).sum(), 1))
+
+
+def front_silhouette(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    return render_contours(vertices, faces, azimuth_camera(0.0)).mask
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--doodles", type=Path, default=REPO.parent / "shared/data/doodles-dev")
+    ap.add_argument("--data", type=Path, help="training data set, for the retrieval baseline")
+    ap.add_argument("--checkpoint")
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    pipe = Pipeline.load(args.checkpoint)
+    codes, ids = pipe.info["train_codes"], pipe.info["train_ids"]
+    if codes is None or not ids:
+        raise SystemExit("the checkpoint holds no training codes to tell a garment's kind")
+    code_families = np.array([i.split("_", 1)[1] for i in ids])
+    retrieval = None
+    if args.data:
+        from sketch2cloth.evaluation.baselines import RetrievalBaseline
+
+        retrieval = RetrievalBaseline.from_dataset(args.data, split="train")
+
+    rows = []
+    for path in sorted(args.doodles.glob("*.ndjson")):
+        for k, doodle in enumerate(load_quickdraw(path)):
+            image = rasterize_strokes(doodle.strokes, size=256, width=3)
+            drawn = framed(drawing_silhouette(image))
+            g = pipe.generate(image)
+            near = np.argsort(((codes - g.latent) ** 2).sum(axis=1))[:5]
+            kind = Counter(code_families[near]).most_common(1)[0][0]
+            row = {"word": doodle.word, "k": k, "kind": kind,
+                   "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces)))}
+            if retrieval is not None:
+                match = retrieval.nearest(image)[0]
+                v, f = retrieval.mesh(match.index)
+                row["retrieval_kind"] = match.family
+                row["retrieval_iou"] = iou(drawn, framed(front_silhouette(v, f)))
+            rows.append(row)
+            extra = (f"  retrieval {row['retrieval_kind']:10s} IoU {row['retrieval_iou']:.2f}"
+                     if retrieval is not None else "")
+            print(f"{doodle.word:8s} #{k}  ours {kind:10s} IoU {row['iou']:.2f}{extra}",
+                  flush=True)
+
+    def right(key: str) -> int:
+        return sum(r[key] in WORD_FAMILIES.get(r["word"], {r["word"]}) for r in rows)
+
+    print(f"\n{len(rows)} doodles from {args.doodles}")
+    print(f"ours: the drawn kind {right('kind')}/{len(rows)}, silhouette IoU median "
+          f"{statistics.median(r['iou'] for r in rows):.2f}")
+    if retrieval is not None:
+        print(f"retrieval: the drawn kind {right('retrieval_kind')}/{len(rows)}, silhouette IoU "
+              f"median {statistics.median(r['retrieval_iou'] for r in rows):.2f}")
+    for word in sorted({r["word"] for r in rows}):
+        mine = [r for r in rows if r["word"] == word]
+        print(f"  {word:8s} ours {sum(r['kind'] in WORD_FAMILIES[word] for r in mine)}/"
+              f"{len(mine)} kinds, IoU {statistics.median(r['iou'] for r in mine):.2f}")
+
+
+if __name__ == "__main__":
+    main()
