@@ -637,6 +637,9 @@ def test_unknown_routes_and_methods_are_json_errors(api):
         response = api(method, path, check=False)
         assert response.status == status and response.json["error"]["message"]
     assert "POST" in api("PUT", "/api/garments", check=False).headers["Allow"]
+    assert "/api/openapi.json" in api("GET", "/api/nothing", check=False).json["error"]["message"]
+    assert api("PUT", "/api/health", check=False).json["error"]["message"] == (
+        "PUT is not allowed on /api/health")
 
 
 def test_a_surface_the_extractor_cannot_find_is_422(tmp_path, doc):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import re
 
-from flask import Flask, Response, jsonify
+from flask import Flask, Response, jsonify, request
 from werkzeug.exceptions import HTTPException
 
 
@@ -66,6 +66,11 @@ def register_error_handlers(app: Flask) -> None:
         if error.code == 413:
             message = (f"the request body is larger than {app.config['MAX_CONTENT_LENGTH']} "
                        f"bytes, the most this server takes")
+        elif error.code == 404:  # werkzeug's text speaks of URLs typed by hand
+            message = (f"there is no {request.path} on this server; the API's routes are listed "
+                       f"in /api/openapi.json")
+        elif error.code == 405:
+            message = f"{request.method} is not allowed on {request.path}"
         headers = {k: v for k, v in error.get_headers() if k.lower() in ("allow", "retry-after")}
         return error_response(error.code, _http_code(error), message, headers)
 
