@@ -865,8 +865,8 @@ def test_sigkill_during_writes_loses_no_acknowledged_garment(live, tmp_path, doc
         while not stop.is_set():
             try:
                 status, _, data = send("POST", "/api/garments", body, ctype, {})
-            except OSError:  # the server died under us
-                return
+            except (OSError, http.client.HTTPException):  # the server died under us, maybe
+                return  # half way through an answer: not acknowledged
             if status == 201:
                 acknowledged.append(json.loads(data)["id"])
 
@@ -875,7 +875,7 @@ def test_sigkill_during_writes_loses_no_acknowledged_garment(live, tmp_path, doc
             try:
                 status, _, data = send("POST", f"/api/garments/{target}/edit", edit_body,
                                        "application/json", {})
-            except OSError:
+            except (OSError, http.client.HTTPException):
                 return
             if status == 200:
                 edited.append((target, json.loads(data)["version"]))
