@@ -436,7 +436,7 @@ def test_holes_shorter_than_the_limit_are_closed_and_the_sheet_stays_clean():
 
 
 def test_tears_the_field_has_cloth_across_are_closed_and_real_openings_stay():
-    from sketch2cloth.extract.udf_to_mesh import _close_holes
+    from sketch2cloth.extract.udf_to_mesh import close_holes
 
     vertices, faces = _sheet_with_holes((0.03, 0.12))
 
@@ -446,7 +446,7 @@ def test_tears_the_field_has_cloth_across_are_closed_and_real_openings_stay():
         g[:, 2] = np.where(points[:, 2] >= 0, 1.0, -1.0)
         return d, g
 
-    closed_v, closed_f = _close_holes(FieldProbe(plane), vertices, faces, 0.0, 0.5, 1.5)
+    closed_v, closed_f = close_holes(FieldProbe(plane), vertices, faces, 0.0, 0.5, 1.5)
     assert len(boundary_loops(closed_f)) == 1  # the outer rim (perimeter 4) stays
     assert len(closed_v) == len(vertices) + 2
     assert non_manifold_edges(closed_f) == 0 and is_consistently_oriented(closed_f)
@@ -463,5 +463,5 @@ def test_tears_the_field_has_cloth_across_are_closed_and_real_openings_stay():
         over = np.maximum(np.abs(points[:, 1] - 0.25) - 0.25, 0)
         return np.hypot(rho - 0.2, over)
 
-    kept_v, kept_f = _close_holes(FieldProbe(cylinder), tube, tube_faces, 0.0, 0.5, 2.0)
+    kept_v, kept_f = close_holes(FieldProbe(cylinder), tube, tube_faces, 0.0, 0.5, 2.0)
     assert len(boundary_loops(kept_f)) == 2 and len(kept_v) == len(tube)

@@ -21,7 +21,7 @@ import torch
 
 from sketch2cloth.edit.contour import sketch_ink
 from sketch2cloth.edit.optimize import EditResult, EditSettings, LatentPrior, edit_latent
-from sketch2cloth.extract.udf_to_mesh import extract_open_surface
+from sketch2cloth.extract.udf_to_mesh import close_holes, extract_open_surface
 from sketch2cloth.geometry.topology import mesh_stats
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
@@ -51,6 +51,9 @@ HOLE_FIELD_RATIO = 0.5
 tear in the cloth and is closed (across a real opening the nearest surface is its rim, about a
 radius away). On 24 test garments real openings had a ratio of 0.66 or more, the shipped
 model's tears 0.49 or less."""
+
+HOLE_SMOOTHING_ITERATIONS = 10
+"""Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
 
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
@@ -166,13 +169,15 @@ class Pipeline:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
         t = time.perf_counter()
-        res = extract_open_surface(self.field(latent), resolution=int(resolution),
-                                   max_hole_perimeter=HOLE_PERIMETER,
-                                   hole_field_ratio=HOLE_FIELD_RATIO,
-                                   max_distance=off_surface)
+        udf = self.field(latent)
+        res = extract_open_surface(udf, resolution=int(resolution), max_distance=off_surface)
         t1 = time.perf_counter()
         vertices = smooth(res.vertices, res.faces)
-        return Garment3D(vertices, res.faces, np.asarray(latent, dtype=np.float32),
+        # Holes are told from openings on the smoothed mesh, whose loops are no longer jagged.
+        closed, faces = close_holes(udf, vertices, res.faces, HOLE_PERIMETER, HOLE_FIELD_RATIO)
+        if len(faces) > len(res.faces):
+            closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
+        return Garment3D(closed, faces, np.asarray(latent, dtype=np.float32),
                          {"extract": t1 - t, "smooth": time.perf_counter() - t1},
                          res.points_evaluated)
 

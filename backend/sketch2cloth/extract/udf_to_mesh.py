@@ -191,13 +191,29 @@ def _off_surface(
     return far
 
 
-def _close_holes(probe: FieldProbe, vertices: np.ndarray, faces: np.ndarray,
-                 max_perimeter: float, field_ratio: float, max_field_perimeter: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Close the loops ``extract_open_surface``'s hole options select (see there)."""
+def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndarray,
+                max_perimeter: float, field_ratio: float = 0.0, max_field_perimeter: float = 1.0
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Close the boundary loops of a mesh that are holes, not openings.
+
+    Args:
+        udf: the field (as ``extract_open_surface`` takes it, or a ``FieldProbe``).
+        vertices: (V, 3) float. faces: (F, 3) int64, consistently oriented.
+        max_perimeter: loops shorter than this are closed (0: none by length).
+        field_ratio: a loop of at most ``max_field_perimeter`` is closed when the field at its
+            centroid is below this share of the loop's mean radius: the field has a sheet
+            across it, so it is a tear, not an opening (across a real opening the nearest
+            surface is its rim, a radius away). 0: off.
+        max_field_perimeter: longest loop the field test may close.
+
+    Returns:
+        vertices and faces with a fan around a new vertex in each closed loop (the centroid,
+        moved onto the field's sheet where the field gives gradients).
+    """
     if max_perimeter <= 0 and field_ratio <= 0:
         return vertices, faces
-    rings = [r for r in repair.boundary_rings(faces) if len(r) > 3]
+    probe = udf if isinstance(udf, FieldProbe) else FieldProbe(udf)
+    rings = repair.boundary_rings(faces)
     if not rings:
         return vertices, faces
     perimeter = np.array([repair.ring_perimeter(vertices, r) for r in rings])
@@ -310,8 +326,8 @@ def extract_open_surface(
     if project:
         vertex = source[kept]
         vertices = vertices - vertex_dist[vertex, None] * vertex_grad[vertex]
-    vertices, faces = _close_holes(probe, vertices, faces, max_hole_perimeter, hole_field_ratio,
-                                   max_hole_field_perimeter)
+    vertices, faces = close_holes(probe, vertices, faces, max_hole_perimeter, hole_field_ratio,
+                                  max_hole_field_perimeter)
     clock.lap("repair")
     return ExtractResult(
         vertices=vertices,
