@@ -127,6 +127,9 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
     edited_version = edit.response().json()
     edited = viewer_pixels(page)
     assert (garment_mask(edited) != garment_mask(turned)).mean() > 0.002, "the mesh did not change"
+    before, after = (edited_version["edit"]["chamfer_2d_px"][k] for k in ("before", "after"))
+    expect(page.locator(".notice")).to_contain_text(f"within {after:.1f} px")
+    expect(page.locator(".notice")).to_contain_text(f"was {before:.1f} px")
     screenshot(page, tmp_path, "webapp-edit.png")
 
     # Save Model downloads a valid OBJ of the version on show.

@@ -19,6 +19,12 @@ import { SketchPad } from './sketch-pad/sketch-pad';
         <button type="button" (click)="store.dismissError()">Dismiss</button>
       </div>
     }
+    @if (store.notice(); as message) {
+      <div class="notice" role="status">
+        <p>{{ message }}</p>
+        <button type="button" (click)="store.dismissNotice()">Dismiss</button>
+      </div>
+    }
     <main class="panels">
       <app-sketch-pad
         [busy]="store.busy()"

@@ -24,6 +24,15 @@ export interface MeshStats {
   area: number;
 }
 
+/** How an edit went: the 2D chamfer (pixels) between the sketch and the garment's contour. */
+export interface EditReport {
+  /** False when nothing fitted the new lines better: the garment was kept as it was. */
+  changed: boolean;
+  steps: number;
+  chamfer_2d_px: { before: number; after: number; rounds: number[] };
+  seconds: number;
+}
+
 /** One version of a garment, as create, edit and reset return it. */
 export interface GarmentVersion {
   id: string;
@@ -36,4 +45,6 @@ export interface GarmentVersion {
   timings: Record<string, number>;
   /** URLs of this version's mesh files. */
   files: Record<MeshFormat, string>;
+  /** Only in an edit's answer. */
+  edit?: EditReport;
 }

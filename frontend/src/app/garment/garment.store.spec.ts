@@ -77,6 +77,29 @@ describe('GarmentStore', () => {
     expect(store.mesh()?.frame).toBe(false);
   });
 
+  it('says what an edit did, and that a garment nothing fitted better was kept', async () => {
+    const report = (changed: boolean) => ({
+      ...version(2),
+      edit: {
+        changed,
+        steps: 32,
+        seconds: 3,
+        chamfer_2d_px: { before: 12.3, after: 4.56, rounds: [] },
+      },
+    });
+    api.editGarment.mockReturnValueOnce(of(report(true))).mockReturnValueOnce(of(report(false)));
+    await store.save(SKETCH);
+    expect(store.notice()).toBeNull();
+    await store.capture(CAMERA);
+    await store.save(SKETCH);
+    expect(store.notice()).toContain('4.6 px');
+    expect(store.notice()).toContain('12.3 px');
+    await store.save(SKETCH);
+    expect(store.notice()).toContain('unchanged');
+    store.dismissNotice();
+    expect(store.notice()).toBeNull();
+  });
+
   it('generates a new garment again after Start a new garment', async () => {
     await store.save(SKETCH);
     await store.capture(CAMERA);

@@ -36,6 +36,7 @@ export class GarmentStore {
   private readonly editView = signal<CameraJson | null>(null);
   private readonly running = signal<Task | null>(null);
   private readonly failure = signal<string | null>(null);
+  private readonly remark = signal<string | null>(null);
 
   /** The version on show, with its mesh. */
   readonly mesh = this.shownMesh.asReadonly();
@@ -54,6 +55,8 @@ export class GarmentStore {
   /** What went wrong last, in plain words (the action, then why); cleared by a dismissal and
    * whenever an action starts. */
   readonly error = this.failure.asReadonly();
+  /** What the last edit did, in plain words; cleared whenever an action starts. */
+  readonly notice = this.remark.asReadonly();
 
   /** Save of the Sketch Pad: generates a garment, or after a Capture edits it from that view. */
   save(sketch: string): Promise<void> {
@@ -63,6 +66,7 @@ export class GarmentStore {
       return this.run('Editing the garment', async () => {
         const version = await firstValueFrom(this.api.editGarment(garment.id, sketch, camera));
         await this.show(version, false);
+        this.remark.set(editNotice(version));
       });
     }
     return this.run('Generating the garment', async () => {
@@ -109,6 +113,10 @@ export class GarmentStore {
     this.failure.set(null);
   }
 
+  dismissNotice(): void {
+    this.remark.set(null);
+  }
+
   private async show(version: GarmentVersion, frame: boolean): Promise<void> {
     const glb = await (await firstValueFrom(this.api.meshFile(version.files.glb))).arrayBuffer();
     this.shownMesh.set({ version, glb, frame });
@@ -117,6 +125,7 @@ export class GarmentStore {
   private async run(label: string, work: () => Promise<void>): Promise<void> {
     if (this.running()) return;
     this.failure.set(null);
+    this.remark.set(null);
     this.now.set(Date.now());
     this.running.set({ label, started: this.now() });
     this.ticker = setInterval(() => this.now.set(Date.now()), TICK_MS);
@@ -129,4 +138,21 @@ export class GarmentStore {
       this.running.set(null);
     }
   }
+}
+
+/** What an edit's answer says, for the person who drew it. */
+export function editNotice(version: GarmentVersion): string | null {
+  const report = version.edit;
+  if (!report) return null;
+  const { before, after } = report.chamfer_2d_px;
+  if (!report.changed) {
+    return (
+      'Nothing fitted your new lines better than the garment as it was, so it is unchanged. ' +
+      'Try redrawing more of the contour, or a clearer change.'
+    );
+  }
+  return (
+    `Edited: the contour now keeps within ${after.toFixed(1)} px of your lines on average ` +
+    `(it was ${before.toFixed(1)} px).`
+  );
 }
