@@ -211,40 +211,16 @@ def fill_small_holes(faces: np.ndarray, max_edges: int = 8) -> np.ndarray:
     """
     if len(faces) == 0 or max_edges < 3:
         return faces
-    half, order, count, _ = _edge_groups(faces)
-    boundary = half[order[count == 1]]  # (B, 2) directed as in their faces
-    if len(boundary) == 0:
+    rings = [r for r in boundary_rings(faces) if len(r) <= max_edges]
+    if not rings:
         return faces
     n = int(faces.max()) + 1
-    outgoing = np.bincount(boundary[:, 0], minlength=n)
-    incoming = np.bincount(boundary[:, 1], minlength=n)
-    graph = coo_matrix(
-        (np.ones(len(boundary), dtype=np.int8), (boundary[:, 0], boundary[:, 1])), shape=(n, n)
-    )
-    _, loop_of = _graph_components(graph, directed=False)
-    edges_per_loop = np.bincount(loop_of[boundary[:, 0]])
-    simple = np.ones(len(edges_per_loop), dtype=bool)
-    on_loop = np.unique(boundary)
-    simple[loop_of[on_loop[(outgoing[on_loop] != 1) | (incoming[on_loop] != 1)]]] = False
-    small = np.flatnonzero(simple & (edges_per_loop >= 3) & (edges_per_loop <= max_edges))
-    if len(small) == 0:
-        return faces
-    successor = dict(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist(), strict=True))
-    wanted = set(small.tolist())
-    sorted_faces = np.sort(faces, axis=1)
-    lo, hi = np.minimum(half[:, 0], half[:, 1]), np.maximum(half[:, 0], half[:, 1])
-    edge_keys = np.unique(lo * n + hi)
+    half = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
+    edge_keys = np.unique(np.minimum(half[:, 0], half[:, 1]) * n + np.maximum(half[:, 0],
+                                                                               half[:, 1]))
     added = []
-    for start in boundary[np.isin(loop_of[boundary[:, 0]], small), 0].tolist():
-        if int(loop_of[start]) not in wanted:
-            continue
-        wanted.discard(int(loop_of[start]))
-        loop = [start]
-        while successor[loop[-1]] != start:
-            loop.append(successor[loop[-1]])
-        if len(loop) == 3 and (sorted_faces == sorted(loop)).all(axis=1).any():
-            continue  # the rim of a lone triangle, not a hole
-        fan = _fan(loop[::-1], edge_keys, n)  # against the boundary's direction
+    for ring in rings:
+        fan = _fan(ring[::-1].tolist(), edge_keys, n)  # against the boundary's direction
         if fan is not None:
             added.extend(fan)
     return np.concatenate([faces, np.asarray(added, dtype=np.int64).reshape(-1, 3)])

@@ -8,6 +8,8 @@ own, so any number of them can serve one store.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import cv2
@@ -89,6 +91,33 @@ def _garment_version_json(record: GarmentRecord, number: int | None = None) -> d
     return {"id": record.id, **_version_json(record.id, record.version(number))}
 
 
+@contextmanager
+def _model_errors(no_surface: str) -> Iterator[None]:
+    """The pipeline's errors as API errors: each says what in the input is wrong (4xx).
+
+    ``no_surface`` is the message for an extraction that found no surface, with ``{}`` for
+    the extractor's reason.
+    """
+    try:
+        yield
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    except GateBusyError as error:
+        raise _busy(error) from None
+    except BlankSketchError as error:
+        raise ApiError(422, "blank_sketch", str(error)) from None
+    except SketchError as error:
+        raise ApiError(422, "unusable_sketch", str(error)) from None
+    except EditInputError as error:
+        raise ApiError(422, "camera_sees_nothing", str(error)) from None
+    except RenderError as error:
+        raise ApiError(422, "unrenderable", f"the mesh cannot be rendered: {error}") from None
+    except EmptySurfaceError as error:
+        raise ApiError(422, "no_surface", no_surface.format(error)) from None
+    except PipelineError as error:
+        raise ApiError(400, "bad_request", str(error)) from None
+
+
 def _camera(raw: Any) -> Camera:
     """The camera of a capture or edit request, within what this server renders."""
     try:
@@ -142,20 +171,9 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
     start = time.perf_counter()
     upload, raw_resolution = sketch_from_request(request)
     resolution = _resolution(raw_resolution)
-    try:
-        with services.gate.turn() as waited:
-            garment = services.pipeline.generate(upload.data, resolution=resolution)
-    except GateBusyError as error:
-        raise _busy(error) from None
-    except BlankSketchError as error:
-        raise ApiError(422, "blank_sketch", str(error)) from None
-    except SketchError as error:
-        raise ApiError(422, "unusable_sketch", str(error)) from None
-    except EmptySurfaceError as error:
-        raise ApiError(422, "no_surface", f"no garment surface could be extracted from this "
-                       f"sketch ({error}); try a clearer drawing") from None
-    except PipelineError as error:
-        raise ApiError(400, "bad_request", str(error)) from None
+    with _model_errors("no garment surface could be extracted from this sketch ({}); try a "
+                       "clearer drawing"), services.gate.turn() as waited:
+        garment = services.pipeline.generate(upload.data, resolution=resolution)
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings}
@@ -261,29 +279,12 @@ def edit(garment_id: str) -> Response:
     settings = EditSettings() if steps is None else EditSettings(
         steps=steps, rounds=min(EditSettings().rounds, steps),
         final_candidates=min(EditSettings().final_candidates, steps))
-    try:
+    with _model_errors("the edited garment has no surface ({})"):
         version, mesh = services.store.mesh(garment_id)
         with services.gate.turn() as waited:
             garment = services.pipeline.edit(mesh.latent, upload.data, camera,
                                              mesh=(mesh.vertices, mesh.faces),
                                              settings=settings, resolution=resolution)
-    except GarmentNotFoundError as error:
-        raise _not_found(error) from None
-    except GateBusyError as error:
-        raise _busy(error) from None
-    except BlankSketchError as error:
-        raise ApiError(422, "blank_sketch", str(error)) from None
-    except SketchError as error:
-        raise ApiError(422, "unusable_sketch", str(error)) from None
-    except EditInputError as error:
-        raise ApiError(422, "camera_sees_nothing", str(error)) from None
-    except RenderError as error:
-        raise ApiError(422, "unrenderable", f"the mesh cannot be rendered: {error}") from None
-    except EmptySurfaceError as error:
-        raise ApiError(422, "no_surface", f"the edited garment has no surface ({error})"
-                       ) from None
-    except PipelineError as error:
-        raise ApiError(400, "bad_request", str(error)) from None
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings,
