@@ -159,11 +159,13 @@ class Pipeline:
         return udf
 
     def mesh_from_latent(self, latent: np.ndarray, resolution: int = 128,
-                         off_surface: float = OFF_SURFACE_CELLS) -> Garment3D:
+                         off_surface: float = OFF_SURFACE_CELLS,
+                         hole_field_ratio: float = HOLE_FIELD_RATIO) -> Garment3D:
         """Extract the open mesh of a latent code at ``resolution`` cells per axis.
 
         ``off_surface``: faces are dropped where the field is this many cells above its value
-        on the surface (``extract_open_surface``'s ``max_distance``).
+        on the surface (``extract_open_surface``'s ``max_distance``). ``hole_field_ratio``:
+        see ``HOLE_FIELD_RATIO`` (0 closes holes by their length only).
         """
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
@@ -174,7 +176,7 @@ class Pipeline:
         t1 = time.perf_counter()
         vertices = smooth(res.vertices, res.faces)
         # Holes are told from openings on the smoothed mesh, whose loops are no longer jagged.
-        closed, faces = close_holes(udf, vertices, res.faces, HOLE_PERIMETER, HOLE_FIELD_RATIO)
+        closed, faces = close_holes(udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio)
         if len(faces) > len(res.faces):
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
         return Garment3D(closed, faces, np.asarray(latent, dtype=np.float32),
