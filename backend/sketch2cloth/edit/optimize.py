@@ -20,8 +20,8 @@ reached with its true rendered contour; the best code is kept, never worse than 
 
 The code is kept a garment's code: it is optimised in units of the training codes' spread per
 dimension (``LatentPrior``), with an L2 pull toward its start and a penalty on leaving the
-radius that holds 95% of the training codes; the best code seen is kept, and the optimisation
-stops early when the loss stops falling.
+radius that holds 95% of the training codes; a code whose mesh changed its boundary loops or
+components must fit markedly better to be chosen.
 """
 
 from __future__ import annotations
