@@ -103,8 +103,8 @@ SCHEMAS: dict[str, Any] = {
         },
     },
     "Timings": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0},
-                "description": "seconds per stage (queue, prepare, encode, extract, store, "
-                               "total)"},
+                "description": "seconds per stage: queue, then prepare, encode, extract, "
+                               "smooth (generate) or edit (edit), total, store, request"},
     "Version": {"type": "object", "required": list(_VERSION_PROPERTIES),
                 "additionalProperties": False, "properties": _VERSION_PROPERTIES},
     "GarmentVersion": {
