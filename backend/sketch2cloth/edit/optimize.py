@@ -63,13 +63,13 @@ class EditSettings:
     """
 
     steps: int = 32
-    rounds: int = 4
+    rounds: int = 3
     lr: float = 0.05
     probe: float = 0.08
     anchor: float = 2e-4
     prior: float = 1e-2
     max_points: int = 1200
-    round_resolution: int = 64
+    round_resolution: int = 96
     topology_margin: float = 1.5
     final_candidates: int = 2
 
