@@ -421,17 +421,20 @@ def _sheet_with_holes(radii: tuple[float, ...], n: int = 60) -> tuple[np.ndarray
 
 
 def test_holes_shorter_than_the_limit_are_closed_and_the_sheet_stays_clean():
-    from sketch2cloth.extract.repair import fill_holes_by_perimeter
+    from sketch2cloth.extract.udf_to_mesh import close_holes
 
     vertices, faces = _sheet_with_holes((0.03, 0.12))
     loops = boundary_loops(faces)
     assert len(loops) == 3  # the rim and two holes
-    closed_v, closed_f = fill_holes_by_perimeter(vertices, faces, 0.4)
+    def unused(points):  # holes are closed by their length only: the field is never asked
+        raise AssertionError("the field was evaluated")
+
+    closed_v, closed_f = close_holes(unused, vertices, faces, 0.4)
     assert len(boundary_loops(closed_f)) == 2  # the small hole (perimeter ~0.2) only
     assert len(closed_v) == len(vertices) + 1
     assert non_manifold_edges(closed_f) == 0 and is_consistently_oriented(closed_f)
     np.testing.assert_array_equal(closed_f[:len(faces)], faces)
-    same_v, same_f = fill_holes_by_perimeter(vertices, faces, 0.0)
+    same_v, same_f = close_holes(unused, vertices, faces, 0.0)
     assert same_f is faces and same_v is vertices
 
 

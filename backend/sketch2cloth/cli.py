@@ -161,10 +161,7 @@ def _edit(args: argparse.Namespace) -> int:
 
     latent = _load_latent(Path(args.latent))
     camera = _read_camera(args.camera)
-    defaults = EditSettings()
-    settings = EditSettings() if args.steps is None else EditSettings(
-        steps=args.steps, rounds=min(defaults.rounds, args.steps),
-        final_candidates=min(defaults.final_candidates, args.steps))
+    settings = EditSettings.for_steps(args.steps)
     t = time.perf_counter()
     pipe = Pipeline.load(args.checkpoint)
     load_s = time.perf_counter() - t

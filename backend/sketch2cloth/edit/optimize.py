@@ -73,6 +73,16 @@ class EditSettings:
     topology_margin: float = 1.5
     final_candidates: int = 2
 
+    @classmethod
+    def for_steps(cls, steps: int | None) -> EditSettings:
+        """The defaults with ``steps`` gradient steps (None: the default), the rounds and final
+        candidates capped at ``steps`` so that any step count from 1 up is valid."""
+        default = cls()
+        if steps is None:
+            return default
+        return cls(steps=steps, rounds=min(default.rounds, steps),
+                   final_candidates=min(default.final_candidates, steps))
+
     def __post_init__(self) -> None:
         if isinstance(self.steps, bool) or not isinstance(self.steps, int) or \
                 not 1 <= self.steps <= MAX_EDIT_STEPS:

@@ -320,28 +320,3 @@ def close_rings(vertices: np.ndarray, faces: np.ndarray, rings: list[np.ndarray]
         added += [[back[i], back[(i + 1) % len(back)], n + k] for i in range(len(back))]
     return (np.concatenate([vertices, np.asarray(centres, dtype=vertices.dtype).reshape(-1, 3)]),
             np.concatenate([faces, np.asarray(added, dtype=np.int64)]))
-
-
-def fill_holes_by_perimeter(vertices: np.ndarray, faces: np.ndarray, max_perimeter: float
-                            ) -> tuple[np.ndarray, np.ndarray]:
-    """Close boundary loops shorter than ``max_perimeter`` with a fan around their centroid.
-
-    For the holes a noisy field leaves in a sheet, wider than the few edges
-    ``fill_small_holes`` closes but smaller than any opening the sheet really has (for a
-    garment: a neckline, a cuff, an ankle). Only simple loops (``boundary_rings``) are closed.
-
-    Args:
-        vertices: (V, 3) float. faces: (F, 3) int64, consistently oriented.
-        max_perimeter: longest loop closed, in the vertices' units (0 closes none).
-
-    Returns:
-        vertices (V + added, 3) and faces (F + added faces, 3) int64: the old ones first.
-    """
-    if max_perimeter <= 0:
-        return vertices, faces
-    rings = [r for r in boundary_rings(faces) if len(r) > 3
-             and ring_perimeter(vertices, r) <= max_perimeter]
-    if not rings:
-        return vertices, faces
-    return close_rings(vertices, faces, rings, np.stack([vertices[r].mean(axis=0)
-                                                         for r in rings]))

@@ -247,16 +247,10 @@ def capture(garment_id: str) -> Response:
     if "camera" not in body:
         raise ApiError(400, "bad_request", "the JSON body needs 'camera' (conventions.md)")
     camera = _camera(body["camera"])
-    try:
+    with _model_errors("the mesh has no surface ({})"):
         _, mesh = services.store.mesh(garment_id)
         with services.gate.turn():
             image = render_sketch(mesh.vertices, mesh.faces, camera)
-    except GarmentNotFoundError as error:
-        raise _not_found(error) from None
-    except GateBusyError as error:
-        raise _busy(error) from None
-    except RenderError as error:
-        raise ApiError(422, "unrenderable", f"the mesh cannot be rendered: {error}") from None
     ok, png = cv2.imencode(".png", image)
     if not ok:
         raise RuntimeError("OpenCV could not encode the captured sketch as PNG")
@@ -276,9 +270,7 @@ def edit(garment_id: str) -> Response:
     steps = _steps(fields.get("steps"))
     resolution = _resolution(fields.get("resolution",
                                         record.version().info.get("resolution")))
-    settings = EditSettings() if steps is None else EditSettings(
-        steps=steps, rounds=min(EditSettings().rounds, steps),
-        final_candidates=min(EditSettings().final_candidates, steps))
+    settings = EditSettings.for_steps(steps)
     with _model_errors("the edited garment has no surface ({})"):
         version, mesh = services.store.mesh(garment_id)
         with services.gate.turn() as waited:
