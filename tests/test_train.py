@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 import torch
 
-from sketch2cloth.dataset.build import build_dataset
+from sketch2cloth.dataset.build import build_dataset, write_split
 from sketch2cloth.dataset.samples import SampleSpec
 from sketch2cloth.model import ModelConfig
 from sketch2cloth.model.checkpoint import load_checkpoint, load_model
@@ -224,6 +225,49 @@ def test_resume_repeats_the_uninterrupted_run(dataset, tmp_path):
     finetune = train(tiny_config(dataset, cut, stages=("finetune",), epochs={"finetune": 1}))
     assert finetune.finished and finetune.done == ["decoder", "encoder", "finetune"]
     assert "val_l1" in finetune.last_val
+
+
+def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, tmp_path):
+    # A smaller data set (the first three training garments) trains the model to start from.
+    ids = json.loads((dataset / "split.json").read_text())["train"]
+    small = tmp_path / "small"
+    (small / "garments").mkdir(parents=True)
+    shutil.copy(dataset / "dataset.json", small / "dataset.json")
+    for gid in ids[:3]:
+        (small / "garments" / gid).symlink_to(dataset / "garments" / gid)
+    write_split(small)
+    base = tmp_path / "base"
+    train(tiny_config(small, base, stages=("decoder",)))
+    before = load_checkpoint(base / "model.pt")
+    known = before["extra"]["codes"]
+
+    grown = tmp_path / "grown"
+    result = train(tiny_config(dataset, grown, stages=("decoder",), init_from=base / "model.pt",
+                               freeze_decoder=True, epochs={"decoder": 3}))
+    assert result.finished
+    after = load_checkpoint(grown / "model.pt")
+    assert after["extra"]["train_ids"] == ids
+    for name, value in before["model"].items():  # the decoder did not move
+        if name.startswith("decoder."):
+            assert torch.equal(value, after["model"][name]), name
+    codes = after["extra"]["codes"]
+    assert codes.shape == (len(ids), known.shape[1])
+    mean = known.mean(dim=0)
+    for k in range(3, len(ids)):  # the new garments' codes left the mean they started at
+        assert not torch.allclose(codes[k], mean)
+    log = [json.loads(x) for x in (grown / "log.jsonl").read_text().splitlines()]
+    note = next(r for r in log if r["event"] == "init_from")
+    assert (note["known_codes"], note["new_codes"]) == (3, len(ids) - 3)
+    # The codes fit the frozen decoder: the fit on the training garments got better.
+    fits = [r["fit_l1"] for r in log if r["event"] == "val"]
+    assert fits[-1] < fits[0]
+
+    # The encoder stage follows on the grown run as on any other.
+    encoder = train(tiny_config(dataset, grown, stages=("encoder",), epochs={"encoder": 1}))
+    assert encoder.done == ["decoder", "encoder"]
+
+    with pytest.raises(TrainError, match="not a model file"):
+        train(tiny_config(dataset, tmp_path / "x", init_from=tmp_path / "missing.pt"))
 
 
 def test_stage_order_and_run_folder_errors(dataset, tmp_path):

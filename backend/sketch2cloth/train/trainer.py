@@ -139,6 +139,12 @@ class TrainConfig:
     max_steps: stop (with a checkpoint) after this many steps in this invocation.
     max_minutes: stop (with a checkpoint) after this much wall time in this invocation.
     resume: continue the run in ``out`` from its checkpoint.
+    init_from: a new run starts from this model file (``model.pt`` of a run, or the shipped
+        model): its networks, and the fitted code of every training garment it knows. Garments it
+        does not know start at the mean of its codes. Use it to grow a data set without
+        refitting the decoder from scratch.
+    freeze_decoder: the decoder stage optimises only the codes (DeepSDF's auto-decoder
+        inference): with ``init_from`` it fits codes for new garments to a trained decoder.
     progress: show tqdm bars (rank 0 only).
     model: the architecture of a new run; None for ``ModelConfig(decoder=decoder)``. A run
         that exists keeps its own.
@@ -163,9 +169,13 @@ class TrainConfig:
     resume: bool = False
     progress: bool = True
     model: ModelConfig | None = None
+    init_from: Path | None = None
+    freeze_decoder: bool = False
 
     def __post_init__(self) -> None:
         self.data, self.out = Path(self.data), Path(self.out)
+        if self.init_from is not None:
+            self.init_from = Path(self.init_from)
         if self.model is not None:
             self.decoder = self.model.decoder
         unknown = [s for s in self.stages if s not in STAGES]
@@ -191,7 +201,8 @@ class TrainConfig:
     def exactness_key(self) -> dict:
         """The settings a resumed stage must share with the interrupted one."""
         return {"batch_size": self.batch_size, "points_per_shape": self.points_per_shape,
-                "seed": self.seed, "decoder": self.decoder}
+                "seed": self.seed, "decoder": self.decoder,
+                "freeze_decoder": self.freeze_decoder}
 
 
 @dataclass
@@ -350,14 +361,18 @@ class Trainer:
         self.progress: dict | None = None
         self.optimizer_state: dict | None = None
         self.history: list[dict] = []
+        self.init_note: dict | None = None
         self.done: list[str] = []
         self.elapsed_before = 0.0
         if not path.exists():
             if cfg.resume:
                 raise TrainError(f"--resume: {path} does not exist")
-            self.model = Sketch2ClothModel(cfg.model or ModelConfig(decoder=cfg.decoder))
-            self.codes = nn.Embedding(len(self.train_set), self.model.config.latent_dim)
-            nn.init.normal_(self.codes.weight, 0.0, CODE_INIT_STD)
+            if cfg.init_from is not None:
+                self._init_from(cfg.init_from)
+            else:
+                self.model = Sketch2ClothModel(cfg.model or ModelConfig(decoder=cfg.decoder))
+                self.codes = nn.Embedding(len(self.train_set), self.model.config.latent_dim)
+                nn.init.normal_(self.codes.weight, 0.0, CODE_INIT_STD)
         else:
             payload = load_checkpoint(path)
             extra = payload["extra"]
@@ -376,7 +391,7 @@ class Trainer:
                 if not cfg.resume:
                     raise TrainError(f"{cfg.out} has an interrupted {extra['progress']['stage']} "
                                      f"stage: pass --resume to continue it, or use another --out")
-                if extra["settings"] != cfg.exactness_key():
+                if {"freeze_decoder": False, **extra["settings"]} != cfg.exactness_key():
                     raise TrainError(f"--resume needs the interrupted stage's settings "
                                      f"{extra['settings']}, got {cfg.exactness_key()}")
                 self.progress = dict(extra["progress"])
@@ -384,6 +399,29 @@ class Trainer:
                 torch.set_rng_state(extra["torch_rng"])
         self.model.to(self.dist.device)
         self.codes.to(self.dist.device)
+
+    def _init_from(self, path: Path) -> None:
+        """Networks and known codes from a model file; new garments start at the mean code."""
+        if not path.is_file():
+            raise TrainError(f"--init-from: {path} is not a model file")
+        payload = load_checkpoint(path)
+        self.model = model_from_payload(payload)
+        if self.model.config.decoder != self.cfg.decoder:
+            raise TrainError(f"--init-from: {path} has a {self.model.config.decoder!r} decoder, "
+                             f"not {self.cfg.decoder!r}")
+        extra = payload.get("extra") or {}
+        known_codes, known_ids = extra.get("codes"), extra.get("train_ids")
+        if known_codes is None or not known_ids:
+            raise TrainError(f"--init-from: {path} holds no training codes")
+        row = {gid: k for k, gid in enumerate(known_ids)}
+        codes = known_codes.mean(dim=0, keepdim=True).repeat(len(self.train_set), 1)
+        hits = [(k, row[gid]) for k, gid in enumerate(self.train_set.ids) if gid in row]
+        if hits:
+            mine, theirs = (torch.tensor(c) for c in zip(*hits, strict=True))
+            codes[mine] = known_codes[theirs]
+        self.codes = nn.Embedding.from_pretrained(codes.clone(), freeze=False)
+        self.init_note = {"model": str(path), "known_codes": len(hits),
+                          "new_codes": len(self.train_set) - len(hits)}
 
     def _state(self, optimizer: torch.optim.Optimizer | None) -> dict:
         return {
@@ -443,6 +481,8 @@ class Trainer:
             self._log("start", stages=todo, resume=cfg.resume, world=self.dist.world,
                       device=str(self.dist.device), settings=cfg.exactness_key(),
                       epochs=cfg.epochs)
+            if self.init_note is not None:
+                self._log("init_from", **self.init_note)
             finished = True
             for stage in todo:
                 if not self._run_stage(stage):
@@ -478,8 +518,10 @@ class Trainer:
         """The module a stage trains and its named optimizer groups."""
         if stage == "decoder":
             module: nn.Module = AutoDecoder(self.model.decoder, self.codes)
-            groups = [{"name": "decoder", "params": list(self.model.decoder.parameters())},
-                      {"name": "codes", "params": [self.codes.weight]}]
+            groups = [{"name": "codes", "params": [self.codes.weight]}]
+            if not self.cfg.freeze_decoder:
+                groups.insert(0, {"name": "decoder",
+                                  "params": list(self.model.decoder.parameters())})
         elif stage == "encoder":
             module = self.model.encoder
             groups = [{"name": "encoder", "params": list(self.model.encoder.parameters())}]
@@ -512,6 +554,8 @@ class Trainer:
             epoch, batch, step, stage_seconds, ema = 0, 0, 0, 0.0, None
             self.optimizer_state = None
         module, groups = self._modules(stage)
+        frozen = stage == "decoder" and cfg.freeze_decoder
+        self.model.decoder.requires_grad_(not frozen)
         module.train()
         self.model.train()
         trained = module
@@ -569,6 +613,7 @@ class Trainer:
                     self._validate(stage, epoch)
         finally:
             bar.close()
+            self.model.decoder.requires_grad_(True)
         val = self._validate(stage, epochs)
         seconds = time.perf_counter() - t_stage
         self.history.append({"stage": stage, "epochs": epochs, "steps": step,
@@ -750,7 +795,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     Flags: --data DIR, --out RUN, --resume, --epochs N | D,E,F, --batch-size,
     --points-per-shape, --decoder {grid,paper}, --stage {all,decoder,encoder,finetune},
     --workers, --seed, --val-every, --device, --threads, --checkpoint-minutes, --max-steps,
-    --max-minutes, --quiet, --log-every. Defaults suit two CPU cores and a data set of about
+    --max-minutes, --init-from MODEL, --freeze-decoder, --quiet, --log-every. Defaults suit
+    two CPU cores and a data set of about
     1,000 garments.
     """
     d = DEFAULT_EPOCHS
@@ -788,6 +834,13 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         help="stop after N steps (checkpointed; --resume continues)")
     parser.add_argument("--max-minutes", type=float, default=None,
                         help="stop after this many minutes (checkpointed; --resume continues)")
+    parser.add_argument("--init-from", type=Path, default=None,
+                        help="start a new run from this model file (networks and the codes of "
+                             "the garments it was trained on; new garments start at the mean "
+                             "code), e.g. to grow the data set")
+    parser.add_argument("--freeze-decoder", action="store_true",
+                        help="the decoder stage fits only the codes (with --init-from: codes "
+                             "for new garments, the decoder kept as it is)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
 
@@ -805,7 +858,7 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         seed=args.seed, val_every=args.val_every, device=args.device, threads=args.threads,
         checkpoint_minutes=args.checkpoint_minutes, max_steps=args.max_steps,
         max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
-        progress=not args.quiet)
+        progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder)
 
 
 def run_train(args: argparse.Namespace) -> int:
