@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from sketch2cloth.evaluation.metrics import CHAMFER_POINTS, chamfer_points, sample_points
-from sketch2cloth.extract import analytic
+from sketch2cloth.extract import analytic, repair
 from sketch2cloth.extract.field import FieldProbe
 from sketch2cloth.extract.narrow_band import level_resolutions, sample_narrow_band
 from sketch2cloth.extract.parity import ParityError, propagate_parity
@@ -22,6 +22,7 @@ from sketch2cloth.extract.repair import (
     fill_small_holes,
     orient_faces,
     remove_non_manifold_edges,
+    remove_unreferenced_vertices,
     remove_small_components,
     split_non_manifold_vertices,
 )
@@ -468,3 +469,41 @@ def test_tears_the_field_has_cloth_across_are_closed_and_real_openings_stay():
 
     kept_v, kept_f = close_holes(FieldProbe(cylinder), tube, tube_faces, 0.0, 0.5, 2.0)
     assert len(boundary_loops(kept_f)) == 2 and len(kept_v) == len(tube)
+
+
+def test_long_tears_with_cloth_across_their_whole_fan_are_closed_and_long_openings_stay():
+    from sketch2cloth.extract.udf_to_mesh import close_holes, fill_ratio
+
+    # An open tube (radius 0.2, rims of perimeter 1.26) with a long slit cut down its side.
+    n_around, n_up = 96, 40
+    theta = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
+    ys = np.linspace(0.0, 0.8, n_up)
+    grid = np.stack(np.meshgrid(theta, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+    vertices = np.stack([0.2 * np.cos(grid[:, 0]), grid[:, 1], 0.2 * np.sin(grid[:, 0])], axis=1)
+    faces = []
+    for i in range(n_around):
+        for j in range(n_up - 1):
+            a, b = i * n_up + j, ((i + 1) % n_around) * n_up + j
+            faces += [(a, a + 1, b), (b, a + 1, b + 1)]
+    faces = np.array(faces)
+    mid = vertices[faces].mean(axis=1)
+    slit = (np.abs(np.arctan2(mid[:, 2], mid[:, 0])) < 0.1) & (np.abs(mid[:, 1] - 0.4) < 0.3)
+    vertices, faces, _ = remove_unreferenced_vertices(vertices, faces[~slit])
+    assert len(boundary_loops(faces)) == 3  # two rims and the slit
+
+    def tube(points):  # the exact field of the whole tube: cloth across the slit
+        rho = np.linalg.norm(points[:, [0, 2]], axis=1)
+        over = np.maximum(np.abs(points[:, 1] - 0.4) - 0.4, 0)
+        return np.hypot(rho - 0.2, over)
+
+    probe = FieldProbe(tube)
+    rings = repair.boundary_rings(faces)
+    fills = sorted(fill_ratio(probe, vertices, r, vertices[r].mean(axis=0)) for r in rings)
+    assert fills[0] < 0.5 and fills[1] > 0.9  # the slit, then the rims
+
+    # The centroid test alone, limited to short loops, leaves the slit (perimeter ~1.3) open.
+    same_v, same_f = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0)
+    assert len(boundary_loops(same_f)) == 3
+    closed_v, closed_f = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0, 0.55, 0.9)
+    assert len(boundary_loops(closed_f)) == 2 and len(closed_v) == len(vertices) + 1
+    assert non_manifold_edges(closed_f) == 0 and is_consistently_oriented(closed_f)

@@ -52,6 +52,15 @@ tear in the cloth and is closed (across a real opening the nearest surface is it
 radius away). On 24 test garments real openings had a ratio of 0.66 or more, the shipped
 model's tears 0.49 or less."""
 
+TEAR_FIELD_RATIO = 0.55
+TEAR_FILL_RATIO = 0.9
+"""Loops of any length, also longer than the centroid test's limit of 1.0, are closed when the
+centroid ratio is below ``TEAR_FIELD_RATIO`` and the field puts cloth across their whole fan:
+its distance over the distance to the rim has a median below ``TEAR_FILL_RATIO``
+(``extract.udf_to_mesh.fill_ratio``). This closes flared skirts torn open along their sides, tears
+with perimeters of 1.1 to 2.0. On the 116 test garments, the torn skirt sides had fill ratios
+of 0.38 to 0.88, and real openings whose centroid ratio was below 0.55 had 0.94 or more."""
+
 HOLE_SMOOTHING_ITERATIONS = 10
 """Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
 
@@ -165,7 +174,8 @@ class Pipeline:
 
         ``off_surface``: faces are dropped where the field is this many cells above its value
         on the surface (``extract_open_surface``'s ``max_distance``). ``hole_field_ratio``:
-        see ``HOLE_FIELD_RATIO`` (0 closes holes by their length only).
+        see ``HOLE_FIELD_RATIO`` and ``TEAR_FIELD_RATIO`` (0 closes holes by their length
+        only).
         """
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
@@ -176,7 +186,9 @@ class Pipeline:
         t1 = time.perf_counter()
         vertices = smooth(res.vertices, res.faces)
         # Holes are told from openings on the smoothed mesh, whose loops are no longer jagged.
-        closed, faces = close_holes(udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio)
+        tears = (TEAR_FIELD_RATIO, TEAR_FILL_RATIO) if hole_field_ratio > 0 else (0.0, 0.0)
+        closed, faces = close_holes(udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio,
+                                    1.0, *tears)
         if len(faces) > len(res.faces):
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
         return Garment3D(closed, faces, np.asarray(latent, dtype=np.float32),

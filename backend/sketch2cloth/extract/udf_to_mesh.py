@@ -191,8 +191,33 @@ def _off_surface(
     return far
 
 
+FILL_STEPS = (0.2, 0.4, 0.6, 0.8)
+"""Where the fill test samples a loop: these fractions of the way from its centroid to each of
+its vertices."""
+
+
+def fill_ratio(probe: FieldProbe, vertices: np.ndarray, ring: np.ndarray,
+               centre: np.ndarray) -> float:
+    """How far the field puts cloth from a loop's fan, relative to the loop's rim.
+
+    The fan from the loop's centroid to its vertices is sampled (``FILL_STEPS``); at each sample
+    the field's distance is divided by the distance to the nearest vertex of the loop, and the
+    median is returned. Across a real opening the nearest cloth is the rim, so the ratio is
+    about 1 or more; across a tear the field has cloth, so it is well below 1.
+    """
+    from scipy.spatial import cKDTree
+
+    rim = vertices[ring]
+    t = np.asarray(FILL_STEPS)[:, None, None]
+    fan = (centre[None, None, :] * (1.0 - t) + rim[None, :, :] * t).reshape(-1, 3)
+    d, _ = probe(fan.astype(np.float32))
+    near, _ = cKDTree(rim).query(fan)
+    return float(np.median(d / np.maximum(near, 1e-6)))
+
+
 def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndarray,
-                max_perimeter: float, field_ratio: float = 0.0, max_field_perimeter: float = 1.0
+                max_perimeter: float, field_ratio: float = 0.0, max_field_perimeter: float = 1.0,
+                tear_ratio: float = 0.0, tear_fill: float = 0.0
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Close the boundary loops of a mesh that are holes, not openings.
 
@@ -205,12 +230,18 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
             across it, so it is a tear, not an opening (across a real opening the nearest
             surface is its rim, a radius away). 0: off.
         max_field_perimeter: longest loop the field test may close.
+        tear_ratio, tear_fill: a loop of any length is closed when its centroid ratio (as for
+            ``field_ratio``) is below ``tear_ratio`` and its ``fill_ratio`` is below
+            ``tear_fill``: the field has cloth across the whole fan, not only at its centre.
+            This closes long tears (a flared skirt torn open down its sides) that the
+            centroid test alone may not, since long real openings (a flared hem) can have a
+            centroid near their cloth too. 0: off.
 
     Returns:
         vertices and faces with a fan around a new vertex in each closed loop (the centroid,
         moved onto the field's sheet where the field gives gradients).
     """
-    if max_perimeter <= 0 and field_ratio <= 0:
+    if max_perimeter <= 0 and field_ratio <= 0 and (tear_ratio <= 0 or tear_fill <= 0):
         return vertices, faces
     probe = udf if isinstance(udf, FieldProbe) else FieldProbe(udf)
     rings = repair.boundary_rings(faces)
@@ -221,9 +252,15 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
     radius = np.array([np.linalg.norm(vertices[r] - c, axis=1).mean()
                        for r, c in zip(rings, centres, strict=True)])
     close = perimeter <= max_perimeter
-    if field_ratio > 0:
+    if field_ratio > 0 or (tear_ratio > 0 and tear_fill > 0):
         d, g = probe(centres.astype(np.float32))
-        across = (perimeter <= max_field_perimeter) & (d < field_ratio * radius)
+        ratio = d / np.maximum(radius, 1e-12)
+        across = np.zeros(len(rings), bool)
+        if field_ratio > 0:
+            across |= (perimeter <= max_field_perimeter) & (ratio < field_ratio)
+        if tear_ratio > 0 and tear_fill > 0:
+            for i in np.flatnonzero(~across & ~close & (ratio < tear_ratio)):
+                across[i] = fill_ratio(probe, vertices, rings[i], centres[i]) < tear_fill
         close |= across
         if probe.has_gradients:  # put the new vertex on the sheet the field sees there
             centres = np.where(across[:, None], centres - d[:, None] * g, centres)
