@@ -22,8 +22,8 @@ from sketch2cloth.extract.repair import (
     fill_small_holes,
     orient_faces,
     remove_non_manifold_edges,
-    remove_unreferenced_vertices,
     remove_small_components,
+    remove_unreferenced_vertices,
     split_non_manifold_vertices,
 )
 from sketch2cloth.extract.udf_to_mesh import (
