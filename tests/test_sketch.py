@@ -326,9 +326,35 @@ def test_augment_is_varied_and_keeps_the_garment():
         # ...but they differ from each other, in shape and in stroke width.
         pairs = [chamfer(normalised[i], normalised[i + 1])[0] for i in range(29)]
         assert np.mean(pairs) > 1.5
-        widths = {int(np.median(cv2.distanceTransform(np.uint8(image < 128), cv2.DIST_L2, 3)[
-            image < 128])) for image in images}
-        assert len(widths) >= 3
+        widths = [float(np.mean(cv2.distanceTransform(np.uint8(image < 128), cv2.DIST_L2, 3)[
+            image < 128])) for image in images]
+        assert max(widths) > 2.0 * min(widths)
+
+
+def test_fold_lines_rise_from_the_hem_inside_the_silhouette():
+    from sketch2cloth.sketch.augment import fold_lines
+
+    _, _, mask = contour_maps(TROUSERS)
+    config = AugmentConfig(folds=(4, 4), fold_length=(0.2, 0.3))
+    folds = fold_lines(mask, np.random.default_rng(5), config)
+    assert folds.any() and not (folds & ~mask).any()  # ink only inside the silhouette
+    assert np.array_equal(folds, fold_lines(mask, np.random.default_rng(5), config))
+    rows = np.flatnonzero(mask.any(axis=1))
+    height = rows[-1] - rows[0]
+    ink_rows = np.flatnonzero(folds.any(axis=1))
+    # Mostly in the lower part, and no fold longer than its longest allowed length.
+    assert np.median(ink_rows) > rows[0] + height / 2
+    labels = cv2.connectedComponentsWithStats(folds.view(np.uint8))[2][1:]
+    assert (labels[:, cv2.CC_STAT_HEIGHT] <= 0.3 * height + 3).all()
+    # The clean regime adds them when asked, and they survive into the sketch.
+    outline, interior, mask = contour_maps(TROUSERS)
+    plain = augment_sketch(outline, interior, mask, np.random.default_rng(1), 0.0,
+                           AugmentConfig(p_folds=0.0, p_interior_clean=0.0))
+    folded = augment_sketch(outline, interior, mask, np.random.default_rng(1), 0.0,
+                            AugmentConfig(p_folds=1.0, p_interior_clean=0.0))
+    assert (folded < 128).sum() > (plain < 128).sum()
+    with pytest.raises(SketchError):
+        AugmentConfig(p_folds=1.5)
 
 
 def test_doodle_regime_simplifies_the_interior():

@@ -59,6 +59,11 @@ class AugmentConfig:
         min_part_area: silhouette parts and holes with a smaller area are usually not drawn (the
             threshold is drawn uniformly up to this value).
         min_interior_length: interior lines shorter than this are not redrawn.
+        p_folds: probability that the clean regime adds drape folds: strokes that rise from
+            the silhouette's lower edge (and now and then hang from its upper edge), as a
+            real draped garment's sketch shows and the procedural garments' renders do not.
+        folds: smallest and largest number of fold strokes.
+        fold_length: shortest and longest fold, as fractions of the silhouette's height.
     """
 
     stroke_width: tuple[int, int] = (1, 6)
@@ -83,17 +88,21 @@ class AugmentConfig:
     end_offset: tuple[float, float] = (-14.0, 8.0)
     min_part_area: float = 400.0
     min_interior_length: float = 12.0
+    p_folds: float = 0.3
+    folds: tuple[int, int] = (1, 7)
+    fold_length: tuple[float, float] = (0.08, 0.45)
 
     def __post_init__(self) -> None:
         ranges = {"stroke_width": self.stroke_width, "scale": self.scale,
                   "gap_length": self.gap_length, "rdp_tolerance": self.rdp_tolerance,
-                  "strokes_per_loop": self.strokes_per_loop, "end_offset": self.end_offset}
+                  "strokes_per_loop": self.strokes_per_loop, "end_offset": self.end_offset,
+                  "folds": self.folds, "fold_length": self.fold_length}
         for name, (low, high) in ranges.items():
             if not low <= high:
                 raise SketchError(f"AugmentConfig.{name} must be (low, high) with low <= high, "
                                   f"got {(low, high)}")
         for name in ("p_antialias", "p_interior_clean", "p_interior_doodle", "p_drop_stroke",
-                     "max_drop_fraction"):
+                     "max_drop_fraction", "p_folds"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise SketchError(f"AugmentConfig.{name} must be in [0, 1]")
         if (self.stroke_width[0] < 1 or self.scale[0] <= 0.0 or self.rdp_tolerance[0] <= 0.0
@@ -364,6 +373,36 @@ def _doodle_redraw(interior: np.ndarray, mask: np.ndarray, rng: np.random.Genera
     return image
 
 
+def fold_lines(mask: np.ndarray, rng: np.random.Generator, config: AugmentConfig) -> np.ndarray:
+    """Drape folds inside a silhouette: (H, W) bool strokes 2 px wide, like the renderer's.
+
+    Each fold starts at the silhouette's lower edge in a random column, not among the outer
+    tenths (one in five hangs from its upper edge instead) and runs up (down) for
+    ``config.fold_length`` of the silhouette's height, slanted and bent a little; what leaves
+    the silhouette is cut off.
+    """
+    out = np.zeros(mask.shape, np.uint8)
+    x0, y0, box_w, box_h = cv2.boundingRect(mask.view(np.uint8))
+    columns = np.flatnonzero(mask.any(axis=0))
+    columns = columns[len(columns) // 10: len(columns) - len(columns) // 10]  # not on the sides
+    if len(columns) == 0 or box_h < 8:
+        return out.astype(bool)
+    for _ in range(int(rng.integers(config.folds[0], config.folds[1] + 1))):
+        x = int(rng.choice(columns))
+        rows = np.flatnonzero(mask[:, x])
+        down = rng.random() < 0.2
+        start = float(rows[0] + 2) if down else float(rows[-1] - 2)
+        length = rng.uniform(*config.fold_length) * box_h
+        t = np.linspace(0.0, 1.0, 12)
+        direction = 1.0 if down else -1.0
+        ys = start + direction * length * t
+        xs = x + rng.normal(0.0, 0.12) * length * t + rng.normal(0.0, 0.04) * length * np.sin(
+            np.pi * t)
+        points = np.round(np.stack([xs, ys], axis=1) * _FACTOR).astype(np.int32)
+        cv2.polylines(out, [points], False, 1, 2, cv2.LINE_8, _SHIFT)
+    return (out > 0) & mask
+
+
 def augment_sketch(
     outline: np.ndarray, interior: np.ndarray, mask: np.ndarray, rng: np.random.Generator,
     p_doodle: float = 0.5, config: AugmentConfig | None = None,
@@ -399,4 +438,6 @@ def augment_sketch(
     config = config or AugmentConfig()
     if rng.random() < p_doodle:
         return _doodle_redraw(interior, mask, rng, config)
+    if config.p_folds > 0 and rng.random() < config.p_folds:
+        outline = outline | fold_lines(mask, rng, config)
     return _clean_render(outline, interior, rng, config)
