@@ -507,3 +507,9 @@ def test_long_tears_with_cloth_across_their_whole_fan_are_closed_and_long_openin
     closed_v, closed_f = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0, 0.55, 0.9)
     assert len(boundary_loops(closed_f)) == 2 and len(closed_v) == len(vertices) + 1
     assert non_manifold_edges(closed_f) == 0 and is_consistently_oriented(closed_f)
+    # The slit runs down the tube (along y): closed when y is up, left as a level rim when
+    # the tube lies on its side (x up, the slit's plane horizontal).
+    hung = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0, 0.55, 0.9, tear_up=(0, 1, 0))
+    assert len(boundary_loops(hung[1])) == 2
+    lying = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0, 0.55, 0.9, tear_up=(1, 0, 0))
+    assert len(boundary_loops(lying[1])) == 3

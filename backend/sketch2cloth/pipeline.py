@@ -59,7 +59,9 @@ centroid ratio is below ``TEAR_FIELD_RATIO`` and the field puts cloth across the
 its distance over the distance to the rim has a median below ``TEAR_FILL_RATIO``
 (``extract.udf_to_mesh.fill_ratio``). This closes flared skirts torn open along their sides, tears
 with perimeters of 1.1 to 2.0. On the 116 test garments, the torn skirt sides had fill ratios
-of 0.38 to 0.88, and real openings whose centroid ratio was below 0.55 had 0.94 or more."""
+of 0.38 to 0.88, and real openings whose centroid ratio was below 0.55 had 0.94 or more. Level
+loops (hems, waists: garment space is y-up) are left to the centroid test: the field of an
+edited flared hem can dip below it (fill ratios of 0.54 and 0.82 on the edit pairs)."""
 
 HOLE_SMOOTHING_ITERATIONS = 10
 """Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
@@ -188,7 +190,7 @@ class Pipeline:
         # Holes are told from openings on the smoothed mesh, whose loops are no longer jagged.
         tears = (TEAR_FIELD_RATIO, TEAR_FILL_RATIO) if hole_field_ratio > 0 else (0.0, 0.0)
         closed, faces = close_holes(udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio,
-                                    1.0, *tears)
+                                    1.0, *tears, tear_up=(0.0, 1.0, 0.0))
         if len(faces) > len(res.faces):
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
         return Garment3D(closed, faces, np.asarray(latent, dtype=np.float32),

@@ -215,9 +215,18 @@ def fill_ratio(probe: FieldProbe, vertices: np.ndarray, ring: np.ndarray,
     return float(np.median(d / np.maximum(near, 1e-6)))
 
 
+def _is_level(points: np.ndarray, up: tuple[float, float, float]) -> bool:
+    """Whether a loop's best-fit plane is within 45 degrees of horizontal (normal near up)."""
+    centred = points - points.mean(axis=0)
+    normal = np.linalg.svd(centred, full_matrices=False)[2][-1]
+    axis = np.asarray(up, dtype=np.float64)
+    return abs(float(normal @ axis)) / float(np.linalg.norm(axis)) >= np.sqrt(0.5)
+
+
 def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndarray,
                 max_perimeter: float, field_ratio: float = 0.0, max_field_perimeter: float = 1.0,
-                tear_ratio: float = 0.0, tear_fill: float = 0.0
+                tear_ratio: float = 0.0, tear_fill: float = 0.0,
+                tear_up: tuple[float, float, float] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Close the boundary loops of a mesh that are holes, not openings.
 
@@ -236,6 +245,10 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
             This closes long tears (a flared skirt torn open down its sides) that the
             centroid test alone may not, since long real openings (a flared hem) can have a
             centroid near their cloth too. 0: off.
+        tear_up: the up direction of hanging cloth, or None. When given, the tear test leaves
+            alone loops whose best-fit plane is within 45 degrees of horizontal: long level
+            rims of a hanging garment are its hems and waists, while its long tears run down
+            the cloth (an edited flared hem can have a field that dips below it).
 
     Returns:
         vertices and faces with a fan around a new vertex in each closed loop (the centroid,
@@ -260,6 +273,8 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
             across |= (perimeter <= max_field_perimeter) & (ratio < field_ratio)
         if tear_ratio > 0 and tear_fill > 0:
             for i in np.flatnonzero(~across & ~close & (ratio < tear_ratio)):
+                if tear_up is not None and _is_level(vertices[rings[i]], tear_up):
+                    continue
                 across[i] = fill_ratio(probe, vertices, rings[i], centres[i]) < tear_fill
         close |= across
         if probe.has_gradients:  # put the new vertex on the sheet the field sees there
