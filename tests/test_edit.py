@@ -225,6 +225,29 @@ def test_an_edit_that_fits_nothing_better_keeps_the_garment():
     np.testing.assert_array_equal(result.latent, [0.0, 0.0])
 
 
+def test_an_edit_that_would_change_the_openings_backs_off_to_a_code_that_keeps_them():
+    """Past a radius code of 0.75 this garment's extraction caps the tube (2 loops -> 1)."""
+    from sketch2cloth.extract.repair import boundary_rings, close_rings
+
+    def capped_extract(z, resolution):
+        vertices, faces = tube_mesh(*tube_shape(z))
+        if float(z[0]) <= 0.75:
+            return vertices, faces
+        top = max(boundary_rings(faces), key=lambda r: vertices[r, 1].mean())
+        return close_rings(vertices, faces, [top], vertices[top].mean(axis=0)[None])
+
+    camera = azimuth_camera(0.0)
+    ink = sketch_ink(render_sketch(*tube_mesh(*tube_shape([1.0, 0.0])), camera), camera)
+    z0 = np.zeros(2, np.float32)
+    reckless = edit_latent(TubeDecoder(), capped_extract, z0, ink, camera, TUBE_PRIOR,
+                           EditSettings(anchor=0.0, backoff=()))
+    assert reckless.latent[0] > 0.75 and topology_of(reckless.mesh[1]) == (1, 1)
+    kept = edit_latent(TubeDecoder(), capped_extract, z0, ink, camera, TUBE_PRIOR,
+                       EditSettings(anchor=0.0))
+    assert 0.0 < kept.latent[0] <= 0.75 and topology_of(kept.mesh[1]) == (2, 1)
+    assert kept.fit < kept.start_fit and kept.fit > reckless.fit
+
+
 def test_topology_of_counts_loops_and_components():
     vertices, faces = tube_mesh(0.3, 0.4)
     assert topology_of(faces) == (2, 1)
@@ -235,7 +258,7 @@ def test_topology_of_counts_loops_and_components():
 def test_edit_settings_are_checked():
     for bad in [{"steps": 0}, {"steps": 10_000}, {"lr": 0}, {"probe": 2.0}, {"anchor": -1},
                 {"rounds": 0}, {"rounds": 5, "steps": 4}, {"round_resolution": 8},
-                {"topology_margin": 0.5}, {"final_candidates": 9}]:
+                {"topology_margin": 0.5}, {"final_candidates": 9}, {"backoff": (1.5,)}]:
         with pytest.raises(EditSettingsError):
             EditSettings(**bad)
 

@@ -60,6 +60,10 @@ class EditSettings:
     round_resolution: extraction grid of the meshes between rounds. topology_margin: how
     many times better a code whose mesh changed topology must fit to rank first.
     final_candidates: how many of the best-ranked codes are extracted at full resolution.
+    backoff: when the chosen code's mesh has other boundary loops or components than the
+        start's, the codes this share of the way from the start to it are tried in turn
+        (at full resolution); the first that keeps the start's topology and still fits
+        better than the start is the result. Empty: no back-off.
     """
 
     steps: int = 32
@@ -72,6 +76,7 @@ class EditSettings:
     round_resolution: int = 96
     topology_margin: float = 1.5
     final_candidates: int = 2
+    backoff: tuple[float, ...] = (0.7, 0.4)
 
     @classmethod
     def for_steps(cls, steps: int | None) -> EditSettings:
@@ -104,6 +109,8 @@ class EditSettings:
         if not 1 <= self.final_candidates <= self.rounds:
             raise EditSettingsError(f"final_candidates must lie in [1, rounds], got "
                                     f"{self.final_candidates!r}")
+        if not all(isinstance(t, int | float) and 0 < t < 1 for t in self.backoff):
+            raise EditSettingsError(f"backoff shares must lie in (0, 1), got {self.backoff!r}")
         if not self.topology_margin >= 1:
             raise EditSettingsError(f"topology_margin must be >= 1, got "
                                     f"{self.topology_margin!r}")
@@ -326,8 +333,9 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
     The best-ranked codes are then extracted at ``resolution`` (at most
     ``settings.final_candidates`` of them) and the first whose mesh fits the sketch better
     than the starting mesh with the starting topology is the result; failing that, the
-    best-fitting of them if it fits better than the start; failing that, the starting code:
-    an edit never makes the contour fit worse.
+    best-fitting of them if it fits better than the start, or a code part of the way back to
+    the start from it (``settings.backoff``) that fits better and keeps the start's topology;
+    failing that, the starting code: an edit never makes the contour fit worse.
 
     Args:
         decoder: the frozen UDF decoder.
@@ -396,6 +404,13 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
         better = [t for t in tried if t[0] < start_fit]
         if better:
             chosen_fit, chosen, chosen_mesh = min(better, key=lambda t: t[0])
+            # The best fit changed the garment's openings: go part of the way back.
+            for share in settings.backoff:
+                z = (z0 + share * (chosen - z0)).astype(np.float32)
+                fit, topo, final = score(z, resolution)
+                if fit < start_fit and topo == start_topology:
+                    chosen, chosen_mesh, chosen_fit = z, final, fit
+                    break
     return EditResult(chosen, chosen_mesh, losses, len(losses), fits, start_fit, chosen_fit,
                       time.perf_counter() - t0, prior.radius_of(chosen))
 
