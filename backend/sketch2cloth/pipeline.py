@@ -188,9 +188,10 @@ class Pipeline:
         t1 = time.perf_counter()
         vertices = smooth(res.vertices, res.faces)
         # Holes are told from openings on the smoothed mesh, whose loops are no longer jagged.
-        tears = (TEAR_FIELD_RATIO, TEAR_FILL_RATIO) if hole_field_ratio > 0 else (0.0, 0.0)
+        tear = TEAR_FIELD_RATIO if hole_field_ratio > 0 else 0.0
         closed, faces = close_holes(udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio,
-                                    1.0, *tears, tear_up=(0.0, 1.0, 0.0))
+                                    tear_ratio=tear, tear_fill=TEAR_FILL_RATIO,
+                                    tear_up=(0.0, 1.0, 0.0))
         if len(faces) > len(res.faces):
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
         return Garment3D(closed, faces, np.asarray(latent, dtype=np.float32),
