@@ -513,3 +513,27 @@ def test_long_tears_with_cloth_across_their_whole_fan_are_closed_and_long_openin
     assert len(boundary_loops(hung[1])) == 2
     lying = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0, 0.55, 0.9, tear_up=(1, 0, 0))
     assert len(boundary_loops(lying[1])) == 3
+
+
+def test_short_loops_the_field_sees_open_stay_open_unless_tiny():
+    from sketch2cloth.extract.udf_to_mesh import close_holes
+
+    # An open tube of radius 0.03: rims of perimeter 0.19, a narrow cuff.
+    theta = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ring = np.stack([0.03 * np.cos(theta), np.zeros_like(theta), 0.03 * np.sin(theta)], axis=1)
+    tube = np.concatenate([ring, ring + [0, 0.2, 0]])
+    faces = np.array([f for i in range(24) for f in
+                      ((i, 24 + i, (i + 1) % 24), ((i + 1) % 24, 24 + i, 24 + (i + 1) % 24))])
+
+    def cuff(points):
+        rho = np.linalg.norm(points[:, [0, 2]], axis=1)
+        over = np.maximum(np.abs(points[:, 1] - 0.1) - 0.1, 0)
+        return np.hypot(rho - 0.03, over)
+
+    probe = FieldProbe(cuff)
+    by_length = close_holes(probe, tube, faces, 0.25)
+    assert len(boundary_loops(by_length[1])) == 0
+    kept = close_holes(probe, tube, faces, 0.25, opening_ratio=0.8, min_perimeter=0.1)
+    assert len(boundary_loops(kept[1])) == 2 and len(kept[0]) == len(tube)
+    tiny = close_holes(probe, tube, faces, 0.25, opening_ratio=0.8, min_perimeter=0.2)
+    assert len(boundary_loops(tiny[1])) == 0

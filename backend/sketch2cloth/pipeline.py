@@ -37,7 +37,18 @@ HOLE_PERIMETER = 0.18
 """Holes in an extracted garment shorter than this (garment units) are closed: smaller than any
 opening a garment has. The narrowest openings of the procedural garments are long-sleeve cuffs,
 down to 0.23 (12 seeds per family; the next narrowest, jacket cuffs, 0.34); the noisy field of
-the shipped model leaves holes of 0.12 to 0.3 in otherwise whole cloth."""
+the shipped model leaves holes of 0.12 to 0.3 in otherwise whole cloth. A loop this short
+stays open, though, when the field sees no cloth across it (``OPENING_RATIO``)."""
+
+OPENING_RATIO = 0.8
+TINY_HOLE_PERIMETER = 0.1
+"""A loop shorter than ``HOLE_PERIMETER`` is an opening, not a hole, when the field at its
+centroid is at least ``OPENING_RATIO`` of its radius away from cloth, as across a real opening
+(whose nearest cloth is its rim). Predicted cuffs of dresses and long sleeves come out as short
+as 0.14 (their centroid ratio 0.9 to 1.2), and an edit that moves a sleeve can shrink one below
+0.18. Loops shorter than ``TINY_HOLE_PERIMETER`` (about six cells around) are closed whatever
+the field says: no garment has an opening that small, and such specks (in the crotch of
+trousers) can have any ratio."""
 
 OFF_SURFACE_CELLS = 0.5
 """Extraction drops faces where the field is this many cells above its value on the surface."""
@@ -188,10 +199,12 @@ class Pipeline:
         t1 = time.perf_counter()
         vertices = smooth(res.vertices, res.faces)
         # Holes are told from openings on the smoothed mesh, whose loops are no longer jagged.
-        tear = TEAR_FIELD_RATIO if hole_field_ratio > 0 else 0.0
-        closed, faces = close_holes(udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio,
-                                    tear_ratio=tear, tear_fill=TEAR_FILL_RATIO,
-                                    tear_up=(0.0, 1.0, 0.0))
+        field_tests = hole_field_ratio > 0
+        closed, faces = close_holes(
+            udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio,
+            tear_ratio=TEAR_FIELD_RATIO if field_tests else 0.0, tear_fill=TEAR_FILL_RATIO,
+            tear_up=(0.0, 1.0, 0.0), opening_ratio=OPENING_RATIO if field_tests else 0.0,
+            min_perimeter=TINY_HOLE_PERIMETER)
         if len(faces) > len(res.faces):
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
         return Garment3D(closed, faces, np.asarray(latent, dtype=np.float32),

@@ -226,14 +226,16 @@ def _is_level(points: np.ndarray, up: tuple[float, float, float]) -> bool:
 def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndarray,
                 max_perimeter: float, field_ratio: float = 0.0, max_field_perimeter: float = 1.0,
                 tear_ratio: float = 0.0, tear_fill: float = 0.0,
-                tear_up: tuple[float, float, float] | None = None
+                tear_up: tuple[float, float, float] | None = None,
+                opening_ratio: float = 0.0, min_perimeter: float = 0.0
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Close the boundary loops of a mesh that are holes, not openings.
 
     Args:
         udf: the field (as ``extract_open_surface`` takes it, or a ``FieldProbe``).
         vertices: (V, 3) float. faces: (F, 3) int64, consistently oriented.
-        max_perimeter: loops shorter than this are closed (0: none by length).
+        max_perimeter: loops shorter than this are closed (0: none by length), unless
+            ``opening_ratio`` says they are openings.
         field_ratio: a loop of at most ``max_field_perimeter`` is closed when the field at its
             centroid is below this share of the loop's mean radius: the field has a sheet
             across it, so it is a tear, not an opening (across a real opening the nearest
@@ -249,12 +251,18 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
             alone loops whose best-fit plane is within 45 degrees of horizontal: long level
             rims of a hanging garment are its hems and waists, while its long tears run down
             the cloth (an edited flared hem can have a field that dips below it).
+        opening_ratio: a loop shorter than ``max_perimeter`` but longer than ``min_perimeter``
+            stays open when its centroid ratio (as for ``field_ratio``) is at least this: the
+            field sees no cloth across it, the mark of a small opening (a narrow cuff), not of
+            a hole. 0: loops shorter than ``max_perimeter`` are all closed.
+        min_perimeter: loops shorter than this are closed whatever the field says.
 
     Returns:
         vertices and faces with a fan around a new vertex in each closed loop (the centroid,
         moved onto the field's sheet where the field gives gradients).
     """
-    if max_perimeter <= 0 and field_ratio <= 0 and (tear_ratio <= 0 or tear_fill <= 0):
+    tears = tear_ratio > 0 and tear_fill > 0
+    if max_perimeter <= 0 and field_ratio <= 0 and not tears:
         return vertices, faces
     probe = udf if isinstance(udf, FieldProbe) else FieldProbe(udf)
     rings = repair.boundary_rings(faces)
@@ -265,13 +273,15 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
     radius = np.array([np.linalg.norm(vertices[r] - c, axis=1).mean()
                        for r, c in zip(rings, centres, strict=True)])
     close = perimeter <= max_perimeter
-    if field_ratio > 0 or (tear_ratio > 0 and tear_fill > 0):
+    if field_ratio > 0 or tears or opening_ratio > 0:
         d, g = probe(centres.astype(np.float32))
         ratio = d / np.maximum(radius, 1e-12)
+        if opening_ratio > 0:
+            close &= (perimeter <= min_perimeter) | (ratio < opening_ratio)
         across = np.zeros(len(rings), bool)
         if field_ratio > 0:
             across |= (perimeter <= max_field_perimeter) & (ratio < field_ratio)
-        if tear_ratio > 0 and tear_fill > 0:
+        if tears:
             for i in np.flatnonzero(~across & ~close & (ratio < tear_ratio)):
                 if tear_up is not None and _is_level(vertices[rings[i]], tear_up):
                     continue
