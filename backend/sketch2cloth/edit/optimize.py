@@ -76,7 +76,7 @@ class EditSettings:
     round_resolution: int = 96
     topology_margin: float = 1.5
     final_candidates: int = 2
-    backoff: tuple[float, ...] = (0.7, 0.4, 0.2)
+    backoff: tuple[float, ...] = (0.7, 0.4, 0.2, 0.1)
 
     @classmethod
     def for_steps(cls, steps: int | None) -> EditSettings:
