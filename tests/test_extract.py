@@ -421,6 +421,22 @@ def _sheet_with_holes(radii: tuple[float, ...], n: int = 60) -> tuple[np.ndarray
     return vertices, faces
 
 
+def _open_tube(radius: float, height: float, n: int):
+    """An open tube along +y from y = 0 (one band of 2n faces) and its exact UDF."""
+    theta = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    ring = np.stack([radius * np.cos(theta), np.zeros_like(theta), radius * np.sin(theta)], axis=1)
+    vertices = np.concatenate([ring, ring + [0, height, 0]])
+    faces = np.array([f for i in range(n) for f in
+                      ((i, n + i, (i + 1) % n), ((i + 1) % n, n + i, n + (i + 1) % n))])
+
+    def udf(points):
+        rho = np.linalg.norm(points[:, [0, 2]], axis=1)
+        over = np.maximum(np.abs(points[:, 1] - height / 2) - height / 2, 0)
+        return np.hypot(rho - radius, over)
+
+    return vertices, faces, udf
+
+
 def test_holes_shorter_than_the_limit_are_closed_and_the_sheet_stays_clean():
     from sketch2cloth.extract.udf_to_mesh import close_holes
 
@@ -456,17 +472,7 @@ def test_tears_the_field_has_cloth_across_are_closed_and_real_openings_stay():
     assert non_manifold_edges(closed_f) == 0 and is_consistently_oriented(closed_f)
 
     # An open tube's rims: across them the nearest surface is the rim itself, a radius away.
-    theta = np.linspace(0, 2 * np.pi, 48, endpoint=False)
-    ring = np.stack([0.2 * np.cos(theta), np.zeros_like(theta), 0.2 * np.sin(theta)], axis=1)
-    tube = np.concatenate([ring, ring + [0, 0.5, 0]])
-    tube_faces = np.array([f for i in range(48) for f in
-                           ((i, 48 + i, (i + 1) % 48), ((i + 1) % 48, 48 + i, 48 + (i + 1) % 48))])
-
-    def cylinder(points):
-        rho = np.linalg.norm(points[:, [0, 2]], axis=1)
-        over = np.maximum(np.abs(points[:, 1] - 0.25) - 0.25, 0)
-        return np.hypot(rho - 0.2, over)
-
+    tube, tube_faces, cylinder = _open_tube(0.2, 0.5, 48)
     kept_v, kept_f = close_holes(FieldProbe(cylinder), tube, tube_faces, 0.0, 0.5, 2.0)
     assert len(boundary_loops(kept_f)) == 2 and len(kept_v) == len(tube)
 
@@ -519,16 +525,7 @@ def test_short_loops_the_field_sees_open_stay_open_unless_tiny():
     from sketch2cloth.extract.udf_to_mesh import close_holes
 
     # An open tube of radius 0.03: rims of perimeter 0.19, a narrow cuff.
-    theta = np.linspace(0, 2 * np.pi, 24, endpoint=False)
-    ring = np.stack([0.03 * np.cos(theta), np.zeros_like(theta), 0.03 * np.sin(theta)], axis=1)
-    tube = np.concatenate([ring, ring + [0, 0.2, 0]])
-    faces = np.array([f for i in range(24) for f in
-                      ((i, 24 + i, (i + 1) % 24), ((i + 1) % 24, 24 + i, 24 + (i + 1) % 24))])
-
-    def cuff(points):
-        rho = np.linalg.norm(points[:, [0, 2]], axis=1)
-        over = np.maximum(np.abs(points[:, 1] - 0.1) - 0.1, 0)
-        return np.hypot(rho - 0.03, over)
+    tube, faces, cuff = _open_tube(0.03, 0.2, 24)
 
     probe = FieldProbe(cuff)
     by_length = close_holes(probe, tube, faces, 0.25)
