@@ -621,6 +621,13 @@ def test_unknown_and_malformed_ids_are_404(api):
     for method in ("GET", "DELETE"):
         response = api(method, "/api/garments/..%2F..%2Fstore", check=False)
         assert response.status in (404, 405) and response.json["error"]["message"]
+    # Empty ids and ids of slashes are 404 too, not a redirect to a merged path (the fuzzing
+    # found GET /api/garments/%2F/mesh.ply answering 308).
+    for path in ["/api/garments/%2F/mesh.ply", "/api/garments//mesh.glb", "/api/garments//",
+                 "/api/garments/%2F%2F/reset"]:
+        method = "POST" if path.endswith("reset") else "GET"
+        response = api(method, path, check=False)
+        assert response.status == 404 and response.error_code == "not_found", path
 
 
 def test_bad_version_numbers(api):
@@ -1068,6 +1075,10 @@ FUZZ_EXAMPLES = {("/api/health", "get"): 4, ("/api/openapi.json", "get"): 2,
                  ("/api/garments/{id}/edit", "post"): 24}
 """Examples per operation (others: 8); about 100 in all."""
 
+FUZZ_RANDOM = os.environ.get("SKETCH2CLOTH_FUZZ_RANDOM") == "1"
+"""Fresh random examples on every run (SKETCH2CLOTH_FUZZ_RANDOM=1, to hunt for bugs); by
+default the examples are derived from the test itself, so a run is reproducible."""
+
 
 @pytest.mark.parametrize("template, method", _operations())
 def test_fuzz_every_operation_of_the_document(live, doc, template, method):
@@ -1076,7 +1087,7 @@ def test_fuzz_every_operation_of_the_document(live, doc, template, method):
     store = GarmentStore(live.store)  # one more writer on the live server's store
 
     @settings(max_examples=FUZZ_EXAMPLES.get((template, method), 8), deadline=None,
-              database=None,
+              database=None, derandomize=not FUZZ_RANDOM,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                      HealthCheck.function_scoped_fixture])
     @given(request=_request(doc, template, method))

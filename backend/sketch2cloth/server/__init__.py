@@ -70,6 +70,9 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     pipeline = config.pop("PIPELINE", None)
     settings = Settings.from_mapping(config)
     app = Flask(__name__, static_folder=None)
+    # Werkzeug would answer a path with doubled slashes (an empty id, or "%2F") with a 308 to the
+    # merged path, another resource; an unknown garment is a 404 whatever its id looks like.
+    app.url_map.merge_slashes = False
     app.config.update({k: v for k, v in config.items() if k not in Settings.keys()})
     app.config["MAX_CONTENT_LENGTH"] = MAX_BODY_BYTES
     app.config["MAX_FORM_MEMORY_SIZE"] = MAX_BODY_BYTES
