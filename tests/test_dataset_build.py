@@ -173,3 +173,38 @@ def test_preview_contact_sheet(built, tmp_path):
     assert main(["dataset", "preview", str(root), "--out", str(png), "--limit", "2"]) == 0
     img = cv2.imread(str(png))
     assert img is not None and img.shape[0] > 256 and (img < 128).any()
+
+
+def test_a_set_built_before_the_boundary_band_is_upgraded_in_place(tmp_path):
+    """Building again on an older set (no boundary band in dataset.json or the garments) adds
+    the band without rebuilding the garments; training refuses a half-upgraded set."""
+    from sketch2cloth.dataset.build import BOUNDARY_FILES
+    from sketch2cloth.train.data import TrainDataError, load_garments
+
+    spec = SampleSpec(near=100, mid=100, surface=100, uniform=100, boundary=200)
+    root = tmp_path / "old"
+    build_dataset(root, count=3, seed=5, spec=spec, progress=False)
+    # Make it look like a set of an earlier release.
+    recipe = json.loads((root / "dataset.json").read_text())
+    for key in ("boundary", "boundary_width"):
+        recipe["samples"].pop(key)
+    (root / "dataset.json").write_text(json.dumps(recipe))
+    stored = {}
+    for gid in finished_ids(root):
+        for name in BOUNDARY_FILES:
+            stored[gid, name] = np.load(root / "garments" / gid / name)
+            (root / "garments" / gid / name).unlink()
+    assert len(load_garments(root, split="train").band_bounds) == 4  # still trains as it was
+    report = build_dataset(root, count=3, seed=5, spec=spec, progress=False)
+    assert report.made == 0 and report.skipped == 3
+    recipe = json.loads((root / "dataset.json").read_text())
+    assert recipe["samples"]["boundary"] == 200 and recipe["samples"]["boundary_width"] == 0.06
+    for (gid, name), array in stored.items():  # the same points a fresh build writes
+        assert np.array_equal(np.load(root / "garments" / gid / name), array)
+    train = load_garments(root, split="train")
+    assert train.band_bounds[-1] == (400, 600) and train.points.shape[1] == 600
+    # A garment that lost its band is named, with what to run.
+    gid = train.ids[0]
+    (root / "garments" / gid / BOUNDARY_FILES[0]).unlink()
+    with pytest.raises(TrainDataError, match=f"{gid} has no boundary band.*dataset build"):
+        load_garments(root, split="train")

@@ -229,6 +229,31 @@ def test_objective_uses_only_far_uniform_points():
         LossConfig(delta=0.0)
 
 
+def test_boundary_points_weigh_more_in_the_l1_term():
+    """Errors on the boundary band count boundary_weight times those elsewhere."""
+    cfg = LossConfig(boundary_weight=4.0)
+    pred = torch.zeros(1, 4)
+    target = torch.tensor([[0.0, 0.0, 0.0, 0.04]])  # only the last point is wrong
+    uniform = torch.zeros(1, 4, dtype=torch.bool)
+    boundary = torch.tensor([[False, False, False, True]])
+    z = torch.zeros(1, 8)
+    _, plain = udf_objective(pred, target, uniform, z, cfg)
+    _, weighted = udf_objective(pred, target, uniform, z, cfg, boundary)
+    assert plain["l1"] == pytest.approx(0.04 / 4)
+    assert weighted["l1"] == pytest.approx(4 * 0.04 / (3 + 4))
+    # An error off the band weighs less than before: the band takes a larger share.
+    target_off = torch.tensor([[0.04, 0.0, 0.0, 0.0]])
+    _, off = udf_objective(pred, target_off, uniform, z, cfg, boundary)
+    assert off["l1"] == pytest.approx(0.04 / 7)
+    # No boundary point in the batch: the plain mean.
+    _, none = udf_objective(pred, target, uniform, z, cfg, torch.zeros_like(boundary))
+    assert none["l1"] == pytest.approx(plain["l1"])
+    with pytest.raises(LossError):
+        LossConfig(boundary_weight=0.0)
+    with pytest.raises(LossError, match="boundary mask"):
+        udf_objective(pred, target, uniform, z, cfg, boundary[:, :2])
+
+
 # --------------------------------------------------------------------------------------------
 # Checkpoints
 

@@ -8,6 +8,7 @@ from sketch2cloth.dataset.samples import (
     SampleSpec,
     SamplingError,
     UDFSamples,
+    boundary_samples,
     sample_surface,
     sample_udf,
 )
@@ -225,3 +226,34 @@ def test_bad_meshes_and_specs_are_rejected(skirt):
         SampleSpec(near=-1)
     with pytest.raises(SamplingError, match="mid_width"):
         SampleSpec(mid_width=0.0)
+
+
+def test_boundary_band_lies_around_the_rims_and_past_them(skirt):
+    """The band's points sit within its width of a rim, half of them past the opening, where
+    the paper's bands put few points; their distances are exact."""
+    vertices, faces = skirt
+    points, udf = boundary_samples(vertices, faces, np.random.default_rng(3), count=4000,
+                                   width=0.06)
+    assert points.shape == (4000, 3) and points.dtype == np.float16 and udf.dtype == np.float16
+    top, bottom = vertices[:, 1].max(), vertices[:, 1].min()
+    p = points.astype(np.float64)
+    rim = np.minimum(np.abs(p[:, 1] - top), np.abs(p[:, 1] - bottom))
+    assert rim.max() <= 0.06 + 1e-3  # every point is near the waist or the hem
+    past = (p[:, 1] > top) | (p[:, 1] < bottom)
+    assert 0.4 < past.mean() < 0.6
+    # The paper's near band, for comparison, rarely leaves the tube's height.
+    near = sample_udf(vertices, faces, np.random.default_rng(3)).points[:48_000]
+    near_past = (near[:, 1] > top) | (near[:, 1] < bottom)
+    assert near_past.mean() < 0.05
+    exact = brute_force_distance(p[:300], vertices, faces)
+    assert np.abs(udf[:300].astype(np.float64) - exact).max() < 1e-3
+    again, _ = boundary_samples(vertices, faces, np.random.default_rng(3), count=4000)
+    assert np.array_equal(again, points)
+
+
+def test_boundary_band_of_a_closed_mesh_falls_back_to_the_surface():
+    """A closed surface has no rim: the band is drawn around the surface instead."""
+    vertices = np.array([[0, 0, 0], [0.5, 0, 0], [0, 0.5, 0], [0, 0, 0.5]], dtype=float)
+    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    points, udf = boundary_samples(vertices, faces, np.random.default_rng(0), count=500)
+    assert points.shape == (500, 3) and udf.astype(float).max() <= 0.06 + 1e-3

@@ -42,7 +42,7 @@ from sketch2cloth.train.trainer import (
     train,
 )
 
-SPEC = SampleSpec(near=800, mid=400, surface=400, uniform=400)
+SPEC = SampleSpec(near=800, mid=400, surface=400, uniform=400, boundary=400)
 TINY = ModelConfig(latent_dim=32, grid_channels=(32, 16, 8), grid_mlp_hidden=32,
                    encoder_widths=(8, 16, 16, 32), encoder_blocks=(1, 1, 1, 1))
 
@@ -88,10 +88,13 @@ def step_losses(run: Path) -> list[tuple[str, int, float]]:
 
 
 def test_load_garments_layout(garments, dataset):
-    n = SPEC.total
+    n = SPEC.total + SPEC.boundary
     assert len(garments) == 5 and garments.points.shape == (5, n, 3)
     assert garments.points.dtype == torch.float16 and garments.udf.shape == (5, n)
-    assert garments.band_bounds == ((0, 800), (800, 1200), (1200, 1600), (1600, 2000))
+    assert garments.band_bounds == ((0, 800), (800, 1200), (1200, 1600), (1600, 2000),
+                                    (2000, 2400))
+    # The boundary band comes last, within its width of the garment.
+    assert garments.udf[:, 2000:].float().max() <= SPEC.boundary_width + 1e-3
     assert garments.sketches[0].shape == (36, 3, 256, 32)
     assert len(load_garments(dataset, split="test")) == 1
     with pytest.raises(TrainDataError, match="split"):
@@ -102,14 +105,19 @@ def test_load_garments_layout(garments, dataset):
 
 def test_point_sampler_bands_and_determinism(garments):
     sampler = PointSampler(garments.band_bounds, 1000)
-    assert sampler.counts == (500, 200, 200, 100)
+    # The boundary band takes its share; the paper's bands share the rest as before.
+    assert sampler.counts == (425, 170, 170, 85, 150)
+    assert PointSampler(garments.band_bounds[:4], 1000).counts == (500, 200, 200, 100)
     rows = torch.tensor([3, 0])
     points, udf, uniform = sampler.sample(garments, rows, draw_generator(1, 2))
     assert points.shape == (2, 1000, 3) and points.dtype == torch.float32
     assert udf.shape == (2, 1000) and uniform.shape == (2, 1000)
-    assert uniform.sum(dim=1).tolist() == [100, 100] and uniform[:, -100:].all()
+    assert uniform.sum(dim=1).tolist() == [85, 85] and uniform[:, 765:850].all()
+    boundary = sampler.boundary_mask(2)
+    assert boundary.shape == (2, 1000) and boundary[:, 850:].all() and not boundary[:, :850].any()
     # Near points are within the near band's width; surface points on the surface.
-    assert udf[:, :500].max() <= 0.05 + 1e-3 and udf[:, 700:900].max() < 1e-3
+    assert udf[:, :425].max() <= 0.05 + 1e-3 and udf[:, 595:765].max() < 1e-3
+    assert udf[:, 850:].max() <= SPEC.boundary_width + 1e-3
     # Each row comes from its own garment: its points are among that garment's samples.
     g3 = garments.points[3].float()
     assert torch.cdist(points[0, :20], g3).min(dim=1).values.max() == 0
@@ -175,7 +183,7 @@ def test_auto_decoder_overfits_two_garments(garments):
     module = AutoDecoder(decoder, codes)
     opt = torch.optim.Adam([{"params": decoder.parameters(), "lr": 2e-3},
                             {"params": codes.parameters(), "lr": 1e-2}])
-    sampler = PointSampler(garments.band_bounds, 1024)
+    sampler = PointSampler(garments.band_bounds[:4], 1024)  # the paper's bands
     rows = torch.tensor([0, 1])
     losses = []
     for step in range(300):

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sketch2cloth.dataset.samples import SampleSpec, sample_udf
+from sketch2cloth.dataset.samples import SampleSpec, boundary_samples, sample_udf
 from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.garments.generate import generate_garment, write_obj
 from sketch2cloth.geometry.topology import mesh_stats
@@ -57,6 +57,17 @@ class Recipe:
     views: int = N_VIEWS
     image_size: int = IMAGE_SIZE
     format_version: int = FORMAT_VERSION
+
+
+BOUNDARY_FILES = ("boundary_points.npy", "boundary_udf.npy")
+"""A garment's boundary band: points (N, 3) float16 and their exact distances (N,) float16."""
+
+
+def boundary_rng(gid: str) -> np.random.Generator:
+    """The boundary band's own random stream, a function of the garment id only: a new build
+    and an older set upgraded by ``add_boundary_band`` get the same points."""
+    return np.random.default_rng(int.from_bytes(hashlib.sha1(f"boundary/{gid}".encode())
+                                                .digest()[:8], "big"))
 
 
 def garment_id(index: int) -> str:
@@ -144,6 +155,10 @@ def _write_garment(root: Path, gid: str, vertices: np.ndarray, faces: np.ndarray
     write_obj(tmp / "mesh.obj", vertices, faces)
     np.save(tmp / "points.npy", samples.points)
     np.save(tmp / "udf.npy", samples.distances)
+    if spec.boundary > 0:  # from the stored mesh, as add_boundary_band does for older sets
+        error = _boundary_job((str(tmp), gid, spec.boundary, spec.boundary_width))
+        if error is not None:
+            raise DatasetError(f"boundary band of {error}")
     np.save(tmp / "sketches.npy", sketches)
     timings["save_s"] = time.perf_counter() - t
     meta = {**meta, "id": gid, "stats": mesh_stats(vertices, faces).to_json(),
@@ -236,6 +251,9 @@ def _check_recipe(root: Path, recipe: Recipe) -> None:
     if path.exists():
         old = json.loads(path.read_text())
         for key, value in asdict(recipe).items():
+            if key == "samples" and "boundary" not in old.get(key, {}):
+                # A set built before the boundary band: build_dataset adds it at the end.
+                value = {k: v for k, v in value.items() if not k.startswith("boundary")}
             if old.get(key) != value:
                 raise DatasetError(
                     f"{root} was built with {key}={old.get(key)!r}, this build asks for "
@@ -359,5 +377,77 @@ def build_dataset(
         if pool is not None:
             pool.terminate()
             pool.join()
+    add_boundary_band(root, spec, workers=workers, progress=progress)
     split = write_split(root)
     return BuildReport(made, skipped, failed, time.perf_counter() - t0, split)
+
+
+def _boundary_job(job: tuple[str, str, int, float]) -> str | None:
+    """Write the boundary band of garment ``gid`` stored in ``folder``; the error, or None."""
+    folder, gid, count, width = job
+    folder_path = Path(folder)
+    try:
+        vertices, faces = load_stored_mesh(folder_path)
+        points, udf = boundary_samples(vertices, faces, boundary_rng(gid), count, width)
+        for name, array in zip(BOUNDARY_FILES, (points, udf), strict=True):
+            tmp = folder_path / f".{name}.tmp-{os.getpid()}.npy"
+            np.save(tmp, array)
+            os.replace(tmp, folder_path / name)
+    except Exception as exc:  # one bad garment is reported, the others go on
+        return f"{gid}: {exc}"
+    return None
+
+
+def add_boundary_band(root: str | Path, spec: SampleSpec | None = None, workers: int = 1,
+                      progress: bool = True) -> int:
+    """Give every finished garment of a data set its boundary band, then record the band in
+    dataset.json; garments that have it are skipped, so an interrupted pass resumes.
+
+    Data sets built before the band existed are upgraded by this (``dataset build`` runs it
+    at the end of every build). Returns the number of garments written; 0 and no change when
+    ``spec.boundary`` is 0.
+
+    Raises:
+        DatasetError: a garment's band could not be written (the others are kept).
+    """
+    from tqdm import tqdm
+
+    root = Path(root)
+    spec = spec or SampleSpec()
+    if spec.boundary == 0:
+        return 0
+    todo = [(str(root / "garments" / gid), gid, spec.boundary, spec.boundary_width)
+            for gid in sorted(finished_ids(root))
+            if not all((root / "garments" / gid / name).is_file() for name in BOUNDARY_FILES)]
+    errors: list[str] = []
+    if todo:
+        pool = None
+        if workers > 1 and len(todo) > 1:
+            pool = get_context("fork").Pool(workers, initializer=_worker_init)
+            results: Iterable[str | None] = pool.imap_unordered(_boundary_job, todo, chunksize=8)
+        else:
+            results = map(_boundary_job, todo)
+        bar = tqdm(total=len(todo), unit="garment", disable=not progress, desc="boundary band",
+                   dynamic_ncols=True)
+        try:
+            for error in results:
+                if error is not None:
+                    errors.append(error)
+                    bar.write(f"boundary band failed for {error}")
+                bar.update(1)
+        finally:
+            bar.close()
+            if pool is not None:
+                pool.terminate()
+                pool.join()
+    if errors:
+        raise DatasetError(f"{len(errors)} garments have no boundary band; first: {errors[0]}")
+    path = root / "dataset.json"
+    recipe = json.loads(path.read_text())
+    band = {"boundary": spec.boundary, "boundary_width": spec.boundary_width}
+    if {k: recipe["samples"].get(k) for k in band} != band:
+        recipe["samples"].update(band)
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(recipe, indent=2))
+        os.replace(tmp, path)
+    return len(todo)

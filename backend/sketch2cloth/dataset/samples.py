@@ -24,7 +24,13 @@ from enum import IntEnum
 import numpy as np
 
 from sketch2cloth.geometry.distance import unsigned_distance
-from sketch2cloth.geometry.topology import InvalidMeshError, as_faces, as_vertices, face_areas
+from sketch2cloth.geometry.topology import (
+    InvalidMeshError,
+    as_faces,
+    as_vertices,
+    boundary_edges,
+    face_areas,
+)
 
 #: Rounds of redrawing offset points that fell outside the cube before giving up.
 _MAX_REDRAWS = 64
@@ -50,6 +56,8 @@ class SampleSpec:
     near: points within ``near_width`` of the surface. mid: within ``mid_width``.
     surface: on the surface, area-weighted. uniform: uniform in [-1, 1]^3.
     offset_power: offset length is ``width * u ** offset_power``, u uniform in [0, 1).
+    boundary, boundary_width: the boundary band (``boundary_samples``), stored apart from the
+    paper's four (``sample_udf`` does not draw it; ``total`` does not count it).
     """
 
     near: int = 48_000
@@ -59,19 +67,21 @@ class SampleSpec:
     near_width: float = 0.05
     mid_width: float = 0.3
     offset_power: float = 2.0
+    boundary: int = 16_000
+    boundary_width: float = 0.06
 
     def __post_init__(self) -> None:
-        for name in ("near", "mid", "surface", "uniform"):
+        for name in ("near", "mid", "surface", "uniform", "boundary"):
             value = getattr(self, name)
             if not isinstance(value, int | np.integer) or value < 0:
                 raise SamplingError(f"SampleSpec.{name} must be a non-negative int, got {value!r}")
-        for name in ("near_width", "mid_width", "offset_power"):
+        for name in ("near_width", "mid_width", "offset_power", "boundary_width"):
             if not getattr(self, name) > 0:
                 raise SamplingError(f"SampleSpec.{name} must be positive")
 
     @property
     def total(self) -> int:
-        """Number of points over all bands."""
+        """Number of points over the paper's four bands (points.npy)."""
         return self.near + self.mid + self.surface + self.uniform
 
 
@@ -179,3 +189,47 @@ def sample_udf(
         [spec.near, spec.mid, spec.surface, spec.uniform],
     )
     return UDFSamples(points=points, distances=distances.astype(np.float16), band=band)
+
+
+def boundary_samples(vertices: np.ndarray, faces: np.ndarray, rng: np.random.Generator,
+                     count: int = SampleSpec.boundary, width: float = SampleSpec.boundary_width,
+                     power: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Points around the garment's open rims (hems, cuffs, necklines, a jacket's front gap).
+
+    The paper's bands offset surface points in random directions, so the space just past a
+    rim, in the cloth's own plane, gets few samples: a jacket's front gap of 1.4-4.5 cm gets
+    a handful per step, and a decoder trained on them fills the gap with a flat field (about
+    0.01 where the truth rises to 0.05) that extraction reads as closed cloth. This band
+    samples points on the boundary edges (length-weighted) and offsets them in a random
+    direction by ``width * u ** power`` (power 1: lengths uniform up to ``width``), so the
+    rise of the field past an opening is seen at every step.
+
+    Args:
+        vertices: (V, 3) float array inside [-1, 1]^3.
+        faces: (F, 3) int array.
+        rng: source of randomness.
+        count: number of points.
+        width: offset bound (the default 0.06 is a little over half the widest jacket front
+            gap: 4.5 cm is about 0.1 in garment space).
+        power: offset length exponent (see above).
+
+    Returns:
+        points (count, 3) float16 and their exact distances (count,) float16; a closed mesh
+        (no boundary) gives points offset from area-weighted surface points instead.
+    """
+    vertices = as_vertices(vertices)
+    faces = as_faces(faces, len(vertices))
+    edges = boundary_edges(faces)
+    if len(edges) == 0:
+        base, _ = sample_surface(vertices, faces, count, rng)
+    else:
+        a, b = vertices[edges[:, 0]], vertices[edges[:, 1]]
+        cumulative = np.cumsum(np.linalg.norm(b - a, axis=1))
+        pick = np.minimum(np.searchsorted(cumulative, rng.random(count) * cumulative[-1],
+                                          side="right"), len(edges) - 1)
+        t = rng.random(count)[:, None]
+        base = a[pick] + t * (b[pick] - a[pick])
+    points = base + _offsets(np.full(count, float(width)), power, rng)
+    points = np.clip(points, -1.0, 1.0).astype(np.float16)
+    distances = unsigned_distance(points.astype(np.float64), vertices, faces)
+    return points, distances.astype(np.float16)

@@ -6,7 +6,9 @@ garments are 1 GB), and its packed contour maps are memory-mapped (the page cach
 between processes). Each step then draws what it needs with seeded generators:
 
 - ``PointSampler``: a few thousand of a garment's 120,000 points, by band (default 50% near,
-  20% mid, 20% surface, 10% uniform), as float32;
+  20% mid, 20% surface, 10% uniform), as float32; sets with a boundary band (points around
+  the open rims, ``dataset.samples.boundary_samples``) give it a share of its own, and its
+  points are marked so the objective can weigh them;
 - ``training_sketch``: one of the 36 views (``sample_view``: mostly the front and the views next
   to it, because people draw front views), augmented by ``augment_sketch`` and normalised by
   ``normalize_sketch``, exactly what ``prepare_sketch`` gives at inference;
@@ -25,15 +27,32 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from sketch2cloth.dataset.build import N_VIEWS, unpack_views
+from sketch2cloth.dataset.build import BOUNDARY_FILES, N_VIEWS, unpack_views
 from sketch2cloth.sketch.augment import augment_sketch
 from sketch2cloth.sketch.preprocess import SketchError, normalize_sketch
 
 BANDS = ("near", "mid", "surface", "uniform")
-"""The sample bands, in the order they are stored in points.npy."""
+"""The paper's sample bands, in the order they are stored in points.npy."""
+
+BOUNDARY_BAND = "boundary"
+"""The band around the open rims, stored beside points.npy and loaded after the others."""
 
 DEFAULT_MIX = (0.5, 0.2, 0.2, 0.1)
 """Share of each band (near, mid, surface, uniform) among the points drawn per garment."""
+
+BOUNDARY_SHARE = 0.15
+"""Default share of the boundary band among the points drawn, where a set has it; the paper's
+bands share the rest in ``DEFAULT_MIX`` proportions."""
+
+
+def band_mix(n_bands: int, boundary_share: float = BOUNDARY_SHARE) -> tuple[float, ...]:
+    """The sampler's mix for a set of ``n_bands`` bands (4: the paper's; 5: with the
+    boundary band, which gets ``boundary_share``)."""
+    if n_bands == len(BANDS):
+        return DEFAULT_MIX
+    if n_bands != len(BANDS) + 1 or not 0 <= boundary_share < 1:
+        raise TrainDataError(f"no mix for {n_bands} bands with boundary share {boundary_share}")
+    return tuple(m * (1.0 - boundary_share) for m in DEFAULT_MIX) + (boundary_share,)
 
 FRONT_VIEWS = (34, 35, 0, 1, 2)
 """Azimuth indices within 20 degrees of the front view (index 0)."""
@@ -56,9 +75,11 @@ class GarmentSet:
     """The garments of one split, in memory.
 
     ids: garment ids, in the split's order; garment k of the set is ``ids[k]``.
-    points: (G, S, 3) float16 sample points, bands in ``BANDS`` order.
+    points: (G, S, 3) float16 sample points, bands in ``BANDS`` order, then the boundary band
+        if the set has one.
     udf: (G, S) float16 exact distances of those points.
-    band_bounds: (start, stop) of each band along the S axis.
+    band_bounds: (start, stop) of each band along the S axis (4 bands, or 5 with the boundary
+        band last).
     sketches: per garment a (36, 3, 256, 32) uint8 memory-mapped array of packed outline,
         interior and mask bitmaps per view.
     """
@@ -83,9 +104,12 @@ def read_split(root: str | Path) -> dict[str, list[str]]:
 
 
 def band_bounds(root: str | Path) -> tuple[tuple[int, int], ...]:
-    """(start, stop) of the near, mid, surface and uniform bands, from dataset.json."""
+    """(start, stop) of the near, mid, surface and uniform bands, and of the boundary band if
+    the set has one, from dataset.json."""
     recipe = json.loads((Path(root) / "dataset.json").read_text())
     counts = [int(recipe["samples"][name]) for name in BANDS]
+    if int(recipe["samples"].get(BOUNDARY_BAND, 0)) > 0:
+        counts.append(int(recipe["samples"][BOUNDARY_BAND]))
     stops = np.cumsum(counts)
     return tuple((int(s - c), int(s)) for s, c in zip(stops, counts, strict=True))
 
@@ -117,6 +141,8 @@ def load_garments(root: str | Path, ids: list[str] | None = None, split: str = "
         raise TrainDataError(f"no garments to load from {root} ({split} split)")
     bounds = band_bounds(root)
     total = bounds[-1][1]
+    has_boundary = len(bounds) > len(BANDS)
+    paper_total = bounds[len(BANDS) - 1][1]
     points = torch.empty((len(ids), total, 3), dtype=torch.float16)
     udf = torch.empty((len(ids), total), dtype=torch.float16)
     sketches = []
@@ -126,6 +152,16 @@ def load_garments(root: str | Path, ids: list[str] | None = None, split: str = "
             raise TrainDataError(f"garment {gid} is missing or unfinished in {root}")
         p = np.load(folder / "points.npy")
         d = np.load(folder / "udf.npy")
+        if has_boundary:
+            if not all((folder / name).is_file() for name in BOUNDARY_FILES):
+                raise TrainDataError(
+                    f"garment {gid} has no boundary band, which {root}/dataset.json promises; "
+                    f"run `sketch2cloth dataset build` on the folder again to add it")
+            if p.shape != (paper_total, 3):
+                raise TrainDataError(f"garment {gid}: expected {paper_total} samples as "
+                                     f"dataset.json says, got points {p.shape}")
+            p = np.concatenate([p, np.load(folder / BOUNDARY_FILES[0])])
+            d = np.concatenate([d, np.load(folder / BOUNDARY_FILES[1])])
         if p.shape != (total, 3) or d.shape != (total,):
             raise TrainDataError(f"garment {gid}: expected {total} samples as dataset.json says, "
                                  f"got points {p.shape} and udf {d.shape}")
@@ -139,14 +175,17 @@ class PointSampler:
     """Draws ``per_shape`` sample points per garment, a fixed share from each band."""
 
     def __init__(self, band_bounds: tuple[tuple[int, int], ...], per_shape: int,
-                 mix: tuple[float, ...] = DEFAULT_MIX) -> None:
+                 mix: tuple[float, ...] | None = None) -> None:
         """Set up the sampler.
 
         Args:
             band_bounds: (start, stop) per band, as in ``GarmentSet.band_bounds``.
             per_shape: points per garment per draw.
             mix: share of each band; normalised, rounded to counts that add up to per_shape.
+                None: ``band_mix`` for the number of bands.
         """
+        if mix is None:
+            mix = band_mix(len(band_bounds))
         if per_shape < len(BANDS):
             raise TrainDataError(f"points per shape must be at least {len(BANDS)}, "
                                  f"got {per_shape}")
@@ -161,9 +200,15 @@ class PointSampler:
         self.band_bounds = band_bounds
         self.counts = tuple(int(c) for c in counts)
         self.per_shape = per_shape
+        starts = np.concatenate([[0], np.cumsum(self.counts)])
+        u = BANDS.index("uniform")
         uniform = torch.zeros(per_shape, dtype=torch.bool)
-        uniform[per_shape - self.counts[-1]:] = True
+        uniform[starts[u]:starts[u + 1]] = True
         self._uniform = uniform
+        boundary = torch.zeros(per_shape, dtype=torch.bool)
+        if len(self.counts) > len(BANDS):
+            boundary[starts[len(BANDS)]:] = True
+        self._boundary = boundary
 
     def sample(self, data: GarmentSet, garments: torch.Tensor, generator: torch.Generator
                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -176,7 +221,8 @@ class PointSampler:
 
         Returns:
             points (B, P, 3) float32, their true distances (B, P) float32, and (B, P) bool
-            marking the points drawn from the uniform band (P = per_shape).
+            marking the points drawn from the uniform band (P = per_shape). ``boundary_mask``
+            marks those of the boundary band.
         """
         b = len(garments)
         idx = torch.cat([torch.randint(start, stop, (b, count), generator=generator)
@@ -185,6 +231,10 @@ class PointSampler:
         rows = garments[:, None]
         return (data.points[rows, idx].float(), data.udf[rows, idx].float(),
                 self._uniform.expand(b, -1))
+
+    def boundary_mask(self, batch: int) -> torch.Tensor:
+        """(batch, P) bool: the points of a ``sample`` drawn from the boundary band."""
+        return self._boundary.expand(batch, -1)
 
 
 def sample_view(rng: np.random.Generator, p_front: float = P_FRONT) -> int:

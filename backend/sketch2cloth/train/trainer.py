@@ -74,9 +74,13 @@ from sketch2cloth.model.checkpoint import load_checkpoint, model_from_payload, s
 from sketch2cloth.model.decoders import DECODERS, UDFDecoder
 from sketch2cloth.model.losses import LossConfig, clamped_l1, udf_objective
 from sketch2cloth.train.data import (
+    BANDS,
+    BOUNDARY_SHARE,
+    DEFAULT_MIX,
     GarmentSet,
     PointSampler,
     SketchSamples,
+    band_mix,
     clean_sketch,
     draw_generator,
     load_garments,
@@ -171,6 +175,8 @@ class TrainConfig:
     model: ModelConfig | None = None
     init_from: Path | None = None
     freeze_decoder: bool = False
+    boundary_share: float = BOUNDARY_SHARE
+    boundary_weight: float = 4.0
 
     def __post_init__(self) -> None:
         self.data, self.out = Path(self.data), Path(self.out)
@@ -191,6 +197,8 @@ class TrainConfig:
             "max steps": self.max_steps is None or self.max_steps >= 1,
             "max minutes": self.max_minutes is None or self.max_minutes > 0,
             "threads": self.threads is None or self.threads >= 1,
+            "boundary share": 0 <= self.boundary_share < 1,
+            "boundary weight": self.boundary_weight > 0,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
@@ -202,7 +210,8 @@ class TrainConfig:
         """The settings a resumed stage must share with the interrupted one."""
         return {"batch_size": self.batch_size, "points_per_shape": self.points_per_shape,
                 "seed": self.seed, "decoder": self.decoder,
-                "freeze_decoder": self.freeze_decoder}
+                "freeze_decoder": self.freeze_decoder, "boundary_share": self.boundary_share,
+                "boundary_weight": self.boundary_weight}
 
 
 @dataclass
@@ -349,8 +358,10 @@ class Trainer:
         if min(config.batch_size, len(self.train_set)) < self.dist.world:
             raise TrainError(f"a batch of {min(config.batch_size, len(self.train_set))} "
                              f"garments cannot be split among {self.dist.world} processes")
-        self.sampler = PointSampler(self.train_set.band_bounds, config.points_per_shape)
-        self.loss_config = LossConfig()
+        self.sampler = PointSampler(
+            self.train_set.band_bounds, config.points_per_shape,
+            band_mix(len(self.train_set.band_bounds), config.boundary_share))
+        self.loss_config = LossConfig(boundary_weight=config.boundary_weight)
         self._restore_or_init()
 
     # ---- state --------------------------------------------------------------------------
@@ -391,7 +402,8 @@ class Trainer:
                 if not cfg.resume:
                     raise TrainError(f"{cfg.out} has an interrupted {extra['progress']['stage']} "
                                      f"stage: pass --resume to continue it, or use another --out")
-                if {"freeze_decoder": False, **extra["settings"]} != cfg.exactness_key():
+                legacy = {"freeze_decoder": False, "boundary_share": 0.0, "boundary_weight": 1.0}
+                if {**legacy, **extra["settings"]} != cfg.exactness_key():
                     raise TrainError(f"--resume needs the interrupted stage's settings "
                                      f"{extra['settings']}, got {cfg.exactness_key()}")
                 self.progress = dict(extra["progress"])
@@ -680,9 +692,10 @@ class Trainer:
                 self.train_set, garments,
                 draw_generator(self.cfg.seed, STAGE_IDS[stage], epoch, batch, self.dist.rank))
             points, target, uniform = points.to(dev), target.to(dev), uniform.to(dev)
+            boundary = self.sampler.boundary_mask(len(garments)).to(dev)
         if stage == "decoder":
             pred, z = module(garments.to(dev), points)
-            loss, parts = udf_objective(pred, target, uniform, z, self.loss_config)
+            loss, parts = udf_objective(pred, target, uniform, z, self.loss_config, boundary)
         else:
             sketches, sketch_garments = next(sketch_iter)
             if not torch.equal(sketch_garments, garments):
@@ -694,7 +707,8 @@ class Trainer:
                 parts = {"mse": float(loss.detach())}
             else:
                 pred, z = module(sketches, points)
-                loss, parts = udf_objective(pred, target, uniform, z, self.loss_config)
+                loss, parts = udf_objective(pred, target, uniform, z, self.loss_config,
+                                            boundary)
                 anchor = F.mse_loss(z, self.codes.weight[garments.to(dev)].detach())
                 loss = loss + FINETUNE_CODE_WEIGHT * anchor
                 parts["code_mse"] = float(anchor.detach())
@@ -725,7 +739,9 @@ class Trainer:
 
     def _fixed_points(self, data: GarmentSet, rows: torch.Tensor
                       ) -> tuple[torch.Tensor, torch.Tensor]:
-        sampler = PointSampler(data.band_bounds, VAL_POINTS)
+        # The paper's bands only, so validation figures compare across data sets.
+        mix = DEFAULT_MIX + (0.0,) * (len(data.band_bounds) - len(BANDS))
+        sampler = PointSampler(data.band_bounds, VAL_POINTS, mix)
         points, target, _ = sampler.sample(data, rows, draw_generator(self.cfg.seed, 0, 0, 0))
         return points, target
 
@@ -841,6 +857,11 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--freeze-decoder", action="store_true",
                         help="the decoder stage fits only the codes (with --init-from: codes "
                              "for new garments, the decoder kept as it is)")
+    parser.add_argument("--boundary-share", type=float, default=BOUNDARY_SHARE,
+                        help=f"share of the points drawn from the boundary band, on data sets "
+                             f"that have one (default {BOUNDARY_SHARE})")
+    parser.add_argument("--boundary-weight", type=float, default=4.0,
+                        help="weight of the boundary band's points in the L1 term (default 4)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
 
@@ -858,7 +879,8 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         seed=args.seed, val_every=args.val_every, device=args.device, threads=args.threads,
         checkpoint_minutes=args.checkpoint_minutes, max_steps=args.max_steps,
         max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
-        progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder)
+        progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder,
+        boundary_share=args.boundary_share, boundary_weight=args.boundary_weight)
 
 
 def run_train(args: argparse.Namespace) -> int:
