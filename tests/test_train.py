@@ -245,7 +245,7 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
         (small / "garments" / gid).symlink_to(dataset / "garments" / gid)
     write_split(small)
     base = tmp_path / "base"
-    train(tiny_config(small, base, stages=("decoder",)))
+    train(tiny_config(small, base, stages=("decoder",), epochs={"decoder": 8}))
     before = load_checkpoint(base / "model.pt")
     known = before["extra"]["codes"]
 
@@ -268,7 +268,7 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
     assert (note["known_codes"], note["new_codes"]) == (3, len(ids) - 3)
     # The codes fit the frozen decoder: the fit on the training garments got better.
     fits = [r["fit_l1"] for r in log if r["event"] == "val"]
-    assert fits[-1] < fits[0]
+    assert fits[-1] < fits[0], (fits, [(r["epoch"], r["l1"]) for r in log if r["event"] == "step"])
 
     # The encoder stage follows on the grown run as on any other.
     encoder = train(tiny_config(dataset, grown, stages=("encoder",), epochs={"encoder": 1}))

@@ -40,7 +40,11 @@ class LossConfig:
     distance rises across an opening lose to the many on the cloth around it, and openings a
     cell or two wide (a jacket's front gap) come out closed. Overfitting four open jackets
     (1,500 steps, grid decoder, the band 20% of the points) the field's top across the gap was
-    0.005-0.023 (truth 0.023-0.064) with the band weighed 1, 0.018-0.056 weighed 5.
+    0.005-0.023 (truth 0.023-0.064) with the band weighed 1, 0.018-0.056 weighed 5. On the
+    1,000-garment set, 30 epochs on from the shipped decoder: weighed 4, cuffs came out right
+    more often but flared skirts' hems broke into notches (fitted codes, 20 training garments
+    a family: skirts 10/20 against 19/20); weighed 2, both held (skirts 20/20, dresses 18/20
+    against 14/20, long sleeves 19/20 against 13/20). Jackets' gaps stayed closed either way.
     """
 
     delta: float = 0.1
@@ -48,7 +52,7 @@ class LossConfig:
     geo_gamma: float = 100.0
     geo_weight: float = 0.01
     far_min: float = 0.05
-    boundary_weight: float = 4.0
+    boundary_weight: float = 2.0
 
     def __post_init__(self) -> None:
         if not (self.delta > 0 and self.geo_gamma > 0 and self.latent_lambda >= 0

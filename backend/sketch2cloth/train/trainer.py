@@ -150,6 +150,8 @@ class TrainConfig:
     freeze_decoder: the decoder stage optimises only the codes (DeepSDF's auto-decoder
         inference): with ``init_from`` it fits codes for new garments to a trained decoder.
     progress: show tqdm bars (rank 0 only).
+    boundary_share, boundary_weight: on data sets with a boundary band, the share of each
+        garment's points drawn from it and their weight in the L1 term (``LossConfig``).
     model: the architecture of a new run; None for ``ModelConfig(decoder=decoder)``. A run
         that exists keeps its own.
     """
@@ -176,7 +178,7 @@ class TrainConfig:
     init_from: Path | None = None
     freeze_decoder: bool = False
     boundary_share: float = BOUNDARY_SHARE
-    boundary_weight: float = 4.0
+    boundary_weight: float = 2.0
 
     def __post_init__(self) -> None:
         self.data, self.out = Path(self.data), Path(self.out)
@@ -860,8 +862,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--boundary-share", type=float, default=BOUNDARY_SHARE,
                         help=f"share of the points drawn from the boundary band, on data sets "
                              f"that have one (default {BOUNDARY_SHARE})")
-    parser.add_argument("--boundary-weight", type=float, default=4.0,
-                        help="weight of the boundary band's points in the L1 term (default 4)")
+    parser.add_argument("--boundary-weight", type=float, default=2.0,
+                        help="weight of the boundary band's points in the L1 term (default 2)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
 
