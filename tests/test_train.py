@@ -255,6 +255,9 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
     assert result.finished
     after = load_checkpoint(grown / "model.pt")
     assert after["extra"]["train_ids"] == ids
+    # The model card can tell what the grown model started from.
+    assert after["training"]["init_from"]["model"] == str(base / "model.pt")
+    assert after["training"]["init_from"]["training"]["stages"] == before["training"]["stages"]
     for name, value in before["model"].items():  # the decoder did not move
         if name.startswith("decoder."):
             assert torch.equal(value, after["model"][name]), name

@@ -364,6 +364,7 @@ class Trainer:
             self.train_set.band_bounds, config.points_per_shape,
             band_mix(len(self.train_set.band_bounds), config.boundary_share))
         self.loss_config = LossConfig(boundary_weight=config.boundary_weight)
+        self.parent: dict | None = None  # the model an --init-from run started from
         self._restore_or_init()
 
     # ---- state --------------------------------------------------------------------------
@@ -397,6 +398,7 @@ class Trainer:
                 raise TrainError(f"{cfg.out} was trained on other garments than the training "
                                  f"split of {cfg.data}")
             self.codes = nn.Embedding.from_pretrained(extra["codes"], freeze=False)
+            self.parent = extra.get("parent")
             self.done = list(extra["done"])
             self.history = list(extra["history"])
             self.elapsed_before = float(extra["elapsed_s"])
@@ -420,6 +422,7 @@ class Trainer:
             raise TrainError(f"--init-from: {path} is not a model file")
         payload = load_checkpoint(path)
         self.model = model_from_payload(payload)
+        self.parent = {"model": str(path), "training": payload.get("training") or {}}
         if self.model.config.decoder != self.cfg.decoder:
             raise TrainError(f"--init-from: {path} has a {self.model.config.decoder!r} decoder, "
                              f"not {self.cfg.decoder!r}")
@@ -444,6 +447,7 @@ class Trainer:
             "optimizer": optimizer.state_dict() if optimizer is not None else None,
             "settings": self.cfg.exactness_key(), "torch_rng": torch.get_rng_state(),
             "elapsed_s": self.elapsed_before + time.perf_counter() - self.t_start,
+            "parent": self.parent,
         }
 
     def summary(self) -> dict:
@@ -461,6 +465,8 @@ class Trainer:
                          "cpu_count": os.cpu_count(), "torch": str(torch.__version__),
                          "threads": torch.get_num_threads()},
             "wall_s": round(self.elapsed_before + time.perf_counter() - self.t_start, 1),
+            # A run grown from another model keeps that model's own summary: its lineage.
+            "init_from": self.parent,
         }
 
     def _save(self, optimizer: torch.optim.Optimizer | None, model_too: bool = False) -> None:
