@@ -25,7 +25,8 @@ import json
 import os
 import shutil
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from multiprocessing import get_context
 from pathlib import Path
@@ -355,16 +356,9 @@ def build_dataset(
     t0 = time.perf_counter()
     failed: list[tuple[str, str]] = []
     made = 0
-    results: Iterable[tuple[str, dict | None, str | None]]
-    pool = None
-    if workers > 1 and len(jobs) > 1:
-        pool = get_context("fork").Pool(workers, initializer=_worker_init)
-        results = pool.imap_unordered(_run_job, jobs, chunksize=1)
-    else:
-        results = map(_run_job, jobs)
-    bar = tqdm(total=len(jobs), unit="garment", disable=not progress, desc="building",
-               dynamic_ncols=True)
-    try:
+    with (_results(_run_job, jobs, workers) as results,
+          tqdm(total=len(jobs), unit="garment", disable=not progress, desc="building",
+               dynamic_ncols=True) as bar):
         for gid, _meta, error in results:
             if error is None:
                 made += 1
@@ -372,14 +366,26 @@ def build_dataset(
                 failed.append((gid, error))
                 bar.write(f"skipped {gid}: {error}")
             bar.update(1)
-    finally:
-        bar.close()
-        if pool is not None:
-            pool.terminate()
-            pool.join()
     add_boundary_band(root, spec, workers=workers, progress=progress)
     split = write_split(root)
     return BuildReport(made, skipped, failed, time.perf_counter() - t0, split)
+
+
+@contextmanager
+def _results(fn: Callable, jobs: list, workers: int, chunksize: int = 1) -> Iterator[Iterable]:
+    """``fn`` over ``jobs``, results in any order: in a fork pool of ``workers`` processes
+    (torn down on leaving, also on an interrupt), or in this process for one worker or job."""
+    pool = None
+    try:
+        if workers > 1 and len(jobs) > 1:
+            pool = get_context("fork").Pool(workers, initializer=_worker_init)
+            yield pool.imap_unordered(fn, jobs, chunksize=chunksize)
+        else:
+            yield map(fn, jobs)
+    finally:
+        if pool is not None:
+            pool.terminate()
+            pool.join()
 
 
 def _boundary_job(job: tuple[str, str, int, float]) -> str | None:
@@ -421,25 +427,14 @@ def add_boundary_band(root: str | Path, spec: SampleSpec | None = None, workers:
             if not all((root / "garments" / gid / name).is_file() for name in BOUNDARY_FILES)]
     errors: list[str] = []
     if todo:
-        pool = None
-        if workers > 1 and len(todo) > 1:
-            pool = get_context("fork").Pool(workers, initializer=_worker_init)
-            results: Iterable[str | None] = pool.imap_unordered(_boundary_job, todo, chunksize=8)
-        else:
-            results = map(_boundary_job, todo)
-        bar = tqdm(total=len(todo), unit="garment", disable=not progress, desc="boundary band",
-                   dynamic_ncols=True)
-        try:
+        with (_results(_boundary_job, todo, workers, chunksize=8) as results,
+              tqdm(total=len(todo), unit="garment", disable=not progress,
+                   desc="boundary band", dynamic_ncols=True) as bar):
             for error in results:
                 if error is not None:
                     errors.append(error)
                     bar.write(f"boundary band failed for {error}")
                 bar.update(1)
-        finally:
-            bar.close()
-            if pool is not None:
-                pool.terminate()
-                pool.join()
     if errors:
         raise DatasetError(f"{len(errors)} garments have no boundary band; first: {errors[0]}")
     path = root / "dataset.json"
