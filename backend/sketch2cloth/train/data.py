@@ -1,9 +1,10 @@
 """Training data in memory: UDF samples as float16 tensors, sketches drawn and augmented per step.
 
 A data set folder (see ``sketch2cloth.dataset.build``) is read once: every garment's points
-(120,000 x 3) and distances go into two float16 tensors (about 1 MB a garment, so 1,000
-garments are 1 GB), and its packed contour maps are memory-mapped (the page cache shares them
-between processes). Each step then draws what it needs with seeded generators:
+(120,000 x 3, and 16,000 more with the boundary band) and distances go into two float16
+tensors (about 1.1 MB a garment, so 1,000 garments are 1.1 GB), and its packed contour
+maps are memory-mapped (the page cache shares them between processes). Each step then draws
+what it needs with seeded generators:
 
 - ``PointSampler``: a few thousand of a garment's 120,000 points, by band (default 50% near,
   20% mid, 20% surface, 10% uniform), as float32; sets with a boundary band (points around
