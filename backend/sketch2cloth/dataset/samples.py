@@ -122,14 +122,20 @@ def sample_surface(
     cumulative = np.cumsum(face_areas(vertices, faces))
     if len(cumulative) == 0 or not cumulative[-1] > 0:
         raise SamplingError("cannot sample the surface of a mesh with zero area")
-    target = rng.random(count) * cumulative[-1]
-    face_index = np.minimum(np.searchsorted(cumulative, target, side="right"), len(faces) - 1)
+    face_index = _pick_weighted(cumulative, count, rng)
     uv = rng.random((count, 2))
     flip = uv.sum(axis=1) > 1.0
     uv[flip] = 1.0 - uv[flip]
     tri = vertices[faces[face_index]]
     points = tri[:, 0] + uv[:, :1] * (tri[:, 1] - tri[:, 0]) + uv[:, 1:] * (tri[:, 2] - tri[:, 0])
     return points, face_index
+
+
+def _pick_weighted(cumulative: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` indices drawn with probability proportional to each item's weight, given the
+    weights' cumulative sum (positive total)."""
+    target = rng.random(count) * cumulative[-1]
+    return np.minimum(np.searchsorted(cumulative, target, side="right"), len(cumulative) - 1)
 
 
 def _offsets(widths: np.ndarray, power: float, rng: np.random.Generator) -> np.ndarray:
@@ -224,9 +230,7 @@ def boundary_samples(vertices: np.ndarray, faces: np.ndarray, rng: np.random.Gen
         base, _ = sample_surface(vertices, faces, count, rng)
     else:
         a, b = vertices[edges[:, 0]], vertices[edges[:, 1]]
-        cumulative = np.cumsum(np.linalg.norm(b - a, axis=1))
-        pick = np.minimum(np.searchsorted(cumulative, rng.random(count) * cumulative[-1],
-                                          side="right"), len(edges) - 1)
+        pick = _pick_weighted(np.cumsum(np.linalg.norm(b - a, axis=1)), count, rng)
         t = rng.random(count)[:, None]
         base = a[pick] + t * (b[pick] - a[pick])
     points = base + _offsets(np.full(count, float(width)), power, rng)

@@ -74,9 +74,7 @@ from sketch2cloth.model.checkpoint import load_checkpoint, model_from_payload, s
 from sketch2cloth.model.decoders import DECODERS, UDFDecoder
 from sketch2cloth.model.losses import LossConfig, clamped_l1, udf_objective
 from sketch2cloth.train.data import (
-    BANDS,
     BOUNDARY_SHARE,
-    DEFAULT_MIX,
     GarmentSet,
     PointSampler,
     SketchSamples,
@@ -178,7 +176,7 @@ class TrainConfig:
     init_from: Path | None = None
     freeze_decoder: bool = False
     boundary_share: float = BOUNDARY_SHARE
-    boundary_weight: float = 2.0
+    boundary_weight: float = LossConfig.boundary_weight
 
     def __post_init__(self) -> None:
         self.data, self.out = Path(self.data), Path(self.out)
@@ -748,8 +746,8 @@ class Trainer:
     def _fixed_points(self, data: GarmentSet, rows: torch.Tensor
                       ) -> tuple[torch.Tensor, torch.Tensor]:
         # The paper's bands only, so validation figures compare across data sets.
-        mix = DEFAULT_MIX + (0.0,) * (len(data.band_bounds) - len(BANDS))
-        sampler = PointSampler(data.band_bounds, VAL_POINTS, mix)
+        sampler = PointSampler(data.band_bounds, VAL_POINTS,
+                               band_mix(len(data.band_bounds), boundary_share=0.0))
         points, target, _ = sampler.sample(data, rows, draw_generator(self.cfg.seed, 0, 0, 0))
         return points, target
 
@@ -868,8 +866,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--boundary-share", type=float, default=BOUNDARY_SHARE,
                         help=f"share of the points drawn from the boundary band, on data sets "
                              f"that have one (default {BOUNDARY_SHARE})")
-    parser.add_argument("--boundary-weight", type=float, default=2.0,
-                        help="weight of the boundary band's points in the L1 term (default 2)")
+    parser.add_argument("--boundary-weight", type=float, default=LossConfig.boundary_weight,
+                        help=f"weight of the boundary band's points in the L1 term (default "
+                             f"{LossConfig.boundary_weight:g})")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
 
