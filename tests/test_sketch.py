@@ -335,26 +335,76 @@ def test_fold_lines_rise_from_the_hem_inside_the_silhouette():
     from sketch2cloth.sketch.augment import fold_lines
 
     _, _, mask = contour_maps(TROUSERS)
-    config = AugmentConfig(folds=(4, 4), fold_length=(0.2, 0.3))
+    config = AugmentConfig(folds=(4, 4), fold_length=(0.2, 0.3), fold_kinds=(1, 0, 0, 0))
     folds = fold_lines(mask, np.random.default_rng(5), config)
     assert folds.any() and not (folds & ~mask).any()  # ink only inside the silhouette
     assert np.array_equal(folds, fold_lines(mask, np.random.default_rng(5), config))
     rows = np.flatnonzero(mask.any(axis=1))
     height = rows[-1] - rows[0]
-    ink_rows = np.flatnonzero(folds.any(axis=1))
-    # Mostly in the lower part, and no fold longer than its longest allowed length.
-    assert np.median(ink_rows) > rows[0] + height / 2
+    # Each fold starts at a lower edge of the silhouette (the hem, or the crotch of trousers):
+    # just below its lowest pixel is paper...
+    count, label_map = cv2.connectedComponents(folds.view(np.uint8))
+    for k in range(1, count):
+        ys, xs = np.nonzero(label_map == k)
+        y, x = ys.max(), xs[ys.argmax()]
+        assert not mask[y + 1:y + 6, x].all()
+    # ...and no fold is longer than its longest allowed length.
     labels = cv2.connectedComponentsWithStats(folds.view(np.uint8))[2][1:]
     assert (labels[:, cv2.CC_STAT_HEIGHT] <= 0.3 * height + 3).all()
     # The clean regime adds them when asked, and they survive into the sketch.
     outline, interior, mask = contour_maps(TROUSERS)
-    plain = augment_sketch(outline, interior, mask, np.random.default_rng(1), 0.0,
-                           AugmentConfig(p_folds=0.0, p_interior_clean=0.0))
-    folded = augment_sketch(outline, interior, mask, np.random.default_rng(1), 0.0,
-                            AugmentConfig(p_folds=1.0, p_interior_clean=0.0))
-    assert (folded < 128).sum() > (plain < 128).sum()
+    pen = dict(stroke_width=(2, 2), p_antialias=0.0, p_interior_clean=0.0, folds=(6, 6))
+    plain, folded = ([(augment_sketch(outline, interior, mask, np.random.default_rng(s), 0.0,
+                                      AugmentConfig(p_folds=p, **pen)) < 128).sum()
+                      for s in range(8)] for p in (0.0, 1.0))
+    assert np.mean(folded) > 1.1 * np.mean(plain)
     with pytest.raises(SketchError):
         AugmentConfig(p_folds=1.5)
+    with pytest.raises(SketchError):
+        AugmentConfig(fold_kinds=(0, 0, 0, 0))
+
+
+def test_fold_kinds_hang_float_and_wrinkle_where_real_drapes_do():
+    from sketch2cloth.sketch.augment import fold_lines
+
+    _, _, mask = contour_maps(TROUSERS)
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    top, height = rows[0], rows[-1] - rows[0]
+
+    def folds(kinds, length=(0.2, 0.3), count=6, seed=3):
+        config = AugmentConfig(folds=(count, count), fold_length=length, fold_kinds=kinds)
+        return fold_lines(mask, np.random.default_rng(seed), config)
+
+    hanging = folds((0, 1, 0, 0))
+    assert hanging.any() and np.median(np.flatnonzero(hanging.any(axis=1))) < top + height / 2
+    # Floating folds touch neither the lower edge nor, being short, the upper one.
+    floating = folds((0, 0, 1, 0))
+    lowest = np.array([np.flatnonzero(mask[:, x])[-1] for x in np.flatnonzero(floating.any(0))])
+    ends = np.array([np.flatnonzero(floating[:, x])[-1] for x in np.flatnonzero(floating.any(0))])
+    assert (lowest - ends > 0.03 * height).mean() > 0.9
+    # Wrinkles are short strokes that start at the silhouette's sides.
+    wrinkles = folds((0, 0, 0, 1), length=(0.5, 0.5))
+    labels = cv2.connectedComponentsWithStats(wrinkles.view(np.uint8))[2][1:]
+    assert len(labels) and (labels[:, cv2.CC_STAT_HEIGHT] < 0.1 * height).all()
+    # Every wrinkle has ink within 4 px of the background beside it.
+    edge = cv2.dilate((~mask).view(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
+    count, label_map = cv2.connectedComponents(wrinkles.view(np.uint8))
+    assert all((edge & (label_map == k)).any() for k in range(1, count))
+    assert cols[0] < np.flatnonzero(wrinkles.any(axis=0)).mean() < cols[-1]
+
+
+def test_the_doodle_regime_draws_folds_only_with_the_interior():
+    outline, interior, mask = contour_maps(TROUSERS)
+    pen = dict(stroke_width=(2, 2), p_antialias=0.0, folds=(9, 9), fold_length=(0.5, 0.8))
+    off = AugmentConfig(p_folds=1.0, p_interior_doodle=0.0, **pen)
+    with_folds = AugmentConfig(p_folds=1.0, p_interior_doodle=1.0, **pen)
+    without = AugmentConfig(p_folds=0.0, p_interior_doodle=1.0, **pen)
+    ink = {name: [(augment_sketch(outline, interior, mask, np.random.default_rng(s), 1.0,
+                                  config=c) < 128).sum() for s in range(12)]
+           for name, c in (("off", off), ("folds", with_folds), ("plain", without))}
+    assert np.mean(ink["folds"]) > np.mean(ink["plain"]) > 0
+    assert np.mean(ink["off"]) < np.mean(ink["folds"])
 
 
 def test_doodle_regime_simplifies_the_interior():

@@ -281,6 +281,36 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
         train(tiny_config(dataset, tmp_path / "x", init_from=tmp_path / "missing.pt"))
 
 
+def test_fresh_encoder_retrains_only_the_encoder_on_a_model_s_codes(dataset, tmp_path):
+    base = tmp_path / "base"
+    train(tiny_config(dataset, base, stages=("decoder", "encoder"),
+                      epochs={"decoder": 2, "encoder": 1}))
+    before = load_checkpoint(base / "model.pt")
+    # The model knows a code for every training garment, so its decoder stands in for the
+    # decoder stage: the encoder stage runs at once, from new weights.
+    again = tmp_path / "again"
+    result = train(tiny_config(dataset, again, stages=("encoder",), init_from=base / "model.pt",
+                               fresh_encoder=True, epochs={"encoder": 1}, seed=7))
+    assert result.finished and result.done == ["encoder"]
+    after = load_checkpoint(again / "model.pt")
+    for name, value in before["model"].items():
+        if name.startswith("decoder."):
+            assert torch.equal(value, after["model"][name]), name
+    assert torch.equal(before["extra"]["codes"], after["extra"]["codes"])
+    # Not the old encoder trained on: a fresh one (its first conv moved far from the old one).
+    first = next(n for n in before["model"] if n.startswith("encoder.") and n.endswith("weight"))
+    old, new = before["model"][first], after["model"][first]
+    assert (new - old).norm() > 0.5 * old.norm()
+    log = [json.loads(x) for x in (again / "log.jsonl").read_text().splitlines()]
+    note = next(r for r in log if r["event"] == "init_from")
+    assert note["fresh_encoder"] and note["new_codes"] == 0
+    # A later stage in the same folder still counts the model's decoder as done.
+    finetune = train(tiny_config(dataset, again, stages=("finetune",), epochs={"finetune": 1}))
+    assert finetune.finished
+    with pytest.raises(TrainError, match="needs init_from"):
+        tiny_config(dataset, tmp_path / "x", fresh_encoder=True)
+
+
 def test_stage_order_and_run_folder_errors(dataset, tmp_path):
     with pytest.raises(TrainError, match="needs the decoder"):
         train(tiny_config(dataset, tmp_path / "a", stages=("encoder",)))

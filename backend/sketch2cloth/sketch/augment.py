@@ -59,11 +59,16 @@ class AugmentConfig:
         min_part_area: silhouette parts and holes with a smaller area are usually not drawn (the
             threshold is drawn uniformly up to this value).
         min_interior_length: interior lines shorter than this are not redrawn.
-        p_folds: probability that the clean regime adds drape folds: strokes that rise from
-            the silhouette's lower edge (and now and then hang from its upper edge), as a
-            real draped garment's sketch shows and the procedural garments' renders do not.
+        p_folds: probability that a sketch gets drape folds, strokes a real draped garment's
+            render shows and the procedural garments' do not (``fold_lines``). The clean
+            regime draws them; the doodle regime adds them to the interior lines, which it
+            redraws only now and then (``p_interior_doodle``).
         folds: smallest and largest number of fold strokes.
-        fold_length: shortest and longest fold, as fractions of the silhouette's height.
+        fold_length: shortest and longest fold, as fractions of the silhouette's height (side
+            wrinkles: of its width, a quarter as long).
+        fold_kinds: relative frequencies of the four kinds of fold: rising from the lower edge,
+            hanging from the upper edge, floating inside, and short wrinkles running in from
+            the sides.
     """
 
     stroke_width: tuple[int, int] = (1, 6)
@@ -88,9 +93,10 @@ class AugmentConfig:
     end_offset: tuple[float, float] = (-14.0, 8.0)
     min_part_area: float = 400.0
     min_interior_length: float = 12.0
-    p_folds: float = 0.3
-    folds: tuple[int, int] = (1, 7)
-    fold_length: tuple[float, float] = (0.08, 0.45)
+    p_folds: float = 0.5
+    folds: tuple[int, int] = (1, 9)
+    fold_length: tuple[float, float] = (0.08, 0.8)
+    fold_kinds: tuple[float, float, float, float] = (0.55, 0.15, 0.15, 0.15)
 
     def __post_init__(self) -> None:
         ranges = {"stroke_width": self.stroke_width, "scale": self.scale,
@@ -105,6 +111,8 @@ class AugmentConfig:
                      "max_drop_fraction", "p_folds"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise SketchError(f"AugmentConfig.{name} must be in [0, 1]")
+        if len(self.fold_kinds) != 4 or min(self.fold_kinds) < 0 or sum(self.fold_kinds) <= 0:
+            raise SketchError("AugmentConfig.fold_kinds must be four frequencies >= 0, not all 0")
         if (self.stroke_width[0] < 1 or self.scale[0] <= 0.0 or self.rdp_tolerance[0] <= 0.0
                 or self.strokes_per_loop[0] < 1 or self.aspect < 0.0 or self.clean_gaps < 0):
             raise SketchError("AugmentConfig: stroke_width, strokes_per_loop >= 1; scale, "
@@ -376,30 +384,50 @@ def _doodle_redraw(interior: np.ndarray, mask: np.ndarray, rng: np.random.Genera
 def fold_lines(mask: np.ndarray, rng: np.random.Generator, config: AugmentConfig) -> np.ndarray:
     """Drape folds inside a silhouette: (H, W) bool strokes 2 px wide, like the renderer's.
 
-    Each fold starts at the silhouette's lower edge in a random column, not among the outer
-    tenths (one in five hangs from its upper edge instead) and runs up (down) for
-    ``config.fold_length`` of the silhouette's height, slanted and bent a little; what leaves
-    the silhouette is cut off.
+    The renders of real draped garments (``shared/data/real-dev``, front view) show long,
+    nearly vertical fold lines rising from the hem, some up to four fifths of the garment's
+    height, some hanging from the shoulders or the waist, some floating free of both edges,
+    and short wrinkles running in from the sides. Each fold is one of these kinds
+    (``config.fold_kinds``), in a random column away from the outer tenths (wrinkles: a random
+    row), slanted and bent a little; what leaves the silhouette is cut off.
     """
     out = np.zeros(mask.shape, np.uint8)
-    x0, y0, box_w, box_h = cv2.boundingRect(mask.view(np.uint8))
+    _, _, box_w, box_h = cv2.boundingRect(mask.view(np.uint8))
     columns = np.flatnonzero(mask.any(axis=0))
     columns = columns[len(columns) // 10: len(columns) - len(columns) // 10]  # not on the sides
+    rows_with_ink = np.flatnonzero(mask.any(axis=1))
     if len(columns) == 0 or box_h < 8:
         return out.astype(bool)
+    kinds = np.asarray(config.fold_kinds, dtype=np.float64)
+    t = np.linspace(0.0, 1.0, 12)
     for _ in range(int(rng.integers(config.folds[0], config.folds[1] + 1))):
-        x = int(rng.choice(columns))
-        rows = np.flatnonzero(mask[:, x])
-        down = rng.random() < 0.2
-        start = float(rows[0] + 2) if down else float(rows[-1] - 2)
-        length = rng.uniform(*config.fold_length) * box_h
-        t = np.linspace(0.0, 1.0, 12)
-        direction = 1.0 if down else -1.0
-        ys = start + direction * length * t
-        xs = x + rng.normal(0.0, 0.12) * length * t + rng.normal(0.0, 0.04) * length * np.sin(
-            np.pi * t)
-        points = np.round(np.stack([xs, ys], axis=1) * _FACTOR).astype(np.int32)
-        cv2.polylines(out, [points], False, 1, 2, cv2.LINE_8, _SHIFT)
+        kind = int(rng.choice(4, p=kinds / kinds.sum()))
+        fraction = rng.uniform(*config.fold_length)
+        if kind == 3:  # a wrinkle from the left or right edge, inwards
+            y = int(rng.choice(rows_with_ink))
+            cols = np.flatnonzero(mask[y])
+            left = rng.random() < 0.5
+            start = np.array([cols[0] + 2.0 if left else cols[-1] - 2.0, float(y)])
+            length = 0.25 * fraction * box_w
+            along = np.array([1.0 if left else -1.0, rng.normal(0.0, 0.5)])
+        else:
+            x = int(rng.choice(columns))
+            rows = np.flatnonzero(mask[:, x])
+            length = fraction * box_h
+            if kind == 1:  # hanging from the upper edge
+                start, along = np.array([x, rows[0] + 2.0]), np.array([0.0, 1.0])
+            elif kind == 0:  # rising from the lower edge
+                start, along = np.array([x, rows[-1] - 2.0]), np.array([0.0, -1.0])
+            else:  # floating: its lower end a little above the lower edge
+                lift = rng.uniform(0.05, 0.3) * box_h
+                start, along = np.array([x, rows[-1] - lift]), np.array([0.0, -1.0])
+            along = along + np.array([rng.normal(0.0, 0.12), 0.0])
+        along = along / np.hypot(*along)
+        across = np.array([-along[1], along[0]])
+        bend = rng.normal(0.0, 0.04) * length * np.sin(np.pi * t)
+        points = start + (length * t)[:, None] * along + bend[:, None] * across
+        cv2.polylines(out, [np.round(points * _FACTOR).astype(np.int32)], False, 1, 2,
+                      cv2.LINE_8, _SHIFT)
     return (out > 0) & mask
 
 
@@ -436,8 +464,13 @@ def augment_sketch(
     if not mask.any() or not outline.any():
         raise BlankSketchError("the contour maps are empty (no silhouette)")
     config = config or AugmentConfig()
-    if rng.random() < p_doodle:
-        return _doodle_redraw(interior, mask, rng, config)
+    doodle = rng.random() < p_doodle
     if config.p_folds > 0 and rng.random() < config.p_folds:
-        outline = outline | fold_lines(mask, rng, config)
+        folds = fold_lines(mask, rng, config)
+        if doodle:
+            interior = interior | folds
+        else:
+            outline = outline | folds
+    if doodle:
+        return _doodle_redraw(interior, mask, rng, config)
     return _clean_render(outline, interior, rng, config)

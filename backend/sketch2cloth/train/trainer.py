@@ -147,6 +147,10 @@ class TrainConfig:
         refitting the decoder from scratch.
     freeze_decoder: the decoder stage optimises only the codes (DeepSDF's auto-decoder
         inference): with ``init_from`` it fits codes for new garments to a trained decoder.
+    fresh_encoder: with ``init_from``, the encoder starts from new random weights (seeded)
+        rather than the model's: to retrain it, with other augmentation or more epochs, on a
+        decoder and codes kept as they are. When ``init_from`` knows a code for every training
+        garment, its decoder stage counts as done, so ``--stage encoder`` can run at once.
     progress: show tqdm bars (rank 0 only).
     boundary_share, boundary_weight: on data sets with a boundary band, the share of each
         garment's points drawn from it and their weight in the L1 term (``LossConfig``).
@@ -175,6 +179,7 @@ class TrainConfig:
     model: ModelConfig | None = None
     init_from: Path | None = None
     freeze_decoder: bool = False
+    fresh_encoder: bool = False
     boundary_share: float = BOUNDARY_SHARE
     boundary_weight: float = LossConfig.boundary_weight
 
@@ -203,6 +208,9 @@ class TrainConfig:
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
             raise TrainError(f"bad training settings: {', '.join(bad)} ({self})")
+        if self.fresh_encoder and self.init_from is None:
+            raise TrainError("fresh_encoder (--fresh-encoder) needs init_from (--init-from): "
+                             "without it every network starts fresh anyway")
         if self.decoder not in DECODERS:
             raise TrainError(f"decoder must be one of {sorted(DECODERS)}, got {self.decoder!r}")
 
@@ -374,6 +382,7 @@ class Trainer:
         self.optimizer_state: dict | None = None
         self.history: list[dict] = []
         self.init_note: dict | None = None
+        self.inherited: list[str] = []  # stages an --init-from model stands in for
         self.done: list[str] = []
         self.elapsed_before = 0.0
         if not path.exists():
@@ -397,6 +406,7 @@ class Trainer:
                                  f"split of {cfg.data}")
             self.codes = nn.Embedding.from_pretrained(extra["codes"], freeze=False)
             self.parent = extra.get("parent")
+            self.inherited = list(extra.get("inherited", []))
             self.done = list(extra["done"])
             self.history = list(extra["history"])
             self.elapsed_before = float(extra["elapsed_s"])
@@ -435,8 +445,15 @@ class Trainer:
             mine, theirs = (torch.tensor(c) for c in zip(*hits, strict=True))
             codes[mine] = known_codes[theirs]
         self.codes = nn.Embedding.from_pretrained(codes.clone(), freeze=False)
+        if len(hits) == len(self.train_set):
+            self.inherited = ["decoder"]
+        if self.cfg.fresh_encoder:
+            torch.manual_seed(self.cfg.seed)
+            fresh = Sketch2ClothModel(self.model.config).encoder
+            self.model.encoder.load_state_dict(fresh.state_dict())
         self.init_note = {"model": str(path), "known_codes": len(hits),
-                          "new_codes": len(self.train_set) - len(hits)}
+                          "new_codes": len(self.train_set) - len(hits),
+                          "fresh_encoder": self.cfg.fresh_encoder}
 
     def _state(self, optimizer: torch.optim.Optimizer | None) -> dict:
         return {
@@ -445,7 +462,7 @@ class Trainer:
             "optimizer": optimizer.state_dict() if optimizer is not None else None,
             "settings": self.cfg.exactness_key(), "torch_rng": torch.get_rng_state(),
             "elapsed_s": self.elapsed_before + time.perf_counter() - self.t_start,
-            "parent": self.parent,
+            "parent": self.parent, "inherited": self.inherited,
         }
 
     def summary(self) -> dict:
@@ -526,7 +543,8 @@ class Trainer:
         todo = [s for s in cfg.stages if s not in self.done]
         for stage in todo:
             needs = STAGES[:STAGES.index(stage)]
-            missing = [s for s in needs if s not in self.done and s not in todo]
+            missing = [s for s in needs
+                       if s not in self.done and s not in todo and s not in self.inherited]
             if missing:
                 raise TrainError(f"stage {stage} needs the {', '.join(missing)} stage(s) done "
                                  f"first in {cfg.out}")
@@ -817,9 +835,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     Flags: --data DIR, --out RUN, --resume, --epochs N | D,E,F, --batch-size,
     --points-per-shape, --decoder {grid,paper}, --stage {all,decoder,encoder,finetune},
     --workers, --seed, --val-every, --device, --threads, --checkpoint-minutes, --max-steps,
-    --max-minutes, --init-from MODEL, --freeze-decoder, --quiet, --log-every. Defaults suit
-    two CPU cores and a data set of about
-    1,000 garments.
+    --max-minutes, --init-from MODEL, --freeze-decoder, --fresh-encoder, --boundary-share,
+    --boundary-weight, --quiet, --log-every. Defaults suit two CPU cores and a data set of
+    about 1,000 garments.
     """
     d = DEFAULT_EPOCHS
     parser.add_argument("--data", required=True, type=Path, help="data set folder")
@@ -863,6 +881,10 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--freeze-decoder", action="store_true",
                         help="the decoder stage fits only the codes (with --init-from: codes "
                              "for new garments, the decoder kept as it is)")
+    parser.add_argument("--fresh-encoder", action="store_true",
+                        help="with --init-from: start the encoder from new random weights (the "
+                             "decoder and codes kept), e.g. --stage encoder with other "
+                             "augmentation")
     parser.add_argument("--boundary-share", type=float, default=BOUNDARY_SHARE,
                         help=f"share of the points drawn from the boundary band, on data sets "
                              f"that have one (default {BOUNDARY_SHARE})")
@@ -887,7 +909,8 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         checkpoint_minutes=args.checkpoint_minutes, max_steps=args.max_steps,
         max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
         progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder,
-        boundary_share=args.boundary_share, boundary_weight=args.boundary_weight)
+        fresh_encoder=args.fresh_encoder, boundary_share=args.boundary_share,
+        boundary_weight=args.boundary_weight)
 
 
 def run_train(args: argparse.Namespace) -> int:
