@@ -343,14 +343,13 @@ def test_fold_lines_rise_from_the_hem_inside_the_silhouette():
     height = rows[-1] - rows[0]
     # Each fold starts at a lower edge of the silhouette (the hem, or the crotch of trousers):
     # just below its lowest pixel is paper...
-    count, label_map = cv2.connectedComponents(folds.view(np.uint8))
+    count, label_map, stats, _ = cv2.connectedComponentsWithStats(folds.view(np.uint8))
     for k in range(1, count):
         ys, xs = np.nonzero(label_map == k)
         y, x = ys.max(), xs[ys.argmax()]
         assert not mask[y + 1:y + 6, x].all()
     # ...and no fold is longer than its longest allowed length.
-    labels = cv2.connectedComponentsWithStats(folds.view(np.uint8))[2][1:]
-    assert (labels[:, cv2.CC_STAT_HEIGHT] <= 0.3 * height + 3).all()
+    assert (stats[1:, cv2.CC_STAT_HEIGHT] <= 0.3 * height + 3).all()
     # The clean regime adds them when asked, and they survive into the sketch.
     outline, interior, mask = contour_maps(TROUSERS)
     pen = dict(stroke_width=(2, 2), p_antialias=0.0, p_interior_clean=0.0, folds=(6, 6))
@@ -385,11 +384,10 @@ def test_fold_kinds_hang_float_and_wrinkle_where_real_drapes_do():
     assert (lowest - ends > 0.03 * height).mean() > 0.9
     # Wrinkles are short strokes that start at the silhouette's sides.
     wrinkles = folds((0, 0, 0, 1), length=(0.5, 0.5))
-    labels = cv2.connectedComponentsWithStats(wrinkles.view(np.uint8))[2][1:]
-    assert len(labels) and (labels[:, cv2.CC_STAT_HEIGHT] < 0.1 * height).all()
+    count, label_map, stats, _ = cv2.connectedComponentsWithStats(wrinkles.view(np.uint8))
+    assert count > 1 and (stats[1:, cv2.CC_STAT_HEIGHT] < 0.1 * height).all()
     # Every wrinkle has ink within 4 px of the background beside it.
     edge = cv2.dilate((~mask).view(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
-    count, label_map = cv2.connectedComponents(wrinkles.view(np.uint8))
     assert all((edge & (label_map == k)).any() for k in range(1, count))
     assert cols[0] < np.flatnonzero(wrinkles.any(axis=0)).mean() < cols[-1]
 
