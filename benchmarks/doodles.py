@@ -1,7 +1,7 @@
 """Hand-drawn doodles -> garments: is it the drawn kind, does its silhouette follow the drawing.
 
     .venv/bin/python benchmarks/doodles.py [--doodles ../shared/data/doodles-dev]
-        [--data DATA] [--checkpoint C]
+        [--data DATA] [--checkpoint C] [--fit]
 
 Every Quick, Draw! doodle of the folder (``<word>.ndjson``: t-shirt, sweater, jacket, pants,
 shorts) is rasterised as a person's front-view sketch and turned into a garment.
@@ -14,6 +14,8 @@ shorts) is rasterised as a person's front-view sketch and turned into a garment.
   frame (the drawing's size and position are the person's, so only its shape is compared).
 - Baseline in the same run, with ``--data`` (the training data set): retrieval of the nearest
   training garment by the sketch's HOG descriptor (its family is its kind).
+- ``--fit``: the garment is also fitted to the drawing's lines (``generate(fit=True)``, as the
+  web app does); its kind and IoU are reported beside the plain garment's.
 """
 
 from __future__ import annotations
@@ -85,6 +87,7 @@ def main() -> None:
     ap.add_argument("--data", type=Path, help="training data set, for the retrieval baseline")
     ap.add_argument("--checkpoint")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--fit", action="store_true", help="also fit the garments to the drawings")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     pipe = Pipeline.load(args.checkpoint)
@@ -104,10 +107,19 @@ def main() -> None:
             image = rasterize_strokes(doodle.strokes, size=256, width=3)
             drawn = framed(drawing_silhouette(image))
             g = pipe.generate(image)
-            near = np.argsort(((codes - g.latent) ** 2).sum(axis=1))[:5]
-            kind = Counter(code_families[near]).most_common(1)[0][0]
+
+            def kind_of(latent: np.ndarray) -> str:
+                near = np.argsort(((codes - latent) ** 2).sum(axis=1))[:5]
+                return Counter(code_families[near]).most_common(1)[0][0]
+
+            kind = kind_of(g.latent)
             row = {"word": doodle.word, "k": k, "kind": kind,
                    "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces)))}
+            if args.fit:
+                fitted = pipe.fit(g, image)
+                row["fit_kind"] = kind_of(fitted.latent)
+                row["fit_iou"] = iou(drawn, framed(front_silhouette(fitted.vertices,
+                                                                    fitted.faces)))
             if retrieval is not None:
                 match = retrieval.nearest(image)[0]
                 v, f = retrieval.mesh(match.index)
@@ -116,6 +128,8 @@ def main() -> None:
             rows.append(row)
             extra = (f"  retrieval {row['retrieval_kind']:10s} IoU {row['retrieval_iou']:.2f}"
                      if retrieval is not None else "")
+            if args.fit:
+                extra += f"  fitted {row['fit_kind']:10s} IoU {row['fit_iou']:.2f}"
             print(f"{doodle.word:8s} #{k}  ours {kind:10s} IoU {row['iou']:.2f}{extra}",
                   flush=True)
 
@@ -125,6 +139,9 @@ def main() -> None:
     print(f"\n{len(rows)} doodles from {args.doodles}")
     print(f"ours: the drawn kind {right('kind')}/{len(rows)}, silhouette IoU median "
           f"{statistics.median(r['iou'] for r in rows):.2f}")
+    if args.fit:
+        print(f"ours fitted: the drawn kind {right('fit_kind')}/{len(rows)}, silhouette IoU "
+              f"median {statistics.median(r['fit_iou'] for r in rows):.2f}")
     if retrieval is not None:
         print(f"retrieval: the drawn kind {right('retrieval_kind')}/{len(rows)}, silhouette IoU "
               f"median {statistics.median(r['retrieval_iou'] for r in rows):.2f}")

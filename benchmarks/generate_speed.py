@@ -1,10 +1,13 @@
 """Sketch -> mesh latency of the shipped model, warm, at resolution 128 and 256.
 
     .venv/bin/python benchmarks/generate_speed.py [--checkpoint C] [--runs 10] [--threads 2]
+        [--fit]
 
 The sketches are front-view training sketches of fresh procedural garments (one per family in
 turn). The model is loaded once and warmed up; every figure is a median over the runs in this
 one process. The model issue's target is a median of at most 1.0 s at 128 on two cores.
+``--fit`` also times ``generate(fit=True)`` at 128 (the garment fitted to its sketch's lines,
+what the web app does by default), in the same process.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ def main() -> None:
     ap.add_argument("--checkpoint")
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--fit", action="store_true", help="also time generate(fit=True) at 128")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     pipe = Pipeline.load(args.checkpoint)
@@ -46,6 +50,14 @@ def main() -> None:
         print(f"resolution {resolution}: median {total:.3f} s  (prepare {parts['prepare']:.3f}, "
               f"encode {parts['encode']:.3f}, extract {parts['extract']:.3f}; "
               f"{points:.0f} points evaluated)")
+    if args.fit:
+        runs = [pipe.generate(s, resolution=128, fit=True) for s in sketches]
+        total = statistics.median(r.timings["total"] for r in runs)
+        fit = statistics.median(r.timings["fit"] for r in runs)
+        changed = sum(r.edit.changed for r in runs)
+        print(f"resolution 128 with fit: median {total:.3f} s (fit {fit:.3f}, max "
+              f"{max(r.timings['total'] for r in runs):.3f}); the fit moved {changed}/"
+              f"{len(runs)} garments")
 
 
 if __name__ == "__main__":

@@ -248,6 +248,52 @@ def test_an_edit_that_would_change_the_openings_backs_off_to_a_code_that_keeps_t
     assert kept.fit < kept.start_fit and kept.fit > reckless.fit
 
 
+def oval_shape(z) -> tuple[float, float, float]:
+    """(x radius, z radius, half height) of an oval tube: code 0 widens it and deepens it
+    alike, code 1 deepens it only, so the front view alone cannot tell them apart."""
+    return 0.3 + 0.1 * float(z[0]), 0.3 + 0.1 * float(z[0]) + 0.1 * float(z[1]), 0.4
+
+
+class OvalDecoder(TubeDecoder):
+    """The oval tube's field to first order (|f| / |grad f| of its implicit function)."""
+
+    def query(self, state, points: torch.Tensor) -> torch.Tensor:
+        z = state[0][:, None]
+        rx, rz = 0.3 + 0.1 * z[..., 0], 0.3 + 0.1 * z[..., 0] + 0.1 * z[..., 1]
+        x, y, w = points[..., 0], points[..., 1], points[..., 2]
+        rho = torch.sqrt((x / rx) ** 2 + (w / rz) ** 2 + 1e-12)
+        grad = torch.sqrt((x / rx ** 2) ** 2 + (w / rz ** 2) ** 2 + 1e-12) / rho
+        over = (y.abs() - 0.4).clamp_min(0)
+        return torch.sqrt(((rho - 1) / grad) ** 2 + over ** 2 + 1e-12)
+
+
+def oval_extract(z, resolution):
+    rx, rz, half = oval_shape(z)
+    vertices, faces = tube_mesh(1.0, half)
+    return vertices * [rx, 1.0, rz], faces
+
+
+def test_holding_the_side_view_keeps_the_depth_a_front_view_cannot_see():
+    """A wider front contour: alone, the fit widens the tube with the code that also deepens
+    it; holding the side view, it undoes the depth with the code the front cannot see."""
+    front, side = azimuth_camera(0.0), azimuth_camera(90.0)
+    target = render_sketch(*oval_extract([1.0, -1.0], 0), front)  # wider, same depth
+    ink = sketch_ink(target, front)
+    z0 = np.zeros(2, np.float32)
+    settings = EditSettings(anchor=0.0, steps=48)
+    free = edit_latent(OvalDecoder(), oval_extract, z0, ink, front, TUBE_PRIOR, settings)
+    held = edit_latent(OvalDecoder(), oval_extract, z0, ink, front, TUBE_PRIOR, settings,
+                       hold=(side,))
+    for result in (free, held):
+        assert result.fit < 0.5 * result.start_fit
+        assert oval_shape(result.latent)[0] == pytest.approx(0.4, abs=0.03)
+    assert oval_shape(free.latent)[1] == pytest.approx(0.4, abs=0.03)
+    assert oval_shape(held.latent)[1] == pytest.approx(0.3, abs=0.03)
+    start_side = render_sketch(*oval_extract(z0, 0), side)
+    assert image_chamfer(start_side, render_sketch(*held.mesh, side)) < \
+        0.5 * image_chamfer(start_side, render_sketch(*free.mesh, side))
+
+
 def test_topology_of_counts_loops_and_components():
     vertices, faces = tube_mesh(0.3, 0.4)
     assert topology_of(faces) == (2, 1)
@@ -258,7 +304,8 @@ def test_topology_of_counts_loops_and_components():
 def test_edit_settings_are_checked():
     for bad in [{"steps": 0}, {"steps": 10_000}, {"lr": 0}, {"probe": 2.0}, {"anchor": -1},
                 {"rounds": 0}, {"rounds": 5, "steps": 4}, {"round_resolution": 8},
-                {"topology_margin": 0.5}, {"final_candidates": 9}, {"backoff": (1.5,)}]:
+                {"topology_margin": 0.5}, {"final_candidates": 9}, {"backoff": (1.5,)},
+                {"hold_weight": -1.0}]:
         with pytest.raises(EditSettingsError):
             EditSettings(**bad)
 

@@ -85,3 +85,45 @@ def test_generate_command_single_output_formats(sketches, tmp_path, capsys):
     assert trimesh.load(out, force="mesh").faces.shape[0] > 0
     assert main(["generate", str(sketches["trousers"][0]), str(sketches["skirt"][0]),
                  "-o", str(out)]) == 2
+
+
+def _front_fit(garment, sketch) -> float:
+    """2D chamfer (pixels) between a sketch and the front contour of a garment."""
+    from sketch2cloth.edit.contour import image_chamfer
+
+    return image_chamfer(sketch, render_sketch(garment.vertices, garment.faces,
+                                               azimuth_camera(0)))
+
+
+def test_fitting_follows_the_sketch_closer_than_the_encoder_alone(pipe, sketches):
+    """Trousers: the encoder's garment, then fitted to the same sketch. The fit draws the
+    sketch's lines closer, lies closer to the true garment, keeps its openings, and
+    ``Pipeline.fit`` on the plain garment gives the same code as ``generate(fit=True)``."""
+    from sketch2cloth.evaluation.metrics import chamfer
+    from sketch2cloth.geometry.topology import boundary_loops
+
+    path, truth = sketches["trousers"]
+    sketch = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    plain = pipe.generate(path)
+    fitted = pipe.generate(path, fit=True)
+    assert fitted.edit is not None and fitted.edit.changed and plain.edit is None
+    assert _front_fit(fitted, sketch) < 0.8 * _front_fit(plain, sketch)
+    rng = np.random.default_rng(0)
+    assert chamfer((fitted.vertices, fitted.faces), (truth.vertices, truth.faces), rng=rng) < \
+        chamfer((plain.vertices, plain.faces), (truth.vertices, truth.faces), rng=rng)
+    assert len(boundary_loops(fitted.faces)) == len(boundary_loops(plain.faces)) == 3
+    assert set(fitted.timings) >= {"encode", "extract", "fit", "total"}
+    again = pipe.fit(plain, path)
+    np.testing.assert_allclose(again.latent, fitted.latent, atol=1e-5)
+    with pytest.raises(PipelineError, match="resolution"):
+        pipe.fit(plain, path, resolution=8)
+
+
+def test_generate_command_fit_reports_the_fit(sketches, tmp_path, capsys):
+    out = tmp_path / "skirt.obj"
+    assert main(["generate", str(sketches["skirt"][0]), "-o", str(out), "--fit",
+                 "--resolution", "64"]) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["fit"]["steps"] == 32 and "fit" in line["timings"]
+    assert line["fit"]["chamfer_2d_px"]["after"] <= line["fit"]["chamfer_2d_px"]["before"]
+    assert trimesh.load(out, force="mesh").faces.shape[0] == line["faces"]

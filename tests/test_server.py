@@ -76,12 +76,19 @@ class FakePipeline:
     info = {"name": "procedural-stand-in", "version": "0",
             "architecture": "generate_garment('tshirt', 0) for every sketch"}
 
-    def generate(self, sketch, resolution: int = 128) -> Garment3D:
+    def generate(self, sketch, resolution: int = 128, fit: bool = False) -> Garment3D:
+        """The procedural t-shirt (fitted: the next one, latent 1, with an ``EditResult``)."""
         t = time.perf_counter()
         prepare_sketch(sketch)  # SketchError / BlankSketchError, as the real pipeline raises
-        g = _tshirt()
-        return Garment3D(g.vertices, g.faces, np.zeros(16, np.float32),
-                         {"prepare": time.perf_counter() - t, "total": time.perf_counter() - t})
+        g = _edited_tshirt() if fit else _tshirt()
+        z = np.full(16, float(fit), np.float32)
+        garment = Garment3D(g.vertices, g.faces, z, {"prepare": time.perf_counter() - t,
+                                                     "total": time.perf_counter() - t})
+        if fit:
+            garment.edit = EditResult(z, (g.vertices, g.faces), steps=1, fits=[1.0],
+                                      start_fit=2.0, fit=1.0, radius=1.0)
+            garment.timings["fit"] = 0.0
+        return garment
 
     def edit(self, latent, sketch, camera, *, mesh=None, settings=None,
              resolution: int = 128) -> Garment3D:
@@ -461,6 +468,32 @@ def test_bad_edits_get_clear_errors_and_leave_the_garment_as_it_was(api):
         assert response.json["error"]["message"]
     garment = api("GET", f"/api/garments/{gid}").json
     assert garment["current_version"] == 1 and len(garment["versions"]) == 1
+
+
+def test_a_garment_fitted_to_its_sketch_says_how_the_fit_went(api, doc):
+    """``fit``: the body and the garment's version 1 carry the fit's report; without it, or
+    with a false value, there is none; a value that is not a yes or no is a 400."""
+    b64 = base64.b64encode(sketch_png()).decode()
+    fitted = api.json("POST", "/api/garments", {"sketch": b64, "fit": True})
+    assert fitted.status == 201
+    assert fitted.json["fit"]["steps"] == 1 and fitted.json["fit"]["changed"] is True
+    assert "fit" in fitted.json["timings"]
+    version = api("GET", f"/api/garments/{fitted.json['id']}").json["versions"][0]
+    assert version["fit"] == fitted.json["fit"]
+    as_form = api.upload(sketch_png(), fit="1")
+    assert as_form.status == 201 and as_form.json["fit"]["changed"] is True
+    for plain in (api.json("POST", "/api/garments", {"sketch": b64}),
+                  api.json("POST", "/api/garments", {"sketch": b64, "fit": False}),
+                  api.upload(sketch_png(), fit="false")):
+        assert plain.status == 201 and "fit" not in plain.json
+    fitted_mesh = api("GET", fitted.json["files"]["obj"]).data
+    plain_mesh = api("GET", plain.json["files"]["obj"]).data
+    assert fitted_mesh != plain_mesh
+    for bad in (api.json("POST", "/api/garments", {"sketch": b64, "fit": "yes"}),
+                api.json("POST", "/api/garments", {"sketch": b64, "fit": 1}),
+                api.upload(sketch_png(), fit="maybe")):
+        assert (bad.status, bad.error_code) == (400, "bad_request")
+        assert "fit" in bad.json["error"]["message"]
 
 
 def test_lifecycle_in_process(api):

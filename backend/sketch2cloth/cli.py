@@ -67,7 +67,7 @@ def _generate(args: argparse.Namespace) -> int:
         src = Path(sketch)
         out = Path(args.out) if args.out else Path(args.out_dir) / f"{src.stem}.{args.format}"
         try:
-            garment = pipe.generate(src, resolution=args.resolution)
+            garment = pipe.generate(src, resolution=args.resolution, fit=args.fit)
             t = time.perf_counter()
             suffix = out.suffix.lstrip(".").lower()
             garment.export(out, suffix if suffix in ("obj", "glb", "ply") else args.format)
@@ -81,6 +81,8 @@ def _generate(args: argparse.Namespace) -> int:
         extra = {}
         if args.save_latent:
             extra["latent"] = str(_save_latent(out, garment.latent))
+        if garment.edit is not None:
+            extra["fit"] = garment.edit.to_json()
         print(json.dumps({"sketch": str(src), "output": str(out), **extra, **garment.stats(),
                           "timings": {k2: round(v, 4) for k2, v in timings.items()}}),
               flush=True)
@@ -182,7 +184,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     result = evaluate(args.data, args.out, checkpoint=args.checkpoint, real=args.real,
                       limit=args.limit, resolution=args.resolution, seed=args.seed,
-                      progress=not args.quiet)
+                      progress=not args.quiet, fit=args.fit)
     for path in result["files"]:
         if path.endswith(".md"):
             print(Path(path).read_text())
@@ -255,6 +257,9 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--save-latent", action="store_true",
                      help="also write each garment's latent code as <mesh stem>.latent.npy "
                           "(what `edit` takes)")
+    gen.add_argument("--fit", action="store_true",
+                     help="then fit each garment to its sketch's lines (a few seconds more a "
+                          "sketch; closer garments)")
     gen.set_defaults(func=_generate)
 
     cap = sub.add_parser("capture", help="a mesh's contour sketch seen from a camera (the view "
@@ -291,6 +296,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--limit", type=int, help="at most this many test garments")
     ev.add_argument("--resolution", type=int, default=128)
     ev.add_argument("--seed", type=int, default=0, help="seed of the metric samplings")
+    ev.add_argument("--fit", action="store_true",
+                    help="also score the garments fitted to their sketches (ours+fit; a few "
+                         "seconds a garment more)")
     ev.add_argument("--quiet", action="store_true", help="no progress bars")
     ev.set_defaults(func=_evaluate)
 

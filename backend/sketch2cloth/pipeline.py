@@ -20,12 +20,18 @@ import numpy as np
 import torch
 
 from sketch2cloth.edit.contour import sketch_ink
-from sketch2cloth.edit.optimize import EditResult, EditSettings, LatentPrior, edit_latent
+from sketch2cloth.edit.optimize import (
+    EditResult,
+    EditSettings,
+    LatentPrior,
+    edit_latent,
+    ink_pixels,
+)
 from sketch2cloth.extract.udf_to_mesh import close_holes, extract_open_surface
 from sketch2cloth.geometry.topology import mesh_stats
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
-from sketch2cloth.render.camera import Camera
+from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.sketch.preprocess import prepare_sketch
 
 #: The trained model shipped with the project; every command uses it unless told otherwise.
@@ -76,6 +82,17 @@ edited flared hem can dip below it (fill ratios of 0.54 and 0.82 on the edit pai
 
 HOLE_SMOOTHING_ITERATIONS = 10
 """Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
+
+FIT_SETTINGS = EditSettings(hold_weight=1.0)
+"""How ``Pipeline.fit`` optimises a generated garment's code: an edit's defaults, the side
+view held with weight 1. On 59 test garments (the first 30 and the skirts, dresses and tanks
+of the first 116, front sketches) the fit lowered the mean chamfer from 1.72 to 1.40 x1e-3
+with the side view held, and raised it to 1.98 without: fitted to the front alone, skirts
+bulged in depth and tore (2.8 -> 4.8). Weights 0.5 gave 1.55; holding only the garment's
+depth (the side silhouette's width at each height), 1.48 to 1.65."""
+
+FIT_HOLD = (90.0,)
+"""Azimuths (degrees) of the views ``Pipeline.fit`` keeps as the encoder made them."""
 
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
@@ -211,18 +228,70 @@ class Pipeline:
                          {"extract": t1 - t, "smooth": time.perf_counter() - t1},
                          res.points_evaluated)
 
-    def generate(self, sketch, resolution: int = 128) -> Garment3D:
-        """Sketch -> garment. Raises SketchError (blank, not an image, ...) or PipelineError."""
+    def generate(self, sketch, resolution: int = 128, fit: bool = False) -> Garment3D:
+        """Sketch -> garment. Raises SketchError (blank, not an image, ...) or PipelineError.
+
+        ``fit``: also fit the garment to the sketch's lines (``fit``; seconds, not tenths).
+        """
         t0 = time.perf_counter()
-        x = torch.from_numpy(prepare_sketch(sketch))[None, None]
+        prepared = prepare_sketch(sketch)
+        x = torch.from_numpy(prepared)[None, None]
         t1 = time.perf_counter()
         with torch.no_grad():
             z = self.model.encode(x)[0].numpy()
         t2 = time.perf_counter()
         garment = self.mesh_from_latent(z, resolution)
-        garment.timings = {"prepare": t1 - t0, "encode": t2 - t1, **garment.timings,
-                           "total": time.perf_counter() - t0}
+        garment.timings = {"prepare": t1 - t0, "encode": t2 - t1, **garment.timings}
+        if fit:
+            garment = self._fit(garment, prepared, None, resolution)
+        garment.timings["total"] = time.perf_counter() - t0
         return garment
+
+    def fit(self, garment: Garment3D, sketch, *, settings: EditSettings | None = None,
+            resolution: int = 128) -> Garment3D:
+        """Fit a generated garment to the lines of the front-view sketch it came from.
+
+        The encoder reads a sketch in one pass and misses detail (a hem a little longer, a
+        skirt a little wider); this optimises the garment's code, as an edit does, so the
+        contour its mesh draws from the front follows the sketch's strokes, normalised as
+        the encoder saw them (the front camera frames garment space exactly so). The side
+        view is held as the encoder made it (``FIT_HOLD``): a front view cannot tell depth.
+
+        Args:
+            garment: what ``generate`` made of ``sketch``.
+            sketch: the sketch (as ``generate`` takes it).
+            settings: ``EditSettings`` (``FIT_SETTINGS`` if None).
+            resolution: extraction grid of the fitted mesh.
+
+        Returns:
+            the fitted ``Garment3D`` (its ``edit`` says how the optimisation went; the
+            starting garment itself when nothing fitted better).
+        """
+        if not 32 <= int(resolution) <= MAX_RESOLUTION:
+            raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
+                                f"got {resolution}")
+        return self._fit(garment, prepare_sketch(sketch), settings, resolution)
+
+    def _fit(self, garment: Garment3D, prepared: np.ndarray, settings: EditSettings | None,
+             resolution: int) -> Garment3D:
+        """``fit`` on the encoder's input (``prepare_sketch``'s array, 1 = ink)."""
+        t0 = time.perf_counter()
+        front = azimuth_camera(0.0)
+        ink = ink_pixels(prepared > 0.5)
+        settings = settings or FIT_SETTINGS
+
+        def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
+            g = self.mesh_from_latent(z, res, EDIT_OFF_SURFACE_CELLS)
+            return g.vertices, g.faces
+
+        result = edit_latent(self.model.decoder, extract, garment.latent, ink, front,
+                             self.prior, settings, mesh=(garment.vertices, garment.faces),
+                             resolution=int(resolution),
+                             hold=tuple(azimuth_camera(a) for a in FIT_HOLD))
+        fitted = Garment3D(*result.mesh, result.latent, points_evaluated=garment.points_evaluated)
+        fitted.edit = result
+        fitted.timings = {**garment.timings, "fit": time.perf_counter() - t0}
+        return fitted
 
     def edit(self, latent: np.ndarray, sketch, camera: Camera, *,
              mesh: tuple[np.ndarray, np.ndarray] | None = None,

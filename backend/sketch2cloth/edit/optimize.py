@@ -18,6 +18,11 @@ The steps run in rounds. Each round starts from a fresh mesh of the current code
 contour points are where the surface now draws its contour, and ends by scoring the code it
 reached with its true rendered contour; the best code is kept, never worse than the start.
 
+Views can be held (``hold``): the contour a held camera sees should stay as the starting mesh
+drew it, in the loss and in ranking the rounds' codes. ``Pipeline.fit`` uses this to fit a
+generated garment to the front sketch it came from while keeping the side view the encoder
+gave it: a front view cannot tell depth.
+
 The code is kept a garment's code: it is optimised in units of the training codes' spread per
 dimension (``LatentPrior``), with an L2 pull toward its start and a penalty on leaving the
 radius that holds 95% of the training codes; a code whose mesh changed its boundary loops or
@@ -27,7 +32,7 @@ components must fit markedly better to be chosen.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,6 +69,10 @@ class EditSettings:
         start's, the codes this share of the way from the start to it are tried in turn
         (at full resolution); the first that keeps the start's topology and still fits
         better than the start is the result. Empty: no back-off.
+    hold_weight: weight of the held views (``edit_latent``'s ``hold``): the 2D chamfer
+        between a held view's contour now and as the starting mesh drew it (silhouette and
+        interior lines, so cloth that bulges, tears or folds into itself shows) against the
+        sketched view's, in the loss and in ranking the rounds' codes.
     """
 
     steps: int = 32
@@ -77,6 +86,7 @@ class EditSettings:
     topology_margin: float = 1.5
     final_candidates: int = 2
     backoff: tuple[float, ...] = (0.7, 0.4, 0.2, 0.1)
+    hold_weight: float = 1.0
 
     @classmethod
     def for_steps(cls, steps: int | None) -> EditSettings:
@@ -97,7 +107,7 @@ class EditSettings:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0 < value < 1):
                 raise EditSettingsError(f"{name} must lie in (0, 1), got {value!r}")
-        for name in ("anchor", "prior"):
+        for name in ("anchor", "prior", "hold_weight"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0 <= value < float("inf")):
                 raise EditSettingsError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -204,9 +214,38 @@ def _subset(n: int, limit: int, rng: np.random.Generator) -> np.ndarray:
     return np.arange(n) if n <= limit else np.sort(rng.choice(n, limit, replace=False))
 
 
+@dataclass(frozen=True)
+class Held:
+    """A view that should keep its contour: the points the current surface draws in it and
+    the pixels (M, 2) of the view as the starting mesh drew it."""
+
+    camera: Camera
+    samples: ContourSamples
+    ink: np.ndarray
+
+
+def ink_pixels(mask: np.ndarray) -> np.ndarray:
+    """(M, 2) float64 pixel centres (x, y) of a (H, W) bool ink mask."""
+    rows, cols = np.nonzero(mask)
+    return np.stack([cols + 0.5, rows + 0.5], axis=1).astype(np.float64)
+
+
+def _probe_terms(samples: ContourSamples, settings: EditSettings, rng: np.random.Generator):
+    """Probes beside a view's contour points (both sides of the sheet, beyond its boundary)
+    and the surface points they stand for."""
+    keep = _subset(len(samples), settings.max_points, rng)
+    x = torch.as_tensor(samples.points[keep], dtype=torch.float32)
+    n = torch.as_tensor(samples.normals[keep], dtype=torch.float32)
+    t = torch.as_tensor(samples.tangents[keep], dtype=torch.float32)
+    edge = torch.nonzero(torch.as_tensor(samples.on_boundary[keep]))[:, 0]
+    h = settings.probe
+    return torch.cat([x + h * n, x - h * n, x[edge] + h * t[edge]]), torch.cat([x, x, x[edge]])
+
+
 def optimise_round(decoder: UDFDecoder, latent: np.ndarray, anchor: np.ndarray,
                    samples: ContourSamples, ink: np.ndarray, camera: Camera, prior: LatentPrior,
-                   settings: EditSettings, steps: int, seed: int = 0) -> tuple[np.ndarray, list]:
+                   settings: EditSettings, steps: int, seed: int = 0,
+                   holds: Sequence[Held] = ()) -> tuple[np.ndarray, list]:
     """One round of gradient steps on the code, linearised around ``latent``'s surface.
 
     Args:
@@ -220,27 +259,27 @@ def optimise_round(decoder: UDFDecoder, latent: np.ndarray, anchor: np.ndarray,
         settings: the edit's settings.
         steps: gradient steps in this round.
         seed: fixes the random subsets of points.
+        holds: views that should keep their contour (``Held``); each adds
+            ``settings.hold_weight`` times its chamfer term to the loss.
 
     Returns:
-        the round's last code (L,) float32, and the chamfer term per step.
+        the round's last code (L,) float32, and the sketched view's chamfer term per step.
     """
     rng = np.random.default_rng(seed)
     scale = float(max(camera.image_size))
-    keep = _subset(len(samples), settings.max_points, rng)
-    x = torch.as_tensor(samples.points[keep], dtype=torch.float32)
-    n = torch.as_tensor(samples.normals[keep], dtype=torch.float32)
-    t = torch.as_tensor(samples.tangents[keep], dtype=torch.float32)
-    edge = torch.nonzero(torch.as_tensor(samples.on_boundary[keep]))[:, 0]
+    probes, anchors = _probe_terms(samples, settings, rng)
     target = torch.as_tensor(ink[_subset(len(ink), settings.max_points, rng)] / scale,
                              dtype=torch.float32)
-    h = settings.probe
-    probes = torch.cat([x + h * n, x - h * n, x[edge] + h * t[edge]])
-    anchors = torch.cat([x, x, x[edge]])
+    held = [(h.camera, *_probe_terms(h.samples, settings, rng), torch.as_tensor(
+        h.ink[_subset(len(h.ink), settings.max_points, rng)] / float(max(h.camera.image_size)),
+        dtype=torch.float32)) for h in holds]
+    sizes = [len(probes)] + [len(p) for _c, p, _a, _t in held]
+    all_probes = torch.cat([probes] + [p for _c, p, _a, _t in held])
     z_start = torch.as_tensor(np.asarray(latent, dtype=np.float32))
     z_anchor = torch.as_tensor(np.asarray(anchor, dtype=np.float32))
     mean, std = torch.as_tensor(prior.mean), torch.as_tensor(prior.std)
     with torch.no_grad():
-        base, toward = _distance_and_direction(decoder, z_start, probes)
+        base, toward = _distance_and_direction(decoder, z_start, all_probes)
 
     u = ((z_start - z_anchor) / std).clone().requires_grad_(True)
     adam = _Adam(u, settings.lr)
@@ -249,11 +288,15 @@ def optimise_round(decoder: UDFDecoder, latent: np.ndarray, anchor: np.ndarray,
         z = z_anchor + std * u
         # Each probe's nearest surface point, q = p - D(p) grad D(p), moves along grad D by
         # as much as the distance to it changed since the round began.
-        d = decoder.query(decoder.prepare(z[None]), probes[None])[0]
-        moved = anchors - (d - base)[:, None] * toward
-        fit = chamfer_2d(project_points(moved, camera) / scale, target)
+        d = decoder.query(decoder.prepare(z[None]), all_probes[None])[0]
+        shift = ((d - base)[:, None] * toward).split(sizes)
+        fit = chamfer_2d(project_points(anchors - shift[0], camera) / scale, target)
+        loss = fit
+        for (cam, _p, a, was), moved in zip(held, shift[1:], strict=True):
+            now = project_points(a - moved, cam) / float(max(cam.image_size))
+            loss = loss + settings.hold_weight * chamfer_2d(now, was)
         radius = ((((z - mean) / std) ** 2).mean() + 1e-12).sqrt()
-        loss = (fit + settings.anchor * u.square().mean()
+        loss = (loss + settings.anchor * u.square().mean()
                 + settings.prior * torch.relu(radius - prior.radius).square())
         losses.append(float(fit.detach()))
         (grad,) = torch.autograd.grad(loss, u)
@@ -320,7 +363,7 @@ Extractor = Callable[[np.ndarray, int], tuple[np.ndarray, np.ndarray]]
 def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink: np.ndarray,
                 camera: Camera, prior: LatentPrior, settings: EditSettings | None = None, *,
                 mesh: tuple[np.ndarray, np.ndarray] | None = None, resolution: int = 128,
-                seed: int = 0) -> EditResult:
+                seed: int = 0, hold: Sequence[Camera] = ()) -> EditResult:
     """Optimise a code so the contour its surface draws from ``camera`` follows ``ink``.
 
     The steps run in ``settings.rounds`` rounds. Each round takes the contour points of the
@@ -337,6 +380,12 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
     the start from it (``settings.backoff``) that fits better and keeps the start's topology;
     failing that, the starting code: an edit never makes the contour fit worse.
 
+    With ``hold`` cameras, the contour the starting mesh draws from each of them is a second
+    target: their chamfer terms join the loss with weight ``settings.hold_weight``, and a
+    code's score is its fit plus that weight times how far (2D chamfer, pixels) each held
+    view moved from the start's. One view cannot tell depth; holding the side view keeps a
+    front-view fit from trading depth (or whole cloth) for a better front contour.
+
     Args:
         decoder: the frozen UDF decoder.
         extract: the code -> mesh extraction.
@@ -348,9 +397,10 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
         mesh: the starting code's mesh at ``resolution`` (extracted if None).
         resolution: extraction grid of the result.
         seed: fixes the random subsets of points.
+        hold: cameras whose views should stay as the starting mesh draws them.
 
     Returns:
-        ``EditResult`` with the chosen code and its mesh.
+        ``EditResult`` with the chosen code and its mesh (its fits are the sketched view's).
 
     Raises:
         EditInputError: the camera sees none of the garment.
@@ -360,20 +410,34 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
     target = ink_image(ink, camera)
     z0 = np.asarray(latent, dtype=np.float32)
 
-    def fit_of(vertices: np.ndarray, faces: np.ndarray) -> float:
+    def drawn(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray | None:
         sketch = render_sketch(vertices, faces, camera) < 128 if len(faces) else None
-        return image_chamfer(target, sketch) if sketch is not None and sketch.any() \
-            else float("inf")
-
-    def score(z: np.ndarray, res: int) -> tuple[float, tuple[int, int], tuple]:
-        vertices, faces = extract(z, res)
-        return fit_of(vertices, faces), topology_of(faces), (vertices, faces)
+        return sketch if sketch is not None and sketch.any() else None
 
     start = mesh if mesh is not None else extract(z0, resolution)
     contour_samples(*start, camera)  # raises EditInputError if the camera sees nothing
-    start_fit, start_topology = fit_of(*start), topology_of(start[1])
+    held = [(cam, view) for cam in hold if (view := render_sketch(*start, cam) < 128).any()]
 
-    fit0, topo0, round_mesh = score(z0, settings.round_resolution)
+    def fit_of(vertices: np.ndarray, faces: np.ndarray) -> tuple[float, float]:
+        """(the sketched view's chamfer, the score: it plus the weighted held views' change)"""
+        sketch = drawn(vertices, faces)
+        if sketch is None:
+            return float("inf"), float("inf")
+        fit = image_chamfer(target, sketch)
+        value = fit
+        for cam, view in held:
+            now = render_sketch(vertices, faces, cam) < 128
+            value += settings.hold_weight * (image_chamfer(view, now) if now.any()
+                                             else float("inf"))
+        return fit, value
+
+    def score(z: np.ndarray, res: int) -> tuple[tuple[float, float], tuple[int, int], tuple]:
+        vertices, faces = extract(z, res)
+        return fit_of(vertices, faces), topology_of(faces), (vertices, faces)
+
+    (start_fit, start_score), start_topology = fit_of(*start), topology_of(start[1])
+
+    _fit0, topo0, round_mesh = score(z0, settings.round_resolution)
     ranked: list[tuple[float, int, np.ndarray]] = []
     losses: list[float] = []
     fits: list[float] = []
@@ -384,31 +448,33 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
         if steps <= 0:
             break
         samples = contour_samples(*round_mesh, camera)
+        holds = [Held(cam, contour_samples(*round_mesh, cam), ink_pixels(view))
+                 for cam, view in held]
         z, round_losses = optimise_round(decoder, z, z0, samples, ink, camera, prior,
-                                         settings, steps, seed + r)
+                                         settings, steps, seed + r, holds)
         losses += round_losses
-        fit, topo, round_mesh = score(z, settings.round_resolution)
+        (fit, value), topo, round_mesh = score(z, settings.round_resolution)
         fits.append(fit)
-        ranked.append((fit * (1.0 if topo == topo0 else settings.topology_margin), r, z))
+        ranked.append((value * (1.0 if topo == topo0 else settings.topology_margin), r, z))
     ranked.sort(key=lambda item: (item[0], item[1]))
 
     chosen, chosen_mesh, chosen_fit = z0, start, start_fit
-    tried: list[tuple[float, np.ndarray, tuple]] = []
+    tried: list[tuple[float, float, np.ndarray, tuple]] = []
     for _value, _r, z in ranked[:settings.final_candidates]:
-        fit, topo, final = score(z, resolution)
-        tried.append((fit, z, final))
-        if fit < start_fit and topo == start_topology:
+        (fit, value), topo, final = score(z, resolution)
+        tried.append((value, fit, z, final))
+        if value < start_score and topo == start_topology:
             chosen, chosen_mesh, chosen_fit = z, final, fit
             break
     else:
-        better = [t for t in tried if t[0] < start_fit]
+        better = [t for t in tried if t[0] < start_score]
         if better:
-            chosen_fit, chosen, chosen_mesh = min(better, key=lambda t: t[0])
+            _value, chosen_fit, chosen, chosen_mesh = min(better, key=lambda t: t[0])
             # The best fit changed the garment's openings: go part of the way back.
             for share in settings.backoff:
                 z = (z0 + share * (chosen - z0)).astype(np.float32)
-                fit, topo, final = score(z, resolution)
-                if fit < start_fit and topo == start_topology:
+                (fit, value), topo, final = score(z, resolution)
+                if value < start_score and topo == start_topology:
                     chosen, chosen_mesh, chosen_fit = z, final, fit
                     break
     return EditResult(chosen, chosen_mesh, losses, len(losses), fits, start_fit, chosen_fit,

@@ -6,6 +6,8 @@ interior lines, as the renderer made it); for every real mesh (``--real``) it is
 sketch rendered by the same renderer. Each method turns the query into a mesh:
 
 - ``ours``: the learned model (sketch -> latent -> UDF -> open mesh),
+- ``ours+fit`` (with ``fit``): the same, then fitted to the sketch's lines
+  (``Pipeline.fit``),
 - ``retrieval``: the nearest training garment by HOG descriptor of the front sketch,
 - ``inflation``: a Teddy-style inflation of the sketch's silhouette,
 
@@ -28,6 +30,7 @@ from sketch2cloth.evaluation.metrics import evaluate_pair
 from sketch2cloth.evaluation.report import summarise, write_report
 
 METHODS = ("ours", "retrieval", "inflation")
+FITTED = "ours+fit"
 
 
 def _score(method: str, predict: Callable, sketch: np.ndarray, truth, gid: str, family: str,
@@ -45,9 +48,12 @@ def _score(method: str, predict: Callable, sketch: np.ndarray, truth, gid: str, 
 def evaluate(
     data: str | Path, out: str | Path, checkpoint: str | Path | None = None,
     real: str | Path | None = None, limit: int | None = None, resolution: int = 128,
-    seed: int = 0, progress: bool = True,
+    seed: int = 0, progress: bool = True, fit: bool = False,
 ) -> dict:
     """Evaluate on ``data``'s test split (and the meshes in ``real``); writes the report.
+
+    ``fit``: also score the model's garments fitted to their sketches (``ours+fit``; a few
+    seconds a garment more).
 
     Returns:
         ``{"test": summary, "real": summary or None, "files": [...]}``.
@@ -73,7 +79,13 @@ def evaluate(
         g = pipe.generate(sketch, resolution=resolution)
         return g.vertices, g.faces
 
-    predictors = {"ours": ours, "retrieval": retrieval.predict, "inflation": inflate_sketch}
+    def fitted(sketch):
+        g = pipe.generate(sketch, resolution=resolution, fit=True)
+        return g.vertices, g.faces
+
+    predictors = {"ours": ours, FITTED: fitted, "retrieval": retrieval.predict,
+                  "inflation": inflate_sketch}
+    methods = (("ours", FITTED) if fit else ("ours",)) + METHODS[1:]
     rng = np.random.default_rng(seed)
     rows: list[dict] = []
     for gid in tqdm(test_ids, desc="test split", unit="garment", disable=not progress):
@@ -82,12 +94,12 @@ def evaluate(
         truth = load_stored_mesh(gdir)
         sketch = stored_sketch(gdir, 0)
         expected = meta.get("expected_boundary_loops")
-        for method in METHODS:
+        for method in methods:
             rows.append(_score(method, predictors[method], sketch, truth, gid,
                                meta.get("family", "unknown"), expected, rng))
     out = Path(out)
     test_summary = summarise(rows)
-    files = list(write_report(out, test_summary, METHODS, rows, title="Procedural test split",
+    files = list(write_report(out, test_summary, methods, rows, title="Procedural test split",
                               stem="evaluation_test"))
     real_summary = None
     if real is not None:
@@ -97,10 +109,10 @@ def evaluate(
             truth = load_garment_mesh(path)
             sketch = render_sketch(truth[0], truth[1], azimuth_camera(0))
             family = guess_family(path.stem)
-            for method in METHODS:
+            for method in methods:
                 real_rows.append(_score(method, predictors[method], sketch, truth, path.stem,
                                         family, None, rng))
         real_summary = summarise(real_rows)
-        files += write_report(out, real_summary, METHODS, real_rows, title="Real garments",
+        files += write_report(out, real_summary, methods, real_rows, title="Real garments",
                               stem="evaluation_real")
     return {"test": test_summary, "real": real_summary, "files": [str(f) for f in files]}

@@ -31,7 +31,6 @@ from sketch2cloth.server.uploads import (
     json_body,
     json_field,
     sketch_and_fields,
-    sketch_from_request,
 )
 from sketch2cloth.sketch.preprocess import BlankSketchError, SketchError
 
@@ -66,6 +65,17 @@ def _resolution(raw: Any) -> int:
     return value
 
 
+def _flag(raw: Any, name: str) -> bool:
+    """A yes/no field: JSON true/false, or a form's "true"/"false"/"1"/"0" (absent: no)."""
+    if raw is None or raw == "":
+        return False
+    if isinstance(raw, bool):
+        return raw
+    if isinstance(raw, str) and raw.strip().lower() in ("true", "1", "false", "0"):
+        return raw.strip().lower() in ("true", "1")
+    raise ApiError(400, "bad_request", f"{name} must be true or false, got {raw!r}")
+
+
 def _version_number(raw: str | None) -> int | None:
     if raw is None:
         return None
@@ -84,7 +94,8 @@ def _version_json(garment_id: str, version: VersionRecord) -> dict[str, Any]:
     info = version.info
     return {"version": version.number, "created": version.created, "source": version.source,
             "resolution": info.get("resolution"), "stats": info["stats"],
-            "timings": info.get("timings", {}), "files": _files(garment_id, version.number)}
+            "timings": info.get("timings", {}), "files": _files(garment_id, version.number),
+            **({"fit": info["fit"]} if "fit" in info else {})}
 
 
 def _garment_version_json(record: GarmentRecord, number: int | None = None) -> dict[str, Any]:
@@ -169,14 +180,17 @@ def openapi() -> Response:
 def create_garment() -> tuple[Response, int, dict[str, str]]:
     services = _services()
     start = time.perf_counter()
-    upload, raw_resolution = sketch_from_request(request)
-    resolution = _resolution(raw_resolution)
+    upload, fields = sketch_and_fields(request)
+    resolution = _resolution(fields.get("resolution"))
+    fit = _flag(fields.get("fit"), "fit")
     with _model_errors("no garment surface could be extracted from this sketch ({}); try a "
                        "clearer drawing"), services.gate.turn() as waited:
-        garment = services.pipeline.generate(upload.data, resolution=resolution)
+        garment = services.pipeline.generate(upload.data, resolution=resolution, fit=fit)
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings}
+    if garment.edit is not None:
+        info["fit"] = garment.edit.to_json()
     record = services.store.create(garment.vertices, garment.faces, garment.latent,
                                    sketch=upload.data, sketch_format=upload.format, info=info)
     body = _garment_version_json(record)

@@ -66,6 +66,14 @@ _VERSION_PROPERTIES = {
     "files": _FILES,
 }
 
+_FIT_PROPERTY = {"fit": {**_ref("EditResult"), "description": "present when the garment was "
+                         "fitted to its sketch's lines (generate with fit): how it went"}}
+_VERSION_ALL = {**_VERSION_PROPERTIES, **_FIT_PROPERTY}
+
+_FIT_FLAG = ("then fit the garment to the sketch's lines: the latent is optimised, as an edit "
+             "from the front view does, so the mesh follows the drawing more closely (a few "
+             "seconds more; default false)")
+
 SCHEMAS: dict[str, Any] = {
     "Error": {
         "type": "object", "required": ["error"], "additionalProperties": False,
@@ -104,13 +112,14 @@ SCHEMAS: dict[str, Any] = {
     },
     "Timings": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0},
                 "description": "seconds per stage: queue, then prepare, encode, extract, "
-                               "smooth (generate) or edit (edit), total, store, request"},
+                               "smooth (generate; fit when fitted) or edit (edit), total, store, "
+                               "request"},
     "Version": {"type": "object", "required": list(_VERSION_PROPERTIES),
-                "additionalProperties": False, "properties": _VERSION_PROPERTIES},
+                "additionalProperties": False, "properties": _VERSION_ALL},
     "GarmentVersion": {
         "type": "object", "required": ["id", *_VERSION_PROPERTIES],
         "additionalProperties": False,
-        "properties": {"id": _ref("GarmentId"), **_VERSION_PROPERTIES},
+        "properties": {"id": _ref("GarmentId"), **_VERSION_ALL},
         "description": "one version of a garment, with the garment's id",
     },
     "Garment": {
@@ -159,7 +168,7 @@ SCHEMAS: dict[str, Any] = {
     "EditedVersion": {
         "type": "object", "required": ["id", *_VERSION_PROPERTIES, "edit"],
         "additionalProperties": False,
-        "properties": {"id": _ref("GarmentId"), **_VERSION_PROPERTIES,
+        "properties": {"id": _ref("GarmentId"), **_VERSION_ALL,
                        "edit": _ref("EditResult")},
         "description": "the new version an edit made, now current",
     },
@@ -190,13 +199,16 @@ SCHEMAS: dict[str, Any] = {
         "type": "object", "required": ["sketch"],
         "properties": {"sketch": {"type": "string", "description": "the image in base64, or a "
                                   "data URL data:image/png;base64,..."},
-                       "resolution": _RESOLUTION},
+                       "resolution": _RESOLUTION,
+                       "fit": {"type": "boolean", "default": False, "description": _FIT_FLAG}},
     },
     "GenerateMultipart": {
         "type": "object", "required": ["sketch"],
         "properties": {"sketch": {"type": "string", "contentMediaType": "image/png",
                                   "description": "the image file (PNG, JPEG or WebP)"},
-                       "resolution": _RESOLUTION},
+                       "resolution": _RESOLUTION,
+                       "fit": {"enum": ["true", "false", "1", "0"], "default": "false",
+                               "description": _FIT_FLAG}},
     },
 }
 
@@ -248,7 +260,8 @@ def openapi_document() -> dict[str, Any]:
                              _ref("GarmentVersion"),
                              {"Location": {"description": "the garment's URL",
                                            "schema": {"type": "string"}}}),
-                "400": _error("malformed request: no sketch, bad base64, bad resolution"),
+                "400": _error("malformed request: no sketch, bad base64, bad resolution or "
+                              "fit"),
                 "413": _error("the body or the sketch is over 4 MB, or over 4096 pixels a "
                               "side"),
                 "415": _error("not multipart or JSON, or the sketch is not PNG, JPEG or WebP"),

@@ -166,12 +166,6 @@ def sketch_and_fields(request: Request) -> tuple[SketchUpload, Mapping[str, Any]
                    "{\"sketch\": \"<base64 or data URL>\"}")
 
 
-def sketch_from_request(request: Request) -> tuple[SketchUpload, Any]:
-    """The sketch of a generate request and its raw ``resolution`` (None if not given)."""
-    upload, fields = sketch_and_fields(request)
-    return upload, fields.get("resolution")
-
-
 def json_field(fields: Mapping[str, Any], name: str) -> Any:
     """A field that holds JSON: as sent in a JSON body, or parsed from a multipart text field.
 

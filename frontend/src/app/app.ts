@@ -30,6 +30,7 @@ import { SketchPad } from './sketch-pad/sketch-pad';
         [busy]="store.busy()"
         [editing]="store.editing()"
         [contour]="store.contour()"
+        [(fit)]="store.fitToLines"
         (save)="store.save($event)"
         (startNew)="store.startNew()"
       />

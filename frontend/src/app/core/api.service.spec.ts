@@ -42,6 +42,14 @@ describe('ApiService', () => {
     expect(await reply).toEqual(VERSION);
   });
 
+  it('asks for a fit to the sketch only when told', async () => {
+    const reply = firstValueFrom(api.createGarment('data:image/png;base64,AAAA', true));
+    const request = http.expectOne('/api/garments');
+    expect(request.request.body).toEqual({ sketch: 'data:image/png;base64,AAAA', fit: true });
+    request.flush(VERSION, { status: 201, statusText: 'Created' });
+    expect(await reply).toEqual(VERSION);
+  });
+
   it('edits with the sketch and the captured camera', async () => {
     const reply = firstValueFrom(api.editGarment('a/b', 'data:image/png;base64,BB', CAMERA));
     const request = http.expectOne('/api/garments/a%2Fb/edit');

@@ -12,9 +12,11 @@ const API = '/api';
 export class ApiService {
   private readonly http = inject(HttpClient);
 
-  /** Generates a garment from a sketch (a PNG data URL). */
-  createGarment(sketch: string): Observable<GarmentVersion> {
-    return this.call(this.http.post<GarmentVersion>(`${API}/garments`, { sketch }));
+  /** Generates a garment from a sketch (a PNG data URL); `fit`: then fits it to the sketch's
+   * lines (closer to the drawing, a few seconds more). */
+  createGarment(sketch: string, fit = false): Observable<GarmentVersion> {
+    const body = fit ? { sketch, fit } : { sketch };
+    return this.call(this.http.post<GarmentVersion>(`${API}/garments`, body));
   }
 
   /** Edits a garment so that its contour seen from `camera` follows `sketch`. */

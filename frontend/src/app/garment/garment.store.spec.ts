@@ -53,7 +53,7 @@ describe('GarmentStore', () => {
 
   it('generates a garment on the first Save and asks the viewer to frame it', async () => {
     await store.save(SKETCH);
-    expect(api.createGarment).toHaveBeenCalledWith(SKETCH);
+    expect(api.createGarment).toHaveBeenCalledWith(SKETCH, true);
     expect(api.meshFile).toHaveBeenCalledWith(version(1).files.glb);
     expect(store.garment()?.version).toBe(1);
     expect(store.mesh()?.frame).toBe(true);
@@ -61,6 +61,12 @@ describe('GarmentStore', () => {
     expect(store.editing()).toBe(false);
     expect(store.busy()).toBe(false);
     expect(store.error()).toBeNull();
+  });
+
+  it('fits new garments to the lines unless told not to', async () => {
+    store.fitToLines.set(false);
+    await store.save(SKETCH);
+    expect(api.createGarment).toHaveBeenCalledWith(SKETCH, false);
   });
 
   it('edits with the captured camera once a view was captured', async () => {
@@ -131,7 +137,7 @@ describe('GarmentStore', () => {
     const reply = new Subject<GarmentVersion>();
     api.createGarment.mockReturnValue(reply);
     const saving = store.save(SKETCH);
-    expect(store.task()?.label).toBe('Generating the garment');
+    expect(store.task()?.label).toBe('Generating and fitting the garment');
     await vi.advanceTimersByTimeAsync(1500);
     expect(store.elapsed()).toBeCloseTo(1.5, 1);
 

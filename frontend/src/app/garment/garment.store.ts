@@ -57,6 +57,9 @@ export class GarmentStore {
   readonly error = this.failure.asReadonly();
   /** What the last edit did, in plain words; cleared whenever an action starts. */
   readonly notice = this.remark.asReadonly();
+  /** Whether a new garment is fitted to the drawing's lines after it is generated (closer to
+   * the drawing, a few seconds more); the Sketch Pad's "Follow my lines" box. */
+  readonly fitToLines = signal(true);
 
   /** Save of the Sketch Pad: generates a garment, or after a Capture edits it from that view. */
   save(sketch: string): Promise<void> {
@@ -69,8 +72,10 @@ export class GarmentStore {
         this.remark.set(editNotice(version));
       });
     }
-    return this.run('Generating the garment', async () => {
-      await this.show(await firstValueFrom(this.api.createGarment(sketch)), true);
+    const fit = this.fitToLines();
+    const label = fit ? 'Generating and fitting the garment' : 'Generating the garment';
+    return this.run(label, async () => {
+      await this.show(await firstValueFrom(this.api.createGarment(sketch, fit)), true);
     });
   }
 

@@ -139,4 +139,18 @@ describe('SketchPad', () => {
     expect(started).toBe(1);
     expect(button('Clear').disabled).toBe(true);
   });
+
+  it('offers to follow the drawn lines when generating, on at first', async () => {
+    const box = () => host.querySelector<HTMLInputElement>('.fit input');
+    expect(box()?.checked).toBe(true);
+    const seen: boolean[] = [];
+    fixture.componentInstance.fit.subscribe((value) => seen.push(value));
+    box()!.click();
+    await fixture.whenStable();
+    expect(seen).toEqual([false]);
+    expect(fixture.componentInstance.fit()).toBe(false);
+    pad.setInput('editing', true);
+    await fixture.whenStable();
+    expect(box()).toBeNull();
+  });
 });

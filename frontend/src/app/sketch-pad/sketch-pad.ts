@@ -6,6 +6,7 @@ import {
   computed,
   effect,
   input,
+  model,
   output,
   signal,
   untracked,
@@ -55,6 +56,8 @@ export class SketchPad {
   readonly editing = input(false);
   /** A captured view to redraw: each new one becomes a page of the pad (undoable). */
   readonly contour = input<ImageBitmap | null>(null);
+  /** Whether a new garment is then fitted to the drawing's lines ("Follow my lines"). */
+  readonly fit = model(true);
 
   /** The drawing as a PNG data URL: dark strokes on white, the page's size. */
   readonly save = output<string>();
@@ -102,6 +105,10 @@ export class SketchPad {
 
   protected onWidthInput(event: Event): void {
     this.setWidth((event.target as HTMLInputElement).valueAsNumber);
+  }
+
+  protected onFitChange(event: Event): void {
+    this.fit.set((event.target as HTMLInputElement).checked);
   }
 
   protected clear(): void {
