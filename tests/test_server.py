@@ -684,7 +684,7 @@ def test_unknown_routes_and_methods_are_json_errors(api):
 
 def test_a_surface_the_extractor_cannot_find_is_422(tmp_path, doc):
     class NoSurface(FakePipeline):
-        def generate(self, sketch, resolution=128):
+        def generate(self, sketch, resolution=128, fit=False):
             prepare_sketch(sketch)
             raise EmptySurfaceError("the field has no zero level set inside the grid")
 
@@ -696,7 +696,7 @@ def test_a_surface_the_extractor_cannot_find_is_422(tmp_path, doc):
 
 def test_a_bug_is_a_json_500_not_a_traceback(tmp_path, doc):
     class Broken(FakePipeline):
-        def generate(self, sketch, resolution=128):
+        def generate(self, sketch, resolution=128, fit=False):
             raise ZeroDivisionError("a bug")
 
     client = _app(tmp_path, PIPELINE=Broken()).test_client()
@@ -718,10 +718,10 @@ class SlowPipeline(FakePipeline):
         self.entered = threading.Event()
         self.release = threading.Event()
 
-    def generate(self, sketch, resolution=128):
+    def generate(self, sketch, resolution=128, fit=False):
         self.entered.set()
         assert self.release.wait(20)
-        return super().generate(sketch, resolution)
+        return super().generate(sketch, resolution, fit)
 
 
 def test_a_full_queue_is_503_with_retry_after(tmp_path, doc):
@@ -773,14 +773,14 @@ def test_inference_is_serialised(tmp_path, doc):
     lock = threading.Lock()
 
     class Counting(FakePipeline):
-        def generate(self, sketch, resolution=128):
+        def generate(self, sketch, resolution=128, fit=False):
             with lock:
                 active[0] += 1
                 peak[0] = max(peak[0], active[0])
             time.sleep(0.02)
             with lock:
                 active[0] -= 1
-            return super().generate(sketch, resolution)
+            return super().generate(sketch, resolution, fit)
 
     app = _app(tmp_path, PIPELINE=Counting())
     body = json.dumps({"sketch": base64.b64encode(sketch_png()).decode()}).encode()

@@ -44,13 +44,14 @@ def test_every_control_has_a_name_and_the_paper_order(page: Page) -> None:
 def test_the_keyboard_reaches_every_enabled_control_in_order(page: Page) -> None:
     draw(page, [LINE])
     page.locator("h1").click()  # sequential focus starts at the top again
-    expected = ["Brush", "Eraser", "Clear", "Save", "Undo", "", "Model file format",
-                "3D view of the garment"]
+    expected = ["Brush", "Eraser", "Clear", "Save", "Undo", "", "Follow my lines",
+                "Model file format", "3D view of the garment"]
     reached = []
     for _ in expected:
         page.keyboard.press("Tab")
         reached.append(page.evaluate(
             "() => { const e = document.activeElement;"
+            " if (e.type === 'checkbox') return e.labels[0].innerText;"
             " return e.getAttribute('aria-label') ?? (e.type === 'range' ? '' : e.innerText) }"))
     assert [r.strip() for r in reached] == expected
     page.keyboard.press("Shift+Tab")
