@@ -87,8 +87,8 @@ FIT_SETTINGS = EditSettings(hold_weight=1.0)
 """How ``Pipeline.fit`` optimises a generated garment's code: an edit's defaults, the side
 view held with weight 1. On 59 test garments (the first 30 and the skirts, dresses and tanks
 of the first 116, front sketches) the fit lowered the mean chamfer from 1.72 to 1.40 x1e-3
-with the side view held, and raised it to 1.98 without: fitted to the front alone, skirts
-bulged in depth and tore (2.8 -> 4.8). Weights 0.5 gave 1.55; holding only the garment's
+with the side view held, and raised it to 1.95 without: fitted to the front alone, skirts
+bulged in depth and tore (2.8 -> 4.8). Weight 0.5 gave 1.53; holding only the garment's
 depth (the side silhouette's width at each height), 1.48 to 1.65."""
 
 FIT_HOLD = (90.0,)
