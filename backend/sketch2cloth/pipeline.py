@@ -247,6 +247,11 @@ class Pipeline:
         garment.timings["total"] = time.perf_counter() - t0
         return garment
 
+    def _edited_mesh(self, latent: np.ndarray, resolution: int) -> tuple[np.ndarray, np.ndarray]:
+        """The (vertices, faces) of an optimised code, as edits and fits extract them."""
+        garment = self.mesh_from_latent(latent, resolution, EDIT_OFF_SURFACE_CELLS)
+        return garment.vertices, garment.faces
+
     def fit(self, garment: Garment3D, sketch, *, settings: EditSettings | None = None,
             resolution: int = 128) -> Garment3D:
         """Fit a generated garment to the lines of the front-view sketch it came from.
@@ -279,12 +284,7 @@ class Pipeline:
         front = azimuth_camera(0.0)
         ink = ink_pixels(prepared > 0.5)
         settings = settings or FIT_SETTINGS
-
-        def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
-            g = self.mesh_from_latent(z, res, EDIT_OFF_SURFACE_CELLS)
-            return g.vertices, g.faces
-
-        result = edit_latent(self.model.decoder, extract, garment.latent, ink, front,
+        result = edit_latent(self.model.decoder, self._edited_mesh, garment.latent, ink, front,
                              self.prior, settings, mesh=(garment.vertices, garment.faces),
                              resolution=int(resolution),
                              hold=tuple(azimuth_camera(a) for a in FIT_HOLD))
@@ -323,12 +323,7 @@ class Pipeline:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
         ink = sketch_ink(sketch, camera)
-
-        def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
-            garment = self.mesh_from_latent(z, res, EDIT_OFF_SURFACE_CELLS)
-            return garment.vertices, garment.faces
-
-        result = edit_latent(self.model.decoder, extract, latent, ink, camera, self.prior,
+        result = edit_latent(self.model.decoder, self._edited_mesh, latent, ink, camera, self.prior,
                              settings, mesh=mesh, resolution=int(resolution))
         garment = Garment3D(*result.mesh, result.latent)
         garment.edit = result
