@@ -95,6 +95,12 @@ def main() -> None:
     if codes is None or not ids:
         raise SystemExit("the checkpoint holds no training codes to tell a garment's kind")
     code_families = np.array([i.split("_", 1)[1] for i in ids])
+
+    def kind_of(latent: np.ndarray) -> str:
+        """The majority family of the 5 training codes nearest ``latent``."""
+        near = np.argsort(((codes - latent) ** 2).sum(axis=1))[:5]
+        return Counter(code_families[near]).most_common(1)[0][0]
+
     retrieval = None
     if args.data:
         from sketch2cloth.evaluation.baselines import RetrievalBaseline
@@ -107,11 +113,6 @@ def main() -> None:
             image = rasterize_strokes(doodle.strokes, size=256, width=3)
             drawn = framed(drawing_silhouette(image))
             g = pipe.generate(image)
-
-            def kind_of(latent: np.ndarray) -> str:
-                near = np.argsort(((codes - latent) ** 2).sum(axis=1))[:5]
-                return Counter(code_families[near]).most_common(1)[0][0]
-
             kind = kind_of(g.latent)
             row = {"word": doodle.word, "k": k, "kind": kind,
                    "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces)))}

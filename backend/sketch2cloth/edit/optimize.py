@@ -410,24 +410,26 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
     target = ink_image(ink, camera)
     z0 = np.asarray(latent, dtype=np.float32)
 
-    def drawn(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray | None:
-        sketch = render_sketch(vertices, faces, camera) < 128 if len(faces) else None
+    def drawn(vertices: np.ndarray, faces: np.ndarray, cam: Camera) -> np.ndarray | None:
+        """The ink mask of the mesh's contour sketch from ``cam`` (None: no ink)."""
+        sketch = render_sketch(vertices, faces, cam) < 128 if len(faces) else None
         return sketch if sketch is not None and sketch.any() else None
 
     start = mesh if mesh is not None else extract(z0, resolution)
     contour_samples(*start, camera)  # raises EditInputError if the camera sees nothing
-    held = [(cam, view) for cam in hold if (view := render_sketch(*start, cam) < 128).any()]
+    held = [(cam, view, ink_pixels(view)) for cam in hold
+            if (view := drawn(*start, cam)) is not None]
 
     def fit_of(vertices: np.ndarray, faces: np.ndarray) -> tuple[float, float]:
         """(the sketched view's chamfer, the score: it plus the weighted held views' change)"""
-        sketch = drawn(vertices, faces)
+        sketch = drawn(vertices, faces, camera)
         if sketch is None:
             return float("inf"), float("inf")
         fit = image_chamfer(target, sketch)
         value = fit
-        for cam, view in held:
-            now = render_sketch(vertices, faces, cam) < 128
-            value += settings.hold_weight * (image_chamfer(view, now) if now.any()
+        for cam, view, _ink in held:
+            now = drawn(vertices, faces, cam)
+            value += settings.hold_weight * (image_chamfer(view, now) if now is not None
                                              else float("inf"))
         return fit, value
 
@@ -448,8 +450,8 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
         if steps <= 0:
             break
         samples = contour_samples(*round_mesh, camera)
-        holds = [Held(cam, contour_samples(*round_mesh, cam), ink_pixels(view))
-                 for cam, view in held]
+        holds = [Held(cam, contour_samples(*round_mesh, cam), ink)
+                 for cam, _view, ink in held]
         z, round_losses = optimise_round(decoder, z, z0, samples, ink, camera, prior,
                                          settings, steps, seed + r, holds)
         losses += round_losses
