@@ -28,6 +28,7 @@ from sketch2cloth.edit.optimize import (
     EditSettings,
     EditSettingsError,
     LatentPrior,
+    chamfer_2d,
     edit_latent,
     project_points,
     topology_of,
@@ -93,6 +94,25 @@ TUBE_PRIOR = LatentPrior(np.zeros(2, np.float32), np.ones(2, np.float32), 3.0)
 
 
 # ------------------------------------------------------------------ capture and contours
+
+
+def test_chamfer_2d_matches_the_brute_force_min_in_value_and_gradient():
+    gen = torch.Generator().manual_seed(3)
+    a0, b = torch.rand(700, 2, generator=gen), torch.rand(300, 2, generator=gen)
+    losses, grads = [], []
+    for brute in (True, False):
+        a = a0.clone().requires_grad_(True)
+        if brute:
+            d = ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1)
+            loss = d.min(dim=1).values.mean() + d.min(dim=0).values.mean()
+        else:
+            loss = chamfer_2d(a, b)
+        (g,) = torch.autograd.grad(loss, a)
+        losses.append(float(loss.detach()))
+        grads.append(g)
+    assert losses[1] == pytest.approx(losses[0], rel=1e-5)
+    assert torch.allclose(grads[1], grads[0], atol=1e-7)
+    assert chamfer_2d(b, b).item() == 0.0
 
 
 @pytest.mark.parametrize("camera", CAMERAS, ids=["front", "azimuth40", "perspective"])
