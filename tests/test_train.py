@@ -36,6 +36,7 @@ from sketch2cloth.train.schedule import StepSchedule, stage_gamma, step_lr
 from sketch2cloth.train.trainer import (
     AutoDecoder,
     TrainConfig,
+    Trainer,
     TrainError,
     add_train_arguments,
     config_from_args,
@@ -320,6 +321,28 @@ def test_stage_order_and_run_folder_errors(dataset, tmp_path):
         tiny_config(dataset, tmp_path / "c", batch_size=0)
 
 
+def test_oversample_draws_a_family_k_times_per_epoch(dataset, tmp_path):
+    ids = json.loads((dataset / "split.json").read_text())["train"]
+    family = ids[0].split("_", 1)[1]
+    ours = [i for i, gid in enumerate(ids) if gid.endswith("_" + family)]
+    plain = Trainer(tiny_config(dataset, tmp_path / "plain", batch_size=1))
+    heavy = Trainer(tiny_config(dataset, tmp_path / "heavy", batch_size=1,
+                                oversample={family: 3}))
+    for epoch in (0, 1):
+        drawn = [int(b) for batch in heavy._epoch_batches("decoder", epoch) for b in batch]
+        counts = np.bincount(drawn, minlength=len(ids))
+        assert all(counts[i] == 3 for i in ours)
+        assert all(counts[i] == 1 for i in range(len(ids)) if i not in ours)
+    # Without oversampling the shuffle is the one runs before the option drew.
+    base = plain._epoch_batches("decoder", 0)
+    perm = torch.randperm(len(ids), generator=draw_generator(0, 1, 0))
+    assert [int(b) for batch in base for b in batch] == perm.tolist()
+    with pytest.raises(TrainError, match="no training garment.*cape"):
+        Trainer(tiny_config(dataset, tmp_path / "x", oversample={"cape": 2}))
+    with pytest.raises(TrainError, match="whole factor"):
+        tiny_config(dataset, tmp_path / "y", oversample={family: 0})
+
+
 def test_command_line_flags(tmp_path):
     parser = argparse.ArgumentParser()
     add_train_arguments(parser)
@@ -332,6 +355,11 @@ def test_command_line_flags(tmp_path):
     cfg = config_from_args(args)
     assert cfg.stages == ("decoder", "encoder", "finetune")
     assert cfg.epochs == {"decoder": 3, "encoder": 2, "finetune": 1}
+    args = parser.parse_args(["--data", "d", "--out", "r", "--oversample", "jacket=3",
+                              "--oversample", "skirt=2"])
+    assert config_from_args(args).oversample == {"jacket": 3, "skirt": 2}
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--data", "d", "--out", "r", "--oversample", "jacket"])
     with pytest.raises(TrainError, match="--epochs"):
         config_from_args(parser.parse_args(["--data", "d", "--out", "r", "--epochs", "1,2"]))
 

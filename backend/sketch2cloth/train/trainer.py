@@ -154,6 +154,10 @@ class TrainConfig:
     progress: show tqdm bars (rank 0 only).
     boundary_share, boundary_weight: on data sets with a boundary band, the share of each
         garment's points drawn from it and their weight in the L1 term (``LossConfig``).
+    oversample: family -> k: every epoch of every stage draws each training garment of that
+        family k times instead of once (an epoch grows accordingly), for a family the model
+        finds hard, such as jackets, whose open fronts are a small part of the data. Empty
+        (the default) gives the plain shuffle.
     model: the architecture of a new run; None for ``ModelConfig(decoder=decoder)``. A run
         that exists keeps its own.
     """
@@ -182,6 +186,7 @@ class TrainConfig:
     fresh_encoder: bool = False
     boundary_share: float = BOUNDARY_SHARE
     boundary_weight: float = LossConfig.boundary_weight
+    oversample: dict[str, int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.data, self.out = Path(self.data), Path(self.out)
@@ -208,6 +213,10 @@ class TrainConfig:
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
             raise TrainError(f"bad training settings: {', '.join(bad)} ({self})")
+        for family, k in self.oversample.items():
+            if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 100:
+                raise TrainError(f"oversample: {family} needs a whole factor from 1 to 100, "
+                                 f"got {k!r}")
         if self.fresh_encoder and self.init_from is None:
             raise TrainError("fresh_encoder (--fresh-encoder) needs init_from (--init-from): "
                              "without it every network starts fresh anyway")
@@ -219,7 +228,8 @@ class TrainConfig:
         return {"batch_size": self.batch_size, "points_per_shape": self.points_per_shape,
                 "seed": self.seed, "decoder": self.decoder,
                 "freeze_decoder": self.freeze_decoder, "boundary_share": self.boundary_share,
-                "boundary_weight": self.boundary_weight}
+                "boundary_weight": self.boundary_weight,
+                "oversample": dict(sorted(self.oversample.items()))}
 
 
 @dataclass
@@ -361,6 +371,12 @@ class Trainer:
         split = read_split(config.data)
         if not split.get("train"):
             raise TrainError(f"{config.data} has no training garments")
+        families = {gid.split("_", 1)[-1] for gid in split["train"]}
+        missing = sorted(set(config.oversample) - families)
+        if missing:
+            raise TrainError(f"--oversample names families with no training garment in "
+                             f"{config.data}: {', '.join(missing)} (it has "
+                             f"{', '.join(sorted(families))})")
         self.train_set = load_garments(config.data, split["train"])
         self.test_set = load_garments(config.data, split["test"]) if split.get("test") else None
         if min(config.batch_size, len(self.train_set)) < self.dist.world:
@@ -414,7 +430,8 @@ class Trainer:
                 if not cfg.resume:
                     raise TrainError(f"{cfg.out} has an interrupted {extra['progress']['stage']} "
                                      f"stage: pass --resume to continue it, or use another --out")
-                legacy = {"freeze_decoder": False, "boundary_share": 0.0, "boundary_weight": 1.0}
+                legacy = {"freeze_decoder": False, "boundary_share": 0.0, "boundary_weight": 1.0,
+                          "oversample": {}}
                 if {**legacy, **extra["settings"]} != cfg.exactness_key():
                     raise TrainError(f"--resume needs the interrupted stage's settings "
                                      f"{extra['settings']}, got {cfg.exactness_key()}")
@@ -569,10 +586,20 @@ class Trainer:
 
     def _epoch_batches(self, stage: str, epoch: int) -> list[torch.Tensor]:
         """The global batches of an epoch: (B,) int64 garment indices each."""
-        n = len(self.train_set)
+        pool = self._epoch_pool()
+        n = len(pool)
         b = min(self.cfg.batch_size, n)
-        perm = torch.randperm(n, generator=draw_generator(self.cfg.seed, STAGE_IDS[stage], epoch))
+        perm = pool[torch.randperm(n, generator=draw_generator(self.cfg.seed, STAGE_IDS[stage],
+                                                                epoch))]
         return [perm[i * b:(i + 1) * b] for i in range(n // b)]
+
+    def _epoch_pool(self) -> torch.Tensor:
+        """Every training garment's index once, and again for each extra draw ``oversample``
+        asks of its family (ids are ``<index>_<family>``)."""
+        ids = self.train_set.ids
+        extra = [i for i, gid in enumerate(ids)
+                 for _ in range(self.cfg.oversample.get(gid.split("_", 1)[-1], 1) - 1)]
+        return torch.cat([torch.arange(len(ids)), torch.tensor(extra, dtype=torch.int64)])
 
     def _run_stage(self, stage: str) -> bool:
         """Train one stage from its saved position; False when stopped early."""
@@ -891,8 +918,20 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--boundary-weight", type=float, default=LossConfig.boundary_weight,
                         help=f"weight of the boundary band's points in the L1 term (default "
                              f"{LossConfig.boundary_weight:g})")
+    parser.add_argument("--oversample", action="append", default=[], metavar="FAMILY=K",
+                        type=_oversample_arg,
+                        help="draw each training garment of FAMILY K times per epoch (again "
+                             "for more families), e.g. jacket=3")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
+
+
+def _oversample_arg(text: str) -> tuple[str, int]:
+    family, sep, k = text.partition("=")
+    if not sep or not family or not k.isdigit() or int(k) < 1:
+        raise argparse.ArgumentTypeError(f"expected FAMILY=K with K a whole number >= 1, "
+                                         f"got {text!r}")
+    return family, int(k)
 
 
 def config_from_args(args: argparse.Namespace) -> TrainConfig:
@@ -910,7 +949,7 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
         progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder,
         fresh_encoder=args.fresh_encoder, boundary_share=args.boundary_share,
-        boundary_weight=args.boundary_weight)
+        boundary_weight=args.boundary_weight, oversample=dict(args.oversample))
 
 
 def run_train(args: argparse.Namespace) -> int:
