@@ -371,7 +371,7 @@ class Trainer:
         split = read_split(config.data)
         if not split.get("train"):
             raise TrainError(f"{config.data} has no training garments")
-        families = {gid.split("_", 1)[-1] for gid in split["train"]}
+        families = {_family(gid) for gid in split["train"]}
         missing = sorted(set(config.oversample) - families)
         if missing:
             raise TrainError(f"--oversample names families with no training garment in "
@@ -595,10 +595,10 @@ class Trainer:
 
     def _epoch_pool(self) -> torch.Tensor:
         """Every training garment's index once, and again for each extra draw ``oversample``
-        asks of its family (ids are ``<index>_<family>``)."""
+        asks of its family."""
         ids = self.train_set.ids
         extra = [i for i, gid in enumerate(ids)
-                 for _ in range(self.cfg.oversample.get(gid.split("_", 1)[-1], 1) - 1)]
+                 for _ in range(self.cfg.oversample.get(_family(gid), 1) - 1)]
         return torch.cat([torch.arange(len(ids)), torch.tensor(extra, dtype=torch.int64)])
 
     def _run_stage(self, stage: str) -> bool:
@@ -924,6 +924,11 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                              "for more families), e.g. jacket=3")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
+
+
+def _family(gid: str) -> str:
+    """The family in a garment id ``<index>_<family>``."""
+    return gid.split("_", 1)[-1]
 
 
 def _oversample_arg(text: str) -> tuple[str, int]:
