@@ -211,7 +211,8 @@ def chamfer_2d(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     The nearest neighbours are found by k-d trees outside the graph and the loss is the
     distance to them: the value and gradient of the min over all pairs (the gradient of a min
     flows only to its argmin), without the (N, M) distance matrix and its backward pass, which
-    took most of a fit's step (37 ms against 7 ms for 1,200 x 1,200 points on one thread).
+    took most of a fit's step (37 ms against 7 ms for 1,200 x 1,200 points, value and
+    gradient, on one thread of a loaded 2-core machine).
     """
     with torch.no_grad():
         pa, pb = a.detach().double().numpy(), b.detach().double().numpy()
