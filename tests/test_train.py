@@ -312,6 +312,39 @@ def test_fresh_encoder_retrains_only_the_encoder_on_a_model_s_codes(dataset, tmp
         tiny_config(dataset, tmp_path / "x", fresh_encoder=True)
 
 
+def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, tmp_path):
+    base = tmp_path / "base"
+    train(tiny_config(dataset, base, stages=("decoder", "encoder"),
+                      epochs={"decoder": 2, "encoder": 1}))
+    before = load_checkpoint(base / "model.pt")
+    more = tmp_path / "more"
+    result = train(tiny_config(dataset, more, stages=("decoder",), init_from=base / "model.pt",
+                               freeze_codes=True, epochs={"decoder": 3}, boundary_weight=3.0))
+    assert result.finished
+    after = load_checkpoint(more / "model.pt")
+    # The codes the encoder was trained to regress are exactly the ones the decoder now reads.
+    assert torch.equal(before["extra"]["codes"], after["extra"]["codes"])
+    moved = [n for n, v in before["model"].items()
+             if n.startswith("decoder.") and not torch.equal(v, after["model"][n])]
+    assert moved, "the decoder did not train"
+    for name, value in before["model"].items():  # the encoder is the base model's
+        if name.startswith("encoder."):
+            assert torch.equal(value, after["model"][name]), name
+    log = [json.loads(x) for x in (more / "log.jsonl").read_text().splitlines()]
+    assert all(set(r["lr"]) == {"decoder"} for r in log if r["event"] == "step")
+    assert log[0]["settings"]["freeze_codes"] is True
+    with pytest.raises(TrainError, match="nothing to train"):
+        tiny_config(dataset, tmp_path / "x", init_from=base / "model.pt", freeze_codes=True,
+                    freeze_decoder=True)
+    with pytest.raises(TrainError, match="freeze_codes.*needs init_from"):
+        tiny_config(dataset, tmp_path / "y", freeze_codes=True)
+    parser = argparse.ArgumentParser()
+    add_train_arguments(parser)
+    args = parser.parse_args(["--data", "d", "--out", "r", "--init-from", "m.pt",
+                              "--freeze-codes"])
+    assert config_from_args(args).freeze_codes
+
+
 def test_stage_order_and_run_folder_errors(dataset, tmp_path):
     with pytest.raises(TrainError, match="needs the decoder"):
         train(tiny_config(dataset, tmp_path / "a", stages=("encoder",)))

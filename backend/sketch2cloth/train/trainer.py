@@ -147,6 +147,9 @@ class TrainConfig:
         refitting the decoder from scratch.
     freeze_decoder: the decoder stage optimises only the codes (DeepSDF's auto-decoder
         inference): with ``init_from`` it fits codes for new garments to a trained decoder.
+    freeze_codes: the decoder stage trains only the decoder, every code kept as ``init_from``
+        has it: the encoder, trained to regress those codes, stays valid, so a decoder can be
+        trained further (another boundary weight, more epochs) without retraining the encoder.
     fresh_encoder: with ``init_from``, the encoder starts from new random weights (seeded)
         rather than the model's: to retrain it, with other augmentation or more epochs, on a
         decoder and codes kept as they are. When ``init_from`` knows a code for every training
@@ -183,6 +186,7 @@ class TrainConfig:
     model: ModelConfig | None = None
     init_from: Path | None = None
     freeze_decoder: bool = False
+    freeze_codes: bool = False
     fresh_encoder: bool = False
     boundary_share: float = BOUNDARY_SHARE
     boundary_weight: float = LossConfig.boundary_weight
@@ -217,6 +221,12 @@ class TrainConfig:
             if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 100:
                 raise TrainError(f"oversample: {family} needs a whole factor from 1 to 100, "
                                  f"got {k!r}")
+        if self.freeze_codes and self.freeze_decoder:
+            raise TrainError("freeze_codes (--freeze-codes) with freeze_decoder "
+                             "(--freeze-decoder) leaves the decoder stage nothing to train")
+        if self.freeze_codes and self.init_from is None:
+            raise TrainError("freeze_codes (--freeze-codes) needs init_from (--init-from): "
+                             "fresh codes are random and must be fitted")
         if self.fresh_encoder and self.init_from is None:
             raise TrainError("fresh_encoder (--fresh-encoder) needs init_from (--init-from): "
                              "without it every network starts fresh anyway")
@@ -227,7 +237,8 @@ class TrainConfig:
         """The settings a resumed stage must share with the interrupted one."""
         return {"batch_size": self.batch_size, "points_per_shape": self.points_per_shape,
                 "seed": self.seed, "decoder": self.decoder,
-                "freeze_decoder": self.freeze_decoder, "boundary_share": self.boundary_share,
+                "freeze_decoder": self.freeze_decoder, "freeze_codes": self.freeze_codes,
+                "boundary_share": self.boundary_share,
                 "boundary_weight": self.boundary_weight,
                 "oversample": dict(sorted(self.oversample.items()))}
 
@@ -430,8 +441,8 @@ class Trainer:
                 if not cfg.resume:
                     raise TrainError(f"{cfg.out} has an interrupted {extra['progress']['stage']} "
                                      f"stage: pass --resume to continue it, or use another --out")
-                legacy = {"freeze_decoder": False, "boundary_share": 0.0, "boundary_weight": 1.0,
-                          "oversample": {}}
+                legacy = {"freeze_decoder": False, "freeze_codes": False,
+                          "boundary_share": 0.0, "boundary_weight": 1.0, "oversample": {}}
                 if {**legacy, **extra["settings"]} != cfg.exactness_key():
                     raise TrainError(f"--resume needs the interrupted stage's settings "
                                      f"{extra['settings']}, got {cfg.exactness_key()}")
@@ -571,7 +582,8 @@ class Trainer:
         """The module a stage trains and its named optimizer groups."""
         if stage == "decoder":
             module: nn.Module = AutoDecoder(self.model.decoder, self.codes)
-            groups = [{"name": "codes", "params": [self.codes.weight]}]
+            groups = ([] if self.cfg.freeze_codes
+                      else [{"name": "codes", "params": [self.codes.weight]}])
             if not self.cfg.freeze_decoder:
                 groups.insert(0, {"name": "decoder",
                                   "params": list(self.model.decoder.parameters())})
@@ -619,6 +631,7 @@ class Trainer:
         module, groups = self._modules(stage)
         frozen = stage == "decoder" and cfg.freeze_decoder
         self.model.decoder.requires_grad_(not frozen)
+        self.codes.weight.requires_grad_(not (stage == "decoder" and cfg.freeze_codes))
         module.train()
         self.model.train()
         trained = module
@@ -677,6 +690,7 @@ class Trainer:
         finally:
             bar.close()
             self.model.decoder.requires_grad_(True)
+            self.codes.weight.requires_grad_(True)
         val = self._validate(stage, epochs)
         seconds = time.perf_counter() - t_stage
         self.history.append({"stage": stage, "epochs": epochs, "steps": step,
@@ -862,7 +876,7 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     Flags: --data DIR, --out RUN, --resume, --epochs N | D,E,F, --batch-size,
     --points-per-shape, --decoder {grid,paper}, --stage {all,decoder,encoder,finetune},
     --workers, --seed, --val-every, --device, --threads, --checkpoint-minutes, --max-steps,
-    --max-minutes, --init-from MODEL, --freeze-decoder, --fresh-encoder, --boundary-share,
+    --max-minutes, --init-from MODEL, --freeze-decoder, --freeze-codes, --fresh-encoder, --boundary-share,
     --boundary-weight, --quiet, --log-every. Defaults suit two CPU cores and a data set of
     about 1,000 garments.
     """
@@ -908,6 +922,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--freeze-decoder", action="store_true",
                         help="the decoder stage fits only the codes (with --init-from: codes "
                              "for new garments, the decoder kept as it is)")
+    parser.add_argument("--freeze-codes", action="store_true",
+                        help="with --init-from: the decoder stage trains only the decoder, the "
+                             "codes kept, so the encoder trained on them stays valid")
     parser.add_argument("--fresh-encoder", action="store_true",
                         help="with --init-from: start the encoder from new random weights (the "
                              "decoder and codes kept), e.g. --stage encoder with other "
@@ -953,6 +970,7 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         checkpoint_minutes=args.checkpoint_minutes, max_steps=args.max_steps,
         max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
         progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder,
+        freeze_codes=args.freeze_codes,
         fresh_encoder=args.fresh_encoder, boundary_share=args.boundary_share,
         boundary_weight=args.boundary_weight, oversample=dict(args.oversample))
 
