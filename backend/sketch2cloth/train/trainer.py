@@ -876,9 +876,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     Flags: --data DIR, --out RUN, --resume, --epochs N | D,E,F, --batch-size,
     --points-per-shape, --decoder {grid,paper}, --stage {all,decoder,encoder,finetune},
     --workers, --seed, --val-every, --device, --threads, --checkpoint-minutes, --max-steps,
-    --max-minutes, --init-from MODEL, --freeze-decoder, --freeze-codes, --fresh-encoder, --boundary-share,
-    --boundary-weight, --quiet, --log-every. Defaults suit two CPU cores and a data set of
-    about 1,000 garments.
+    --max-minutes, --init-from MODEL, --freeze-decoder, --freeze-codes, --fresh-encoder,
+    --boundary-share, --boundary-weight, --oversample, --quiet, --log-every. Defaults suit two
+    CPU cores and a data set of about 1,000 garments.
     """
     d = DEFAULT_EPOCHS
     parser.add_argument("--data", required=True, type=Path, help="data set folder")
