@@ -345,6 +345,31 @@ def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, tmp_path)
     assert config_from_args(args).freeze_codes
 
 
+def test_finetune_with_the_decoder_frozen_trains_only_the_encoder(dataset, tmp_path):
+    base = tmp_path / "base"
+    train(tiny_config(dataset, base, stages=("decoder", "encoder"),
+                      epochs={"decoder": 2, "encoder": 1}))
+    before = load_checkpoint(base / "model.pt")
+    # A model whose run trained its encoder stands in for the decoder and encoder stages.
+    tuned = tmp_path / "tuned"
+    result = train(tiny_config(dataset, tuned, stages=("finetune",), init_from=base / "model.pt",
+                               freeze_decoder=True, epochs={"finetune": 2}))
+    assert result.finished and result.done == ["finetune"]
+    after = load_checkpoint(tuned / "model.pt")
+    moved = set()
+    for name, value in before["model"].items():
+        if not torch.equal(value, after["model"][name]):
+            moved.add(name.split(".", 1)[0])
+    assert moved == {"encoder"}
+    assert torch.equal(before["extra"]["codes"], after["extra"]["codes"])
+    log = [json.loads(x) for x in (tuned / "log.jsonl").read_text().splitlines()]
+    assert all(set(r["lr"]) == {"encoder"} for r in log if r["event"] == "step")
+    # With a fresh encoder there is no trained encoder to fine-tune.
+    with pytest.raises(TrainError, match="needs the encoder"):
+        train(tiny_config(dataset, tmp_path / "fresh", stages=("finetune",),
+                          init_from=base / "model.pt", fresh_encoder=True))
+
+
 def test_stage_order_and_run_folder_errors(dataset, tmp_path):
     with pytest.raises(TrainError, match="needs the decoder"):
         train(tiny_config(dataset, tmp_path / "a", stages=("encoder",)))

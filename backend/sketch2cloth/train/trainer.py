@@ -147,6 +147,9 @@ class TrainConfig:
         refitting the decoder from scratch.
     freeze_decoder: the decoder stage optimises only the codes (DeepSDF's auto-decoder
         inference): with ``init_from`` it fits codes for new garments to a trained decoder.
+        The finetune stage then trains only the encoder, on the UDF loss through the frozen
+        decoder (and the code anchor): the encoder learns the codes' directions the field
+        depends on, and the decoder's surfaces stay as sharp as they are.
     freeze_codes: the decoder stage trains only the decoder, every code kept as ``init_from``
         has it: the encoder, trained to regress those codes, stays valid, so a decoder can be
         trained further (another boundary weight, more epochs) without retraining the encoder.
@@ -475,6 +478,8 @@ class Trainer:
         self.codes = nn.Embedding.from_pretrained(codes.clone(), freeze=False)
         if len(hits) == len(self.train_set):
             self.inherited = ["decoder"]
+            if "encoder" in _lineage_done(payload.get("training")) and not self.cfg.fresh_encoder:
+                self.inherited.append("encoder")
         if self.cfg.fresh_encoder:
             torch.manual_seed(self.cfg.seed)
             fresh = Sketch2ClothModel(self.model.config).encoder
@@ -592,8 +597,10 @@ class Trainer:
             groups = [{"name": "encoder", "params": list(self.model.encoder.parameters())}]
         else:
             module = SketchToUDF(self.model)
-            groups = [{"name": "encoder", "params": list(self.model.encoder.parameters())},
-                      {"name": "decoder", "params": list(self.model.decoder.parameters())}]
+            groups = [{"name": "encoder", "params": list(self.model.encoder.parameters())}]
+            if not self.cfg.freeze_decoder:
+                groups.append({"name": "decoder",
+                               "params": list(self.model.decoder.parameters())})
         return module, groups
 
     def _epoch_batches(self, stage: str, epoch: int) -> list[torch.Tensor]:
@@ -629,7 +636,7 @@ class Trainer:
             epoch, batch, step, stage_seconds, ema = 0, 0, 0, 0.0, None
             self.optimizer_state = None
         module, groups = self._modules(stage)
-        frozen = stage == "decoder" and cfg.freeze_decoder
+        frozen = stage in ("decoder", "finetune") and cfg.freeze_decoder
         self.model.decoder.requires_grad_(not frozen)
         self.codes.weight.requires_grad_(not (stage == "decoder" and cfg.freeze_codes))
         module.train()
@@ -921,7 +928,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                              "code), e.g. to grow the data set")
     parser.add_argument("--freeze-decoder", action="store_true",
                         help="the decoder stage fits only the codes (with --init-from: codes "
-                             "for new garments, the decoder kept as it is)")
+                             "for new garments, the decoder kept as it is); the finetune stage "
+                             "trains only the encoder, through the frozen decoder")
     parser.add_argument("--freeze-codes", action="store_true",
                         help="with --init-from: the decoder stage trains only the decoder, the "
                              "codes kept, so the encoder trained on them stays valid")
@@ -941,6 +949,15 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                              "for more families), e.g. jacket=3")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
+
+
+def _lineage_done(training: dict | None) -> set[str]:
+    """The stages done by a model's run and by every run it grew from (``init_from``)."""
+    done: set[str] = set()
+    while training:
+        done.update(training.get("done") or ())
+        training = (training.get("init_from") or {}).get("training")
+    return done
 
 
 def _family(gid: str) -> str:
