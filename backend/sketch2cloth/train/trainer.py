@@ -148,8 +148,8 @@ class TrainConfig:
     freeze_decoder: the decoder stage optimises only the codes (DeepSDF's auto-decoder
         inference): with ``init_from`` it fits codes for new garments to a trained decoder.
         The finetune stage then trains only the encoder, on the UDF loss through the frozen
-        decoder (and the code anchor): the encoder learns the codes' directions the field
-        depends on, and the decoder's surfaces stay as sharp as they are.
+        decoder (and the code anchor), so the decoder's surfaces stay as they are (the joint
+        finetune blurred them, see the model card).
     freeze_codes: the decoder stage trains only the decoder, every code kept as ``init_from``
         has it: the encoder, trained to regress those codes, stays valid, so a decoder can be
         trained further (another boundary weight, more epochs) without retraining the encoder.
