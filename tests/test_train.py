@@ -79,6 +79,21 @@ def tiny_config(dataset: Path, out: Path, **kw) -> TrainConfig:
     return TrainConfig(data=dataset, out=out, **settings)
 
 
+@pytest.fixture(scope="module")
+def trained(dataset, tmp_path_factory) -> Path:
+    """The model file of a small run through the decoder and encoder stages (read only)."""
+    run = tmp_path_factory.mktemp("trained")
+    train(tiny_config(dataset, run, stages=("decoder", "encoder"),
+                      epochs={"decoder": 2, "encoder": 1}))
+    return run / "model.pt"
+
+
+def changed_networks(before: dict, after: dict) -> set[str]:
+    """The networks ("encoder", "decoder") with a weight that differs between two model files."""
+    return {name.split(".", 1)[0] for name, value in before["model"].items()
+            if not torch.equal(value, after["model"][name])}
+
+
 def step_losses(run: Path) -> list[tuple[str, int, float]]:
     lines = [json.loads(x) for x in (run / "log.jsonl").read_text().splitlines()]
     return [(r["stage"], r["step"], r["loss"]) for r in lines if r["event"] == "step"]
@@ -282,21 +297,16 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
         train(tiny_config(dataset, tmp_path / "x", init_from=tmp_path / "missing.pt"))
 
 
-def test_fresh_encoder_retrains_only_the_encoder_on_a_model_s_codes(dataset, tmp_path):
-    base = tmp_path / "base"
-    train(tiny_config(dataset, base, stages=("decoder", "encoder"),
-                      epochs={"decoder": 2, "encoder": 1}))
-    before = load_checkpoint(base / "model.pt")
+def test_fresh_encoder_retrains_only_the_encoder_on_a_model_s_codes(dataset, trained, tmp_path):
+    before = load_checkpoint(trained)
     # The model knows a code for every training garment, so its decoder stands in for the
     # decoder stage: the encoder stage runs at once, from new weights.
     again = tmp_path / "again"
-    result = train(tiny_config(dataset, again, stages=("encoder",), init_from=base / "model.pt",
+    result = train(tiny_config(dataset, again, stages=("encoder",), init_from=trained,
                                fresh_encoder=True, epochs={"encoder": 1}, seed=7))
     assert result.finished and result.done == ["encoder"]
     after = load_checkpoint(again / "model.pt")
-    for name, value in before["model"].items():
-        if name.startswith("decoder."):
-            assert torch.equal(value, after["model"][name]), name
+    assert changed_networks(before, after) == {"encoder"}
     assert torch.equal(before["extra"]["codes"], after["extra"]["codes"])
     # Not the old encoder trained on: a fresh one (its first conv moved far from the old one).
     first = next(n for n in before["model"] if n.startswith("encoder.") and n.endswith("weight"))
@@ -312,29 +322,21 @@ def test_fresh_encoder_retrains_only_the_encoder_on_a_model_s_codes(dataset, tmp
         tiny_config(dataset, tmp_path / "x", fresh_encoder=True)
 
 
-def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, tmp_path):
-    base = tmp_path / "base"
-    train(tiny_config(dataset, base, stages=("decoder", "encoder"),
-                      epochs={"decoder": 2, "encoder": 1}))
-    before = load_checkpoint(base / "model.pt")
+def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, trained, tmp_path):
+    before = load_checkpoint(trained)
     more = tmp_path / "more"
-    result = train(tiny_config(dataset, more, stages=("decoder",), init_from=base / "model.pt",
+    result = train(tiny_config(dataset, more, stages=("decoder",), init_from=trained,
                                freeze_codes=True, epochs={"decoder": 3}, boundary_weight=3.0))
     assert result.finished
     after = load_checkpoint(more / "model.pt")
     # The codes the encoder was trained to regress are exactly the ones the decoder now reads.
     assert torch.equal(before["extra"]["codes"], after["extra"]["codes"])
-    moved = [n for n, v in before["model"].items()
-             if n.startswith("decoder.") and not torch.equal(v, after["model"][n])]
-    assert moved, "the decoder did not train"
-    for name, value in before["model"].items():  # the encoder is the base model's
-        if name.startswith("encoder."):
-            assert torch.equal(value, after["model"][name]), name
+    assert changed_networks(before, after) == {"decoder"}  # the encoder is the base model's
     log = [json.loads(x) for x in (more / "log.jsonl").read_text().splitlines()]
     assert all(set(r["lr"]) == {"decoder"} for r in log if r["event"] == "step")
     assert log[0]["settings"]["freeze_codes"] is True
     with pytest.raises(TrainError, match="nothing to train"):
-        tiny_config(dataset, tmp_path / "x", init_from=base / "model.pt", freeze_codes=True,
+        tiny_config(dataset, tmp_path / "x", init_from=trained, freeze_codes=True,
                     freeze_decoder=True)
     with pytest.raises(TrainError, match="freeze_codes.*needs init_from"):
         tiny_config(dataset, tmp_path / "y", freeze_codes=True)
@@ -345,29 +347,22 @@ def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, tmp_path)
     assert config_from_args(args).freeze_codes
 
 
-def test_finetune_with_the_decoder_frozen_trains_only_the_encoder(dataset, tmp_path):
-    base = tmp_path / "base"
-    train(tiny_config(dataset, base, stages=("decoder", "encoder"),
-                      epochs={"decoder": 2, "encoder": 1}))
-    before = load_checkpoint(base / "model.pt")
+def test_finetune_with_the_decoder_frozen_trains_only_the_encoder(dataset, trained, tmp_path):
+    before = load_checkpoint(trained)
     # A model whose run trained its encoder stands in for the decoder and encoder stages.
     tuned = tmp_path / "tuned"
-    result = train(tiny_config(dataset, tuned, stages=("finetune",), init_from=base / "model.pt",
+    result = train(tiny_config(dataset, tuned, stages=("finetune",), init_from=trained,
                                freeze_decoder=True, epochs={"finetune": 2}))
     assert result.finished and result.done == ["finetune"]
     after = load_checkpoint(tuned / "model.pt")
-    moved = set()
-    for name, value in before["model"].items():
-        if not torch.equal(value, after["model"][name]):
-            moved.add(name.split(".", 1)[0])
-    assert moved == {"encoder"}
+    assert changed_networks(before, after) == {"encoder"}
     assert torch.equal(before["extra"]["codes"], after["extra"]["codes"])
     log = [json.loads(x) for x in (tuned / "log.jsonl").read_text().splitlines()]
     assert all(set(r["lr"]) == {"encoder"} for r in log if r["event"] == "step")
     # With a fresh encoder there is no trained encoder to fine-tune.
     with pytest.raises(TrainError, match="needs the encoder"):
         train(tiny_config(dataset, tmp_path / "fresh", stages=("finetune",),
-                          init_from=base / "model.pt", fresh_encoder=True))
+                          init_from=trained, fresh_encoder=True))
 
 
 def test_stage_order_and_run_folder_errors(dataset, tmp_path):
