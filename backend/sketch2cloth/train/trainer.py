@@ -636,9 +636,11 @@ class Trainer:
             epoch, batch, step, stage_seconds, ema = 0, 0, 0, 0.0, None
             self.optimizer_state = None
         module, groups = self._modules(stage)
-        frozen = stage in ("decoder", "finetune") and cfg.freeze_decoder
-        self.model.decoder.requires_grad_(not frozen)
-        self.codes.weight.requires_grad_(not (stage == "decoder" and cfg.freeze_codes))
+        # What the optimizer trains is what needs gradients (frozen decoder or codes do not).
+        trains = {id(p) for group in groups for p in group["params"]}
+        params = [*self.model.parameters(), self.codes.weight]
+        for p in params:
+            p.requires_grad_(id(p) in trains)
         module.train()
         self.model.train()
         trained = module
@@ -696,8 +698,8 @@ class Trainer:
                     self._validate(stage, epoch)
         finally:
             bar.close()
-            self.model.decoder.requires_grad_(True)
-            self.codes.weight.requires_grad_(True)
+            for p in params:
+                p.requires_grad_(True)
         val = self._validate(stage, epochs)
         seconds = time.perf_counter() - t_stage
         self.history.append({"stage": stage, "epochs": epochs, "steps": step,
