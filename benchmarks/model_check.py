@@ -24,11 +24,10 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import trimesh
 
-from sketch2cloth.dataset.build import stored_sketch
+from sketch2cloth.dataset.build import load_stored_mesh, stored_sketch
 from sketch2cloth.evaluation.metrics import evaluate_pair
-from sketch2cloth.geometry.topology import boundary_loops, connected_components
+from sketch2cloth.geometry.topology import boundary_loops
 from sketch2cloth.pipeline import Pipeline
 
 FIRST_BUILD = 1000
@@ -53,19 +52,17 @@ def main() -> None:
         folder = args.data / "garments" / gid
         meta = json.loads((folder / "meta.json").read_text())
         out = pipe.generate(stored_sketch(folder, 0))
-        good = len(boundary_loops(out.faces)) == meta["expected_boundary_loops"]
+        expected = meta["expected_boundary_loops"]
         if int(gid.split("_", 1)[0]) >= FIRST_BUILD:
             held += 1
-            held_right += good
+            held_right += len(boundary_loops(out.faces)) == expected
             continue
-        truth = trimesh.load(folder / "mesh.obj", process=False)
-        pair = evaluate_pair((out.vertices, out.faces),
-                             (np.asarray(truth.vertices), np.asarray(truth.faces)),
-                             np.random.default_rng(0))
+        pair = evaluate_pair((out.vertices, out.faces), load_stored_mesh(folder),
+                             np.random.default_rng(0), expected_loops=expected)
         chamfers.append(pair["chamfer"] * 1e3)
         count[meta["family"]] += 1
-        right[meta["family"]] += good
-        one += connected_components(out.faces)[0] == 1
+        right[meta["family"]] += pair["loops_match"]
+        one += pair["one_component"]
     n = len(chamfers)
     if not n:
         ap.error(f"{args.data} has no test garment below id {FIRST_BUILD}")
