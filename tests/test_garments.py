@@ -116,6 +116,66 @@ def test_skirt_styles_flare_differently():
     assert hem_to_waist(circle) > 1.8 * hem_to_waist(pencil)
 
 
+def _band_aspect(g, lo, hi):
+    """Depth / width of the garment's cross-section between heights lo..hi (0 hem, 1 top)."""
+    v = g.vertices
+    y0, y1 = v[:, 1].min(), v[:, 1].max()
+    band = v[(v[:, 1] >= y0 + lo * (y1 - y0)) & (v[:, 1] <= y0 + hi * (y1 - y0))]
+    return np.ptp(band[:, 2]) / np.ptp(band[:, 0])
+
+
+def test_flared_skirts_hang_in_flutes_that_draw_fold_lines():
+    plain = generate_garment("skirt", 4, params={"style": "circle", "flute_amplitude": 0.0})
+    fluted = generate_garment("skirt", 4, params={"style": "circle", "flute_amplitude": 0.18})
+    for g in (plain, fluted):
+        st = mesh_stats(g.vertices, g.faces)
+        assert (st.boundary_loops, st.components, st.non_manifold_edges) == (2, 1, 0)
+        assert self_intersections(g.vertices, g.faces) == 0
+
+    def hem_wobble(g):
+        # Distance from the axis round the hem, against its smooth (ellipse) trend.
+        v = g.vertices
+        hem = v[v[:, 1] < v[:, 1].min() + 0.04]
+        theta = np.arctan2(hem[:, 2], hem[:, 0])
+        r = np.hypot(hem[:, 0], hem[:, 2])
+        basis = np.column_stack([np.ones_like(theta), np.cos(2 * theta), np.sin(2 * theta)])
+        trend = basis @ np.linalg.lstsq(basis, r, rcond=None)[0]
+        return np.std(r / trend)
+
+    assert hem_wobble(fluted) > 2.0 * hem_wobble(plain)
+    # The flutes turn away from the viewer: a front view shows fold lines inside the outline.
+    from sketch2cloth.render.camera import azimuth_camera
+    from sketch2cloth.render.contours import render_contours
+
+    folds = [render_contours(g.vertices, g.faces, azimuth_camera(0)).interior.sum()
+             for g in (plain, fluted)]
+    assert folds[1] > folds[0] + 100
+
+
+def test_flare_bulge_shapes_the_side_from_line_to_bell():
+    fixed = {"style": "circle", "hem_flare": 2.2, "length_cm": 70.0, "waist_offset_cm": 0.0,
+             "flute_amplitude": 0.0}
+    line = generate_garment("skirt", 2, params={**fixed, "flare_bulge": -0.05})
+    bell = generate_garment("skirt", 2, params={**fixed, "flare_bulge": 0.2})
+
+    def width_at(g, t):
+        v = g.vertices
+        y0, y1 = v[:, 1].min(), v[:, 1].max()
+        y = y1 - t * (y1 - y0)
+        return np.ptp(v[np.abs(v[:, 1] - y) < 0.02, 0]) / np.ptp(v[:, 0])
+
+    # Same waist and hem; the bell is wider high up the skirt.
+    assert width_at(bell, 0.3) > width_at(line, 0.3) + 0.03
+
+
+def test_a_t_shirt_hem_can_hang_rounder_than_its_chest():
+    flat = generate_garment("tshirt", 6, params={"hem_round": 0.0, "torso_aspect": 0.6})
+    round_ = generate_garment("tshirt", 6, params={"hem_round": 0.25, "torso_aspect": 0.6})
+    assert _band_aspect(round_, 0.0, 0.1) > _band_aspect(flat, 0.0, 0.1) + 0.08
+    # The shoulders and sleeves keep their depth.
+    assert abs(_band_aspect(round_, 0.85, 0.95) - _band_aspect(flat, 0.85, 0.95)) < 0.03
+
+
 def test_save_writes_obj_and_json(tmp_path):
     g = generate_garment("trousers", 5)
     obj, meta = g.save(tmp_path, "pants")

@@ -127,3 +127,35 @@ def taubin_smooth(
             lap = adj @ v / deg[:, None] - v
             v = v + f * move * lap
     return v
+
+
+def flute(vertices: np.ndarray, pattern_flutes: tuple[float, float, float, float],
+          rng: np.random.Generator) -> np.ndarray:
+    """Radial flutes: the hanging part of a skirt waves in and out around the body's axis.
+
+    A flared hem does not hang as a smooth cone: the spare cloth falls in flutes all round,
+    which zig-zag the hem and the silhouette and put fold lines into a front view. Each point's
+    distance from the vertical axis is scaled by ``1 + a h(y) g(theta)``: ``g`` a sum of two
+    waves round the axis (``n`` and about ``1.6 n`` per turn, random phases), ``h`` growing from
+    0 at the top of the flutes to 1 a ``length`` below. The cross-section stays star-shaped
+    round the axis (``a`` < 0.5), so the sheet never passes through itself.
+
+    Args:
+        vertices: (V, 3) the stitched garment, cm, axis at x = z = 0.
+        pattern_flutes: (amplitude, count, top_y, length) from the pattern.
+    Returns:
+        (V, 3) the fluted vertices (a copy).
+    """
+    amp, count, top_y, length = pattern_flutes
+    out = vertices.copy()
+    if amp <= 0.0 or count <= 0.0:
+        return out
+    n = np.array([round(count), round(1.6 * count)], dtype=np.float64)
+    weight = np.array([1.0, 0.45]) * rng.uniform(0.7, 1.0, 2)
+    phase = rng.uniform(0.0, 2.0 * np.pi, 2)
+    theta = np.arctan2(vertices[:, 2], vertices[:, 0])
+    g = np.sin(theta[:, None] * n + phase) @ weight / weight.sum()
+    scale = 1.0 + min(amp, 0.45) * hang(vertices[:, 1], top_y, length) * g
+    out[:, 0] *= scale
+    out[:, 2] *= scale
+    return out

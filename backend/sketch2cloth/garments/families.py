@@ -115,7 +115,8 @@ _TROUSERS = _with(
 FAMILIES: dict[str, Family] = {
     f.name: f
     for f in [
-        Family("tshirt", "top", _with(_TOP, neck_depth_cm=(3.0, 15.0)), {}, lambda p: 4),
+        Family("tshirt", "top", _with(_TOP, neck_depth_cm=(3.0, 15.0), hem_round=(0.0, 0.25)),
+               {}, lambda p: 4),
         Family(
             "longsleeve",
             "top",
@@ -148,15 +149,17 @@ FAMILIES: dict[str, Family] = {
             _with(_SLEEVELESS, hem_drop_cm=(45.0, 85.0), hem_flare=(1.1, 2.0),
                   waist_shaping=(0.5, 1.0), chest_ease=(1.03, 1.18), fold_amplitude=(0.06, 0.22),
                   sleeve_length_cm=(8.0, 24.0), sleeve_width=(1.3, 1.7), cuff_ratio=(0.75, 0.98),
-                  sleeve_aspect=(0.75, 0.95)),
+                  sleeve_aspect=(0.75, 0.95), flute_amplitude=(0.0, 0.12),
+                  flute_count=(6.0, 12.0)),
             {"sleeves": ((False, True), (0.5, 0.5))},
             lambda p: 4,
         ),
         Family(
             "skirt",
             "skirt",
-            _with(_BOTTOM, length_cm=(40.0, 80.0), hem_flare=(0.9, 1.1), depth_aspect=(0.6, 0.78),
-                  fold_amplitude=(0.02, 0.08)),
+            _with(_BOTTOM, length_cm=(40.0, 80.0), hem_flare=(0.9, 1.1), depth_aspect=(0.5, 0.74),
+                  fold_amplitude=(0.02, 0.08), flare_bulge=(-0.08, 0.2), hem_round=(0.0, 0.1),
+                  flute_amplitude=(0.0, 0.02), flute_count=(6.0, 10.0)),
             {"style": (("pencil", "a-line", "circle"), (0.3, 0.4, 0.3))},
             lambda p: 2,
         ),
@@ -176,6 +179,11 @@ FAMILIES: dict[str, Family] = {
 _SKIRT_FLARE = {"pencil": (0.88, 1.02), "a-line": (1.2, 1.6), "circle": (1.8, 2.5)}
 # Flared skirts hang in deep flutes, pencil skirts barely fold.
 _SKIRT_FOLDS = {"pencil": (0.01, 0.05), "a-line": (0.08, 0.2), "circle": (0.22, 0.4)}
+# Flutes: radial waves around the body, relative amplitude and how many around the hem.
+_SKIRT_FLUTES = {"pencil": ((0.0, 0.02), (6.0, 10.0)), "a-line": ((0.03, 0.1), (6.0, 11.0)),
+                 "circle": ((0.08, 0.2), (7.0, 13.0))}
+# How much rounder than the waist the hem's cross-section is (depth / width added).
+_SKIRT_HEM_ROUND = {"pencil": (0.0, 0.08), "a-line": (0.0, 0.12), "circle": (-0.05, 0.2)}
 
 
 def sample_params(family: str, rng: np.random.Generator) -> dict:
@@ -191,6 +199,11 @@ def sample_params(family: str, rng: np.random.Generator) -> dict:
         params["hem_flare"] = float(rng.uniform(lo, hi))
         lo, hi = _SKIRT_FOLDS[params["style"]]
         params["fold_amplitude"] = float(rng.uniform(lo, hi))
+        (a_lo, a_hi), (n_lo, n_hi) = _SKIRT_FLUTES[params["style"]]
+        params["flute_amplitude"] = float(rng.uniform(a_lo, a_hi))
+        params["flute_count"] = float(rng.uniform(n_lo, n_hi))
+        lo, hi = _SKIRT_HEM_ROUND[params["style"]]
+        params["hem_round"] = float(rng.uniform(lo, hi))
     return params
 
 
@@ -220,6 +233,10 @@ class Pattern:
         sleeve_start_x: |x| beyond which points are on a sleeve (np.inf for none), cm.
         arm_dir: unit (2,) direction of the right arm from the shoulder (for the sleeve droop).
         loose_width: half-width of the garment at its widest hanging part, cm.
+        flute_amplitude: relative depth of the radial flutes a flared hem hangs in (0: none).
+        flute_count: how many flutes go round the garment.
+        flute_top_y, flute_length: the flutes grow from 0 at ``flute_top_y`` to full depth
+            ``flute_length`` below it, cm.
     """
 
     panels: list[PanelSpec]
@@ -228,6 +245,10 @@ class Pattern:
     sleeve_start_x: float
     arm_dir: np.ndarray
     loose_width: float
+    flute_amplitude: float = 0.0
+    flute_count: float = 0.0
+    flute_top_y: float = 0.0
+    flute_length: float = 1.0
 
 
 def _smoothstep(lo: float, hi: float, x: np.ndarray) -> np.ndarray:
@@ -319,6 +340,9 @@ def _top_pattern(p: dict, body: Body, family: str) -> Pattern:
                                                           np.abs(pts[:, 0]))
         if long_skirt:  # skirts round out toward the hem
             k = k + 0.15 * _smoothstep(body.hip_y, hem_y, pts[:, 1])
+        elif p.get("hem_round", 0.0):  # a loose hem hangs rounder than the chest
+            torso = 1.0 - _smoothstep(w_arm - 2.0, w_arm + 6.0, np.abs(pts[:, 0]))
+            k = k + p["hem_round"] * torso * _smoothstep(armpit[1] - 8.0, hem_y, pts[:, 1])
         return k
 
     back = PanelSpec(mirror_half(outline(front=False)), -1, aspect)
@@ -342,6 +366,10 @@ def _top_pattern(p: dict, body: Body, family: str) -> Pattern:
         sleeve_start_x=w_arm if sleeves else np.inf,
         arm_dir=a,
         loose_width=hem_w,
+        flute_amplitude=p.get("flute_amplitude", 0.0),
+        flute_count=p.get("flute_count", 0.0),
+        flute_top_y=body.hip_y,
+        flute_length=max(body.hip_y - hem_y, 10.0),
     )
 
 
@@ -355,10 +383,17 @@ def _skirt_pattern(p: dict, body: Body) -> Pattern:
     w_hem = w_hip * p["hem_flare"]
     ys, xs = [waist_y], [w_waist]
     if p["style"] == "pencil" or waist_y - body.hip_y > 6:
-        # Pencil skirts follow the hip; flared ones flare from the waist.
+        # Pencil skirts follow the hip; flared ones flare from the waist, in a line from the
+        # waist to the hem (flare_bulge 0), a bell (> 0) or dropping first (< 0), but never
+        # narrower than the hip.
         if waist_y - body.hip_y > 4:
             ys.append(body.hip_y)
-            xs.append(w_hip if p["style"] == "pencil" else (w_hip + 0.3 * (w_hem - w_hip)))
+            if p["style"] == "pencil":
+                xs.append(w_hip)
+            else:
+                t = (waist_y - body.hip_y) / p["length_cm"]
+                straight = w_waist + t * (w_hem - w_waist)
+                xs.append(max(w_hip, straight + p["flare_bulge"] * (w_hem - w_waist)))
     ys.append(hem_y)
     xs.append(w_hem)
     side = curve_x_of_y(xs, ys, np.linspace(waist_y, hem_y, 40))
@@ -371,7 +406,7 @@ def _skirt_pattern(p: dict, body: Body) -> Pattern:
         return [waist, Segment(side, SEAM, "side"), hem]
 
     k0 = p["depth_aspect"]
-    k_hem = min(0.98, k0 + (0.25 if p["style"] == "circle" else 0.1))
+    k_hem = min(0.98, k0 + p["hem_round"])
 
     def aspect(pts: np.ndarray) -> np.ndarray:
         return k0 + (k_hem - k0) * _smoothstep(waist_y, hem_y, pts[:, 1])
@@ -384,6 +419,10 @@ def _skirt_pattern(p: dict, body: Body) -> Pattern:
         sleeve_start_x=np.inf,
         arm_dir=np.array([1.0, 0.0]),
         loose_width=w_hem,
+        flute_amplitude=p["flute_amplitude"],
+        flute_count=p["flute_count"],
+        flute_top_y=min(waist_y, body.hip_y + 6),
+        flute_length=max(min(waist_y, body.hip_y + 6) - hem_y, 10.0),
     )
 
 

@@ -19,7 +19,13 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sketch2cloth.garments.body import Body, sample_body
-from sketch2cloth.garments.cloth import depth_factor, sample_detail, taubin_smooth, warp
+from sketch2cloth.garments.cloth import (
+    depth_factor,
+    flute,
+    sample_detail,
+    taubin_smooth,
+    warp,
+)
 from sketch2cloth.garments.families import FAMILIES, Pattern, build_pattern, sample_params
 from sketch2cloth.garments.outline import is_simple, sample_outline, signed_area
 from sketch2cloth.garments.panels import (
@@ -135,7 +141,11 @@ def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params
     v = np.concatenate(verts3)
     faces = np.concatenate(faces_all)
     stitched = np.concatenate(stitched_all)
-    return _stitch(v, faces, stitched, spacing)
+    v, faces = _stitch(v, faces, stitched, spacing)
+    if pattern.flute_amplitude > 0.0:
+        v = flute(v, (pattern.flute_amplitude, pattern.flute_count, pattern.flute_top_y,
+                      pattern.flute_length), rng)
+    return v, faces
 
 
 def _stitch(v: np.ndarray, faces: np.ndarray, stitched: np.ndarray, spacing: float):
