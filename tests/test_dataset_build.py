@@ -11,6 +11,7 @@ import pytest
 
 from sketch2cloth.cli import main
 from sketch2cloth.dataset.build import (
+    GENERATOR_VERSION,
     DatasetError,
     build_dataset,
     finished_ids,
@@ -95,6 +96,19 @@ def test_a_different_recipe_in_the_same_folder_is_refused(built):
     root, _ = built
     with pytest.raises(DatasetError, match="seed"):
         build_dataset(root, count=4, seed=12, progress=False)
+
+
+def test_a_set_made_by_an_older_generator_is_not_resumed(built, tmp_path):
+    root, _ = built
+    old = tmp_path / "old"
+    old.mkdir()
+    recipe = json.loads((root / "dataset.json").read_text())
+    assert recipe["generator"] == GENERATOR_VERSION
+    del recipe["generator"]  # how a set built before the version was recorded reads
+    (old / "dataset.json").write_text(json.dumps(recipe))
+    with pytest.raises(DatasetError, match="generator version 1"):
+        build_dataset(old, count=4, seed=11, progress=False)
+    assert not (old / "garments").exists()
 
 
 def test_shards_together_make_the_single_build(built, tmp_path):

@@ -39,6 +39,10 @@ from sketch2cloth.garments.generate import generate_garment, write_obj
 from sketch2cloth.geometry.topology import mesh_stats
 
 FORMAT_VERSION = 1
+#: Version of the procedural garment generator: garments of one (seed, index) change with it.
+#: 2: flutes, straighter flared skirts, flatter skirts, rounder t-shirt hems (sets built before
+#: have no ``generator`` in dataset.json and read as 1).
+GENERATOR_VERSION = 2
 N_VIEWS = 36
 IMAGE_SIZE = 256
 #: Fraction of garments held out for testing (by a hash of the garment id).
@@ -58,6 +62,7 @@ class Recipe:
     views: int = N_VIEWS
     image_size: int = IMAGE_SIZE
     format_version: int = FORMAT_VERSION
+    generator: int = GENERATOR_VERSION
 
 
 BOUNDARY_FILES = ("boundary_points.npy", "boundary_udf.npy")
@@ -255,6 +260,11 @@ def _check_recipe(root: Path, recipe: Recipe) -> None:
             if key == "samples" and "boundary" not in old.get(key, {}):
                 # A set built before the boundary band: build_dataset adds it at the end.
                 value = {k: v for k, v in value.items() if not k.startswith("boundary")}
+            if key == "generator" and old.get(key, 1) != value:
+                raise DatasetError(
+                    f"{root} holds garments of generator version {old.get(key, 1)}; this "
+                    f"sketch2cloth makes version {value}, so resuming would mix the two; "
+                    "build into another --out folder")
             if old.get(key) != value:
                 raise DatasetError(
                     f"{root} was built with {key}={old.get(key)!r}, this build asks for "
