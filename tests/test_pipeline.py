@@ -108,8 +108,10 @@ def test_fitting_follows_the_sketch_closer_than_the_encoder_alone(pipe, sketches
     fitted = pipe.generate(path, fit=True)
     assert fitted.edit is not None and fitted.edit.changed and plain.edit is None
     # The encoder's garment already lies about 2 px from the strokes (3.4 px with the
-    # fifth milestone's weights); the fit takes a fifth of that off at least.
-    assert _front_fit(fitted, sketch) < 0.82 * _front_fit(plain, sketch)
+    # fifth milestone's weights); the fit takes a sixth of that off at least and brings
+    # the contour within 1.8 px of the strokes (1.65 px with either weights).
+    fitted_px, plain_px = _front_fit(fitted, sketch), _front_fit(plain, sketch)
+    assert fitted_px < 0.82 * plain_px and fitted_px < 1.8
     rng = np.random.default_rng(0)
     assert chamfer((fitted.vertices, fitted.faces), (truth.vertices, truth.faces), rng=rng) < \
         chamfer((plain.vertices, plain.faces), (truth.vertices, truth.faces), rng=rng)

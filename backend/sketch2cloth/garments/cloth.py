@@ -129,7 +129,7 @@ def taubin_smooth(
     return v
 
 
-def flute(vertices: np.ndarray, pattern_flutes: tuple[float, float, float, float],
+def flute(vertices: np.ndarray, amplitude: float, count: float, top_y: float, length: float,
           rng: np.random.Generator) -> np.ndarray:
     """Radial flutes: the hanging part of a skirt waves in and out around the body's axis.
 
@@ -142,20 +142,21 @@ def flute(vertices: np.ndarray, pattern_flutes: tuple[float, float, float, float
 
     Args:
         vertices: (V, 3) the stitched garment, cm, axis at x = z = 0.
-        pattern_flutes: (amplitude, count, top_y, length) from the pattern.
+        amplitude, count, top_y, length: the pattern's ``flute_*`` fields (``a``, ``n``, the
+            top of the flutes and the length they grow over); amplitude 0 leaves the garment
+            as it is and draws nothing from ``rng``.
     Returns:
         (V, 3) the fluted vertices (a copy).
     """
-    amp, count, top_y, length = pattern_flutes
     out = vertices.copy()
-    if amp <= 0.0 or count <= 0.0:
+    if amplitude <= 0.0 or count <= 0.0:
         return out
     n = np.array([round(count), round(1.6 * count)], dtype=np.float64)
     weight = np.array([1.0, 0.45]) * rng.uniform(0.7, 1.0, 2)
     phase = rng.uniform(0.0, 2.0 * np.pi, 2)
     theta = np.arctan2(vertices[:, 2], vertices[:, 0])
     g = np.sin(theta[:, None] * n + phase) @ weight / weight.sum()
-    scale = 1.0 + min(amp, 0.45) * hang(vertices[:, 1], top_y, length) * g
+    scale = 1.0 + min(amplitude, 0.45) * hang(vertices[:, 1], top_y, length) * g
     out[:, 0] *= scale
     out[:, 2] *= scale
     return out

@@ -142,10 +142,8 @@ def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params
     faces = np.concatenate(faces_all)
     stitched = np.concatenate(stitched_all)
     v, faces = _stitch(v, faces, stitched, spacing)
-    if pattern.flute_amplitude > 0.0:
-        v = flute(v, (pattern.flute_amplitude, pattern.flute_count, pattern.flute_top_y,
-                      pattern.flute_length), rng)
-    return v, faces
+    return flute(v, pattern.flute_amplitude, pattern.flute_count, pattern.flute_top_y,
+                 pattern.flute_length, rng), faces
 
 
 def _stitch(v: np.ndarray, faces: np.ndarray, stitched: np.ndarray, spacing: float):
