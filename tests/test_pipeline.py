@@ -57,6 +57,56 @@ def test_generate_gives_an_open_garment_in_garment_space(pipe, sketches):
     assert g.latent.shape == (pipe.model.config.latent_dim,)
 
 
+def test_box_fit_stretches_to_the_strokes_box_within_limits():
+    from sketch2cloth.pipeline import BOX_FIT_LIMITS, box_fit, stroke_box
+
+    # Strokes from x = -0.5 to 0.5 and y = -0.8 to 0.8 (128 pixels a unit, centre 127.5).
+    prepared = np.zeros((256, 256), np.float32)
+    prepared[round(127.5 - 0.8 * 128):round(127.5 + 0.8 * 128) + 1, 64:192] = 1.0
+    prepared[30:200, 70:180] = 0.0  # a hollow box: only its strokes are ink
+    lower, upper = stroke_box(prepared)
+    np.testing.assert_allclose(lower, [-0.496, -0.8], atol=0.005)
+    np.testing.assert_allclose(upper, [0.496, 0.8], atol=0.005)
+    rng = np.random.default_rng(0)
+    narrow = rng.uniform(-1, 1, (500, 3)) * [0.45, 0.8, 0.3]  # 10% too narrow
+    out, scale = box_fit(narrow, prepared)
+    np.testing.assert_allclose(out[:, :2].min(0), lower, atol=1e-9)
+    np.testing.assert_allclose(out[:, :2].max(0), upper, atol=1e-9)
+    np.testing.assert_allclose(scale[2], np.sqrt(scale[0] * scale[1]))
+    np.testing.assert_allclose(out[:, 2], narrow[:, 2] * scale[2])
+    # A garment of another shape (half as wide) is stretched by the limit only.
+    thin = narrow * [0.5, 1.0, 1.0]
+    out, scale = box_fit(thin, prepared)
+    assert scale[0] == BOX_FIT_LIMITS[1] and np.ptp(out[:, 0]) < 0.6 * (upper - lower)[0]
+    with pytest.raises(PipelineError, match="no strokes"):
+        stroke_box(np.zeros((256, 256), np.float32))
+
+
+def test_generated_garments_take_the_sketch_s_width_and_height(pipe, sketches):
+    """A front sketch shows the garment's width and height; the encoder's mesh is stretched to
+    them, and lies closer to the truth for it (its latent still decodes the unstretched one)."""
+    from sketch2cloth.evaluation.metrics import chamfer
+    from sketch2cloth.pipeline import BOX_FIT_LIMITS
+
+    stretched, decoded = 0.0, 0.0
+    for family in ("tshirt", "skirt", "trousers"):
+        path, truth = sketches[family]
+        g = pipe.generate(path)
+        box = np.array([truth.vertices[:, :2].min(0), truth.vertices[:, :2].max(0)])
+        assert np.all((BOX_FIT_LIMITS[0] <= g.box_scale) & (g.box_scale <= BOX_FIT_LIMITS[1]))
+        if np.all(np.abs(g.box_scale[:2] - 1) < 0.11):  # not clipped: the box is the truth's
+            got = np.array([g.vertices[:, :2].min(0), g.vertices[:, :2].max(0)])
+            np.testing.assert_allclose(got, box, atol=0.016)  # 2 pixels of the sketch
+        plain = pipe.mesh_from_latent(g.latent)
+        np.testing.assert_allclose(np.ptp(g.vertices[:, :2], axis=0),
+                                   np.ptp(plain.vertices[:, :2], axis=0) * g.box_scale[:2])
+        assert "box_fit" in g.timings
+        rng = np.random.default_rng(0)
+        stretched += chamfer((g.vertices, g.faces), (truth.vertices, truth.faces), rng=rng)
+        decoded += chamfer((plain.vertices, plain.faces), (truth.vertices, truth.faces), rng=rng)
+    assert stretched < decoded
+
+
 def test_bad_resolution_and_blank_sketch_are_clear_errors(pipe, sketches):
     with pytest.raises(PipelineError, match="resolution"):
         pipe.generate(sketches["tshirt"][0], resolution=8)

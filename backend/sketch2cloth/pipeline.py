@@ -94,6 +94,17 @@ depth (the side silhouette's width at each height), 1.48 to 1.65."""
 FIT_HOLD = (90.0,)
 """Azimuths (degrees) of the views ``Pipeline.fit`` keeps as the encoder made them."""
 
+BOX_FIT_LIMITS = (0.88, 1.12)
+"""Bounds of ``box_fit``'s width and height factors. A front sketch shows the garment's width
+and height exactly (the front camera frames garment space, and the strokes' box is the
+silhouette's: its width and height within 0.6 px of the true garment's on average, 1.8 px at
+most, on 80 training garments); the encoder reads them only roughly (a pair of shorts 14% too
+wide). On 72 of the 116 test garments, stretching (the depth by the factors' geometric mean)
+took the plain path's chamfer from 1.49 to 1.10 x1e-3 (lower on 49, higher on 22); the depth
+kept as it was gave 1.20, unclipped factors 1.13. On real-dev: 8.11 -> 7.50 (unclipped 9.81). So the mesh is stretched to the strokes' box,
+but by at most 12% either way: a bigger miss means a garment of another shape (a kimono tee
+read as a dress, 1.72 times too narrow), which stretching only distorts."""
+
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
 terraces without shrinking the garment. On 16 test garments it lowered EMD from 8.2 to 6.2
@@ -113,6 +124,46 @@ def smooth(vertices: np.ndarray, faces: np.ndarray, iterations: int = SMOOTHING_
     return np.asarray(mesh.vertices, dtype=np.float64)
 
 
+def stroke_box(prepared: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (x, y) box of a front sketch's strokes in garment units: (lower, upper) corners.
+
+    ``prepared`` is ``prepare_sketch``'s (256, 256) array: its strokes' box is centred and its
+    longer side spans 80% of the canvas, as the front camera (``ortho_height`` 2) sees a
+    normalised garment, whose longer side spans [-0.8, 0.8].
+    """
+    rows, cols = np.nonzero(prepared > 0.5)
+    if len(rows) == 0:
+        raise PipelineError("the sketch has no strokes")
+    size = prepared.shape[0]
+    unit = size / 2.0  # pixels per garment unit
+    centre = (size - 1) / 2.0
+    lower = np.array([(cols.min() - centre) / unit, (centre - rows.max()) / unit])
+    upper = np.array([(cols.max() - centre) / unit, (centre - rows.min()) / unit])
+    return lower, upper
+
+
+def box_fit(vertices: np.ndarray, prepared: np.ndarray,
+            limits: tuple[float, float] = BOX_FIT_LIMITS) -> tuple[np.ndarray, np.ndarray]:
+    """Stretch a garment so its front silhouette's box is the sketch's strokes' box.
+
+    Width and height are scaled about the box centre by factors clipped to ``limits`` (see
+    ``BOX_FIT_LIMITS``), and the depth by their geometric mean (a front view cannot show depth,
+    and a garment drawn larger than the encoder made it is most likely larger all round).
+
+    Returns:
+        the stretched (V, 3) vertices and the (3,) scale factors applied.
+    """
+    lower, upper = stroke_box(prepared)
+    v = np.asarray(vertices, dtype=np.float64)
+    low, high = v[:, :2].min(axis=0), v[:, :2].max(axis=0)
+    factors = np.clip((upper - lower) / np.maximum(high - low, 1e-9), *limits)
+    scale = np.array([factors[0], factors[1], np.sqrt(factors[0] * factors[1])])
+    out = v.copy()
+    out[:, :2] = (v[:, :2] - (low + high) / 2.0) * factors + (lower + upper) / 2.0
+    out[:, 2] = v[:, 2] * scale[2]
+    return out, scale
+
+
 class PipelineError(ValueError):
     """A request the pipeline cannot serve (bad resolution, unknown format, ...)."""
 
@@ -128,6 +179,9 @@ class Garment3D:
             ``total``; an edit: ``edit``, ``total``).
         points_evaluated: decoder queries spent on extraction.
         edit: how the code was optimised, for a garment made by ``Pipeline.edit``.
+        box_scale: the (3,) factors ``box_fit`` stretched the decoded mesh by (x, y, z), for a
+            garment made from a front sketch by ``generate`` or ``fit``; None otherwise. The
+            latent decodes the unstretched mesh.
     """
 
     vertices: np.ndarray
@@ -136,6 +190,7 @@ class Garment3D:
     timings: dict[str, float] = field(default_factory=dict)
     points_evaluated: int = 0
     edit: EditResult | None = None
+    box_scale: np.ndarray | None = None
 
     def stats(self) -> dict:
         return mesh_stats(self.vertices, self.faces).to_json()
@@ -232,6 +287,9 @@ class Pipeline:
         """Sketch -> garment. Raises SketchError (blank, not an image, ...) or PipelineError.
 
         ``fit``: also fit the garment to the sketch's lines (``fit``; seconds, not tenths).
+        Either way the mesh is then stretched to the sketch's box (``box_fit``: the encoder
+        reads a garment's proportions only roughly); its ``latent`` decodes the unstretched
+        mesh.
         """
         t0 = time.perf_counter()
         prepared = prepare_sketch(sketch)
@@ -244,8 +302,17 @@ class Pipeline:
         garment.timings = {"prepare": t1 - t0, "encode": t2 - t1, **garment.timings}
         if fit:
             garment = self._fit(garment, prepared, None, resolution)
+        else:
+            self._box_fit(garment, prepared)
         garment.timings["total"] = time.perf_counter() - t0
         return garment
+
+    @staticmethod
+    def _box_fit(garment: Garment3D, prepared: np.ndarray) -> None:
+        """Stretch ``garment`` in place to the front sketch's box (``box_fit``)."""
+        t = time.perf_counter()
+        garment.vertices, garment.box_scale = box_fit(garment.vertices, prepared)
+        garment.timings["box_fit"] = time.perf_counter() - t
 
     def _edited_mesh(self, latent: np.ndarray, resolution: int) -> tuple[np.ndarray, np.ndarray]:
         """The (vertices, faces) of an optimised code, as edits and fits extract them."""
@@ -270,11 +337,14 @@ class Pipeline:
 
         Returns:
             the fitted ``Garment3D`` (its ``edit`` says how the optimisation went; the
-            starting garment itself when nothing fitted better).
+            starting garment itself when nothing fitted better), stretched to the sketch's
+            box (``box_fit``) as ``generate`` stretches its garments.
         """
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
+        if garment.box_scale is not None:  # fit the code's own mesh, then stretch again
+            garment = self.mesh_from_latent(garment.latent, resolution)
         return self._fit(garment, prepare_sketch(sketch), settings, resolution)
 
     def _fit(self, garment: Garment3D, prepared: np.ndarray, settings: EditSettings | None,
@@ -291,6 +361,7 @@ class Pipeline:
         fitted = Garment3D(*result.mesh, result.latent, points_evaluated=garment.points_evaluated)
         fitted.edit = result
         fitted.timings = {**garment.timings, "fit": time.perf_counter() - t0}
+        self._box_fit(fitted, prepared)
         return fitted
 
     def edit(self, latent: np.ndarray, sketch, camera: Camera, *,
