@@ -99,11 +99,13 @@ BOX_FIT_LIMITS = (0.88, 1.12)
 and height exactly (the front camera frames garment space, and the strokes' box is the
 silhouette's: its width and height within 0.6 px of the true garment's on average, 1.8 px at
 most, on 80 training garments); the encoder reads them only roughly (a pair of shorts 14% too
-wide). On 72 of the 116 test garments, stretching (the depth by the factors' geometric mean)
-took the plain path's chamfer from 1.49 to 1.10 x1e-3 (lower on 49, higher on 22); the depth
-kept as it was gave 1.20, unclipped factors 1.13. On real-dev: 8.11 -> 7.50 (unclipped 9.81). So the mesh is stretched to the strokes' box,
-but by at most 12% either way: a bigger miss means a garment of another shape (a kimono tee
-read as a dress, 1.72 times too narrow), which stretching only distorts."""
+wide). So the mesh is stretched to the strokes' box, but by at most 12% either way: a bigger
+miss means a garment of another shape (a kimono tee read as a dress, 1.72 times too narrow),
+which stretching only distorts. On 72 of the 116 test garments, stretching (the depth by the
+factors' geometric mean) took the plain path's chamfer from 1.49 to 1.10 x1e-3 (lower on 49,
+higher on 22); the depth kept as it was gave 1.20, unclipped factors 1.13; real-dev went from
+8.11 to 7.50 (unclipped 9.81). ``sketch2cloth evaluate`` on all 116 (one run): 1.62 -> 1.20,
+real-dev 8.12 -> 7.63."""
 
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
