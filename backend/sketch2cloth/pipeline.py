@@ -130,18 +130,18 @@ def stroke_box(prepared: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The (x, y) box of a front sketch's strokes in garment units: (lower, upper) corners.
 
     ``prepared`` is ``prepare_sketch``'s (256, 256) array: its strokes' box is centred and its
-    longer side spans 80% of the canvas, as the front camera (``ortho_height`` 2) sees a
-    normalised garment, whose longer side spans [-0.8, 0.8].
+    longer side spans 80% of the canvas, as the front camera (``azimuth_camera(0)``, whose
+    pixels these are) sees a normalised garment, whose longer side spans [-0.8, 0.8].
     """
     rows, cols = np.nonzero(prepared > 0.5)
     if len(rows) == 0:
         raise PipelineError("the sketch has no strokes")
-    size = prepared.shape[0]
-    unit = size / 2.0  # pixels per garment unit
-    centre = (size - 1) / 2.0
-    lower = np.array([(cols.min() - centre) / unit, (centre - rows.max()) / unit])
-    upper = np.array([(cols.max() - centre) / unit, (centre - rows.min()) / unit])
-    return lower, upper
+    front = azimuth_camera(0.0)
+    # Camera.camera_to_pixels inverted: pixel i's centre i + 0.5 lies at (i + 0.5 - w / 2) / s.
+    scale = front.pixel_scale()
+    x = (np.array([cols.min(), cols.max()]) + 0.5 - front.width / 2) / scale
+    y = (front.height / 2 - (np.array([rows.max(), rows.min()]) + 0.5)) / scale
+    return np.array([x[0], y[0]]), np.array([x[1], y[1]])
 
 
 def box_fit(vertices: np.ndarray, prepared: np.ndarray,
