@@ -26,6 +26,7 @@ from sketch2cloth.train.data import (
     PointSampler,
     SketchSamples,
     TrainDataError,
+    clean_sketch,
     draw_generator,
     draw_rng,
     load_garments,
@@ -34,6 +35,7 @@ from sketch2cloth.train.data import (
 )
 from sketch2cloth.train.schedule import StepSchedule, stage_gamma, step_lr
 from sketch2cloth.train.trainer import (
+    ANCHOR_VIEWS,
     AutoDecoder,
     TrainConfig,
     Trainer,
@@ -345,6 +347,48 @@ def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, trained, 
     args = parser.parse_args(["--data", "d", "--out", "r", "--init-from", "m.pt",
                               "--freeze-codes"])
     assert config_from_args(args).freeze_codes
+
+
+def test_anchor_encoder_moves_the_codes_toward_the_encoder_s(dataset, trained, tmp_path):
+    before = load_checkpoint(trained)
+    model, _ = load_model(trained)
+    data = load_garments(dataset)
+    with torch.no_grad():
+        anchors = sum(model.encode(torch.stack([torch.from_numpy(clean_sketch(s, view))
+                                                 for s in data.sketches])[:, None])
+                      for view in ANCHOR_VIEWS) / len(ANCHOR_VIEWS)
+    moved = tmp_path / "moved"
+    result = train(tiny_config(dataset, moved, stages=("decoder",), init_from=trained,
+                               freeze_decoder=True, anchor_encoder=True,
+                               epochs={"decoder": 3}))
+    assert result.finished
+    after = load_checkpoint(moved / "model.pt")
+    assert changed_networks(before, after) == set()  # only the codes moved
+    plain = tmp_path / "plain"  # the same refit without the anchor
+    train(tiny_config(dataset, plain, stages=("decoder",), init_from=trained,
+                      freeze_decoder=True, epochs={"decoder": 3}))
+    gap = {name: (load_checkpoint(run / "model.pt")["extra"]["codes"] - anchors).norm(dim=1)
+           for name, run in (("anchored", moved), ("plain", plain))}
+    start = (before["extra"]["codes"] - anchors).norm(dim=1)
+    # Every code starts halfway and the prior holds it nearer the encoder's code than a plain
+    # refit leaves it.
+    assert (gap["anchored"] < gap["plain"]).all() and (gap["anchored"] < start).all(), gap
+    log = [json.loads(x) for x in (moved / "log.jsonl").read_text().splitlines()]
+    steps = [r for r in log if r["event"] == "step"]
+    assert steps and all(r["anchor"] > 0 for r in steps)
+    assert log[0]["settings"]["anchor_encoder"] is True
+    # The moved codes are targets for the encoder stage, which continues the model's encoder.
+    assert train(tiny_config(dataset, moved, stages=("encoder",), epochs={"encoder": 1})).finished
+    for bad in ({"fresh_encoder": True}, {"freeze_codes": True}):
+        with pytest.raises(TrainError, match="anchor_encoder.*needs init_from"):
+            tiny_config(dataset, tmp_path / "x", init_from=trained, anchor_encoder=True, **bad)
+    with pytest.raises(TrainError, match="anchor_encoder.*needs init_from"):
+        tiny_config(dataset, tmp_path / "y", anchor_encoder=True)
+    parser = argparse.ArgumentParser()
+    add_train_arguments(parser)
+    args = parser.parse_args(["--data", "d", "--out", "r", "--init-from", "m.pt",
+                              "--anchor-encoder"])
+    assert config_from_args(args).anchor_encoder
 
 
 def test_finetune_with_the_decoder_frozen_trains_only_the_encoder(dataset, trained, tmp_path):

@@ -102,6 +102,21 @@ responds to; without the anchor Adam lets the codes drift along the others (meas
 mean norm grew from 1.7 to 5.8 in one epoch, 21 at the paper's encoder rate), out of the
 region that latent editing and the decoder know."""
 
+ANCHOR_WEIGHT = 3e-4
+"""Weight of ``anchor_encoder``'s prior, ANCHOR_WEIGHT * ||z - a||^2 with a the encoder's code for
+the garment's clean front sketches. The encoder regresses codes it cannot reach: with the
+shipped weights of session 9 its code for a training garment's own front sketch lay 4-7 from
+the garment's fitted code (the fitted codes lie 6.5 from their mean), and in between the
+decoder draws something else (a pencil skirt came out as a tank top, chamfer 16.5 x1e-3
+against 0.32 from its own code). Refitted from halfway with this prior (the decoder frozen,
+30 Adam steps of 4,096 points), four training garments' codes came to lie 2.1-3.4 from the
+encoder's, decoding as well as before (chamfer 0.22-0.84 against 0.21-0.88); at 1e-3 they came
+closer still (1.2-2.3) and fitted worse (0.26-1.23)."""
+
+ANCHOR_VIEWS = (0, 1, 35)
+"""The clean sketches whose encoder codes ``anchor_encoder`` averages: the front and the views
+10 degrees to either side (of the 36)."""
+
 CODE_INIT_STD = 0.01
 """Standard deviation of the auto-decoder's initial codes."""
 
@@ -150,6 +165,12 @@ class TrainConfig:
         The finetune stage then trains only the encoder, on the UDF loss through the frozen
         decoder (and the code anchor), so the decoder's surfaces stay as they are (the joint
         finetune blurred them, see the model card).
+    anchor_encoder: with ``init_from`` and its trained encoder, the decoder stage starts
+        every code halfway between its fitted value and the encoder's code a for the garment's
+        clean front sketches (``ANCHOR_VIEWS``) and adds ``ANCHOR_WEIGHT`` * ||z - a||^2 to
+        the loss: the codes move toward what the encoder can predict while they keep fitting
+        their garments (with ``freeze_decoder``, the decoder as it is). An encoder stage on
+        the moved codes then follows.
     freeze_codes: the decoder stage trains only the decoder, every code kept as ``init_from``
         has it: the encoder, trained to regress those codes, stays valid, so a decoder can be
         trained further (another boundary weight, more epochs) without retraining the encoder.
@@ -191,6 +212,7 @@ class TrainConfig:
     freeze_decoder: bool = False
     freeze_codes: bool = False
     fresh_encoder: bool = False
+    anchor_encoder: bool = False
     boundary_share: float = BOUNDARY_SHARE
     boundary_weight: float = LossConfig.boundary_weight
     oversample: dict[str, int] = field(default_factory=dict)
@@ -233,6 +255,11 @@ class TrainConfig:
         if self.fresh_encoder and self.init_from is None:
             raise TrainError("fresh_encoder (--fresh-encoder) needs init_from (--init-from): "
                              "without it every network starts fresh anyway")
+        if self.anchor_encoder and (self.init_from is None or self.fresh_encoder
+                                    or self.freeze_codes):
+            raise TrainError("anchor_encoder (--anchor-encoder) needs init_from (--init-from) "
+                             "with its trained encoder (no --fresh-encoder) and codes free to "
+                             "move (no --freeze-codes)")
         if self.decoder not in DECODERS:
             raise TrainError(f"decoder must be one of {sorted(DECODERS)}, got {self.decoder!r}")
 
@@ -241,6 +268,7 @@ class TrainConfig:
         return {"batch_size": self.batch_size, "points_per_shape": self.points_per_shape,
                 "seed": self.seed, "decoder": self.decoder,
                 "freeze_decoder": self.freeze_decoder, "freeze_codes": self.freeze_codes,
+                "anchor_encoder": self.anchor_encoder,
                 "boundary_share": self.boundary_share,
                 "boundary_weight": self.boundary_weight,
                 "oversample": dict(sorted(self.oversample.items()))}
@@ -401,6 +429,7 @@ class Trainer:
             band_mix(len(self.train_set.band_bounds), config.boundary_share))
         self.loss_config = LossConfig(boundary_weight=config.boundary_weight)
         self.parent: dict | None = None  # the model an --init-from run started from
+        self.anchors: torch.Tensor | None = None  # anchor_encoder's codes, per training garment
         self._restore_or_init()
 
     # ---- state --------------------------------------------------------------------------
@@ -444,7 +473,7 @@ class Trainer:
                 if not cfg.resume:
                     raise TrainError(f"{cfg.out} has an interrupted {extra['progress']['stage']} "
                                      f"stage: pass --resume to continue it, or use another --out")
-                legacy = {"freeze_decoder": False, "freeze_codes": False,
+                legacy = {"freeze_decoder": False, "freeze_codes": False, "anchor_encoder": False,
                           "boundary_share": 0.0, "boundary_weight": 1.0, "oversample": {}}
                 if {**legacy, **extra["settings"]} != cfg.exactness_key():
                     raise TrainError(f"--resume needs the interrupted stage's settings "
@@ -635,6 +664,16 @@ class Trainer:
             schedule = StepSchedule.for_stage(stage, max(epochs, 1))
             epoch, batch, step, stage_seconds, ema = 0, 0, 0, 0.0, None
             self.optimizer_state = None
+        if stage == "decoder" and cfg.anchor_encoder:
+            if "encoder" not in self.done and "encoder" not in self.inherited:
+                raise TrainError("anchor_encoder (--anchor-encoder) needs a trained encoder: "
+                                 f"{cfg.init_from} has none")
+            # The decoder stage does not train the encoder, so a resumed stage computes the
+            # same anchors; its codes were moved halfway when it began.
+            self.anchors = self._encoder_anchors()
+            if self.progress is None:
+                with torch.no_grad():
+                    self.codes.weight.copy_(0.5 * (self.codes.weight + self.anchors))
         module, groups = self._modules(stage)
         # What the optimizer trains is what needs gradients (frozen decoder or codes do not).
         trains = {id(p) for group in groups for p in group["params"]}
@@ -770,6 +809,10 @@ class Trainer:
         if stage == "decoder":
             pred, z = module(garments.to(dev), points)
             loss, parts = udf_objective(pred, target, uniform, z, self.loss_config, boundary)
+            if self.anchors is not None:
+                pull = ANCHOR_WEIGHT * (z - self.anchors[garments.to(dev)]).square().sum(1).mean()
+                loss = loss + pull
+                parts["anchor"] = float(pull.detach())
         else:
             sketches, sketch_garments = next(sketch_iter)
             if not torch.equal(sketch_garments, garments):
@@ -830,6 +873,22 @@ class Trainer:
             total += float(clamped_l1(pred, target[chunk].to(pred.device))) * len(chunk)
         return total / len(rows)
 
+    @torch.no_grad()
+    def _encoder_anchors(self) -> torch.Tensor:
+        """(N, L) the encoder's code per training garment, averaged over ``ANCHOR_VIEWS``."""
+        self.model.eval()
+        try:
+            total = torch.zeros_like(self.codes.weight)
+            for view in ANCHOR_VIEWS:
+                for chunk in torch.arange(len(self.train_set)).split(32):
+                    sketches = torch.stack([
+                        torch.from_numpy(clean_sketch(self.train_set.sketches[int(k)], view))
+                        for k in chunk])[:, None].to(self.dist.device)
+                    total[chunk.to(self.dist.device)] += self.model.encode(sketches)
+        finally:
+            self.model.train()
+        return total / len(ANCHOR_VIEWS)
+
     def _val_metrics(self) -> dict:
         """Clamped L1 with the codes the encoder gives for the clean front views, on the test
         split (``val_l1``) and on training garments (``train_front_l1``), and how much of the
@@ -885,9 +944,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     Flags: --data DIR, --out RUN, --resume, --epochs N | D,E,F, --batch-size,
     --points-per-shape, --decoder {grid,paper}, --stage {all,decoder,encoder,finetune},
     --workers, --seed, --val-every, --device, --threads, --checkpoint-minutes, --max-steps,
-    --max-minutes, --init-from MODEL, --freeze-decoder, --freeze-codes, --fresh-encoder,
-    --boundary-share, --boundary-weight, --oversample, --quiet, --log-every. Defaults suit two
-    CPU cores and a data set of about 1,000 garments.
+    --max-minutes, --init-from MODEL, --freeze-decoder, --anchor-encoder, --freeze-codes,
+    --fresh-encoder, --boundary-share, --boundary-weight, --oversample, --quiet, --log-every.
+    Defaults suit two CPU cores and a data set of about 1,000 garments.
     """
     d = DEFAULT_EPOCHS
     parser.add_argument("--data", required=True, type=Path, help="data set folder")
@@ -932,6 +991,11 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the decoder stage fits only the codes (with --init-from: codes "
                              "for new garments, the decoder kept as it is); the finetune stage "
                              "trains only the encoder, through the frozen decoder")
+    parser.add_argument("--anchor-encoder", action="store_true",
+                        help="with --init-from and --stage decoder: move every code toward the "
+                             "encoder's code for its front sketch while it keeps fitting its "
+                             "garment (start halfway, prior centred there), so an encoder "
+                             "stage on the moved codes has targets it can reach")
     parser.add_argument("--freeze-codes", action="store_true",
                         help="with --init-from: the decoder stage trains only the decoder, the "
                              "codes kept, so the encoder trained on them stays valid")
@@ -989,7 +1053,7 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         checkpoint_minutes=args.checkpoint_minutes, max_steps=args.max_steps,
         max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
         progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder,
-        freeze_codes=args.freeze_codes,
+        freeze_codes=args.freeze_codes, anchor_encoder=args.anchor_encoder,
         fresh_encoder=args.fresh_encoder, boundary_share=args.boundary_share,
         boundary_weight=args.boundary_weight, oversample=dict(args.oversample))
 
