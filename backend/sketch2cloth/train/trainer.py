@@ -110,8 +110,10 @@ the garment's fitted code (the fitted codes lie 6.5 from their mean), and in bet
 decoder draws something else (a pencil skirt came out as a tank top, chamfer 16.5 x1e-3
 against 0.32 from its own code). Refitted from halfway with this prior (the decoder frozen,
 30 Adam steps of 4,096 points), four training garments' codes came to lie 2.1-3.4 from the
-encoder's, decoding as well as before (chamfer 0.22-0.84 against 0.21-0.88); at 1e-3 they came
-closer still (1.2-2.3) and fitted worse (0.26-1.23)."""
+encoder's, decoding as well as before (chamfer 0.22-0.84 against 0.21-0.88); at 1e-3 (200 steps)
+they came closer still (1.2-2.3) and fitted worse (0.26-1.23). On the whole training set, with
+the encoder and then the decoder trained further on the moved codes, real-dev's chamfer fell
+12% and the procedural test split's rose 5% (the model card's session-11 runs; not shipped)."""
 
 ANCHOR_VIEWS = (0, 1, 35)
 """The clean sketches whose encoder codes ``anchor_encoder`` averages: the front and the views
