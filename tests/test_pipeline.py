@@ -181,3 +181,31 @@ def test_generate_command_fit_reports_the_fit(sketches, tmp_path, capsys):
     assert line["fit"]["steps"] == 32 and "fit" in line["timings"]
     assert line["fit"]["chamfer_2d_px"]["after"] <= line["fit"]["chamfer_2d_px"]["before"]
     assert trimesh.load(out, force="mesh").faces.shape[0] == line["faces"]
+
+
+def test_an_edit_of_a_stretched_garment_fits_and_keeps_the_stretch(pipe, sketches):
+    """generate stretches its mesh to the sketch's box (its latent decodes the unstretched
+    mesh); an edit of it must fit the stretched garment the person drew on and come back
+    stretched alike, not as the latent's own mesh."""
+    from sketch2cloth.edit.optimize import EditSettings
+
+    made = {f: pipe.generate(sketches[f][0]) for f in ("tshirt", "skirt", "trousers")}
+    g = max(made.values(), key=lambda x: np.abs(x.box_scale[:2] - 1).max())
+    assert np.abs(g.box_scale[:2] - 1).max() > 0.02
+    own = pipe.mesh_from_latent(g.latent)
+    np.testing.assert_allclose(own.vertices * g.box_scale + g.box_offset, g.vertices, atol=1e-9)
+    # The person redraws the front view 8% wider.
+    front = azimuth_camera(0)
+    wider = render_sketch(g.vertices * [1.08, 1.0, 1.0], g.faces, front)
+    box = (g.box_scale, g.box_offset)
+    edited = pipe.edit(g.latent, wider, front, mesh=(g.vertices, g.faces),
+                       settings=EditSettings.for_steps(20), box=box)
+    assert not np.array_equal(edited.latent, g.latent)  # the code moved
+    np.testing.assert_array_equal(edited.box_scale, g.box_scale)
+    v, f = pipe._edited_mesh(edited.latent, 128)
+    np.testing.assert_allclose(edited.vertices, v * g.box_scale + g.box_offset, atol=1e-9)
+    np.testing.assert_array_equal(edited.faces, f)
+    assert np.ptp(edited.vertices[:, 0]) > np.ptp(g.vertices[:, 0])  # wider than the garment
+    for bad in (([1, 1], [0, 0, 0]), ([1, 1, 0], [0, 0, 0]), ([1, 1, 1], [0, np.nan, 0]), 3):
+        with pytest.raises(PipelineError, match="box must be"):
+            pipe.edit(g.latent, wider, front, box=bad)

@@ -75,6 +75,11 @@ class FakePipeline:
 
     info = {"name": "procedural-stand-in", "version": "0",
             "architecture": "generate_garment('tshirt', 0) for every sketch"}
+    box = ([1.05, 0.95, 1.0], [0.01, -0.02, 0.0])
+    """The stretch every generated garment reports (``Garment3D.box_scale``, ``box_offset``)."""
+
+    def __init__(self) -> None:
+        self.edit_boxes: list = []  # the ``box`` each edit was given
 
     def generate(self, sketch, resolution: int = 128, fit: bool = False) -> Garment3D:
         """The procedural t-shirt (fitted: the next one, latent 1, with an ``EditResult``)."""
@@ -88,12 +93,14 @@ class FakePipeline:
             garment.edit = EditResult(z, (g.vertices, g.faces), steps=1, fits=[1.0],
                                       start_fit=2.0, fit=1.0, radius=1.0)
             garment.timings["fit"] = 0.0
+        garment.box_scale, garment.box_offset = (np.array(x) for x in self.box)
         return garment
 
     def edit(self, latent, sketch, camera, *, mesh=None, settings=None,
-             resolution: int = 128) -> Garment3D:
+             resolution: int = 128, box=None) -> Garment3D:
         """The checks of Pipeline.edit, then the next procedural t-shirt, latent + 1."""
         t = time.perf_counter()
+        self.edit_boxes.append(box)
         sketch_ink(sketch, camera)  # SketchError / BlankSketchError
         contour_samples(*(mesh or (_tshirt().vertices, _tshirt().faces)), camera)
         g = _edited_tshirt()
@@ -434,6 +441,26 @@ def _lifecycle(api: ApiClient) -> None:
         assert gone.status == 404 and gone.error_code == "not_found"
     gone = api.json("POST", f"/api/garments/{gid}/capture", {"camera": {}})
     assert gone.status == 404
+
+
+def test_edits_fit_the_stretched_garment_and_keep_its_stretch(tmp_path, doc):
+    """generate stretches a garment to its sketch's box, and its code decodes the unstretched
+    mesh: every edit, of the garment or of an edit of it, is told the stretch to fit and keep."""
+    fake = FakePipeline()
+    app = _app(tmp_path, PIPELINE=fake)
+    api = ApiClient(_flask_sender(app.test_client()), doc)
+    gid = api.upload(sketch_png()).json["id"]
+    front = azimuth_camera(0).to_json()
+    shot = api.json("POST", f"/api/garments/{gid}/capture", {"camera": front}).data
+    sketch = "data:image/png;base64," + base64.b64encode(shot).decode()
+    for version in (2, 3):
+        edited = api.json("POST", f"/api/garments/{gid}/edit", {"sketch": sketch,
+                                                                 "camera": front})
+        assert edited.status == 200 and edited.json["version"] == version
+    assert [tuple(map(list, b)) for b in fake.edit_boxes] == [fake.box, fake.box]
+    record = app.extensions["sketch2cloth"].store.get(gid)  # what a restart reads back
+    assert [v.info["box"] for v in record.versions] == [
+        {"scale": fake.box[0], "offset": fake.box[1]}] * 3
 
 
 def test_bad_edits_get_clear_errors_and_leave_the_garment_as_it_was(api):

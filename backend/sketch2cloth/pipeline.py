@@ -166,6 +166,40 @@ def box_fit(vertices: np.ndarray, prepared: np.ndarray,
     return out, scale
 
 
+def _box_map(box) -> tuple[np.ndarray, np.ndarray]:
+    """(scale, offset) as (3,) float64 arrays, checked: finite, scale in (0.1, 10)."""
+    try:
+        scale, offset = (np.asarray(part, dtype=np.float64) for part in box)
+    except (TypeError, ValueError):
+        raise PipelineError(f"box must be (scale, offset), two triples of numbers, "
+                            f"got {box!r}") from None
+    if scale.shape != (3,) or offset.shape != (3,) or not (
+            np.isfinite(scale).all() and np.isfinite(offset).all()) or not (
+            (scale > 0.1) & (scale < 10)).all():
+        raise PipelineError(f"box must be (scale, offset): three scale factors between 0.1 and "
+                            f"10 and three finite shifts, got {box!r}")
+    return scale, offset
+
+
+class _StretchedDecoder:
+    """A decoder seen through a stretch: the field at p is the decoder's at (p - offset) / scale.
+
+    Edits only ``prepare`` and ``query`` a decoder. Distances are the latent mesh's, up to the
+    stretch (at most 12% by ``BOX_FIT_LIMITS``): the zero set is exactly the stretched mesh.
+    """
+
+    def __init__(self, decoder, scale: np.ndarray, offset: np.ndarray) -> None:
+        self.decoder = decoder
+        self.scale = torch.as_tensor(scale, dtype=torch.float32)
+        self.offset = torch.as_tensor(offset, dtype=torch.float32)
+
+    def prepare(self, z: torch.Tensor):
+        return self.decoder.prepare(z)
+
+    def query(self, state, points: torch.Tensor) -> torch.Tensor:
+        return self.decoder.query(state, (points - self.offset) / self.scale)
+
+
 class PipelineError(ValueError):
     """A request the pipeline cannot serve (bad resolution, unknown format, ...)."""
 
@@ -182,8 +216,10 @@ class Garment3D:
         points_evaluated: decoder queries spent on extraction.
         edit: how the code was optimised, for a garment made by ``Pipeline.edit``.
         box_scale: the (3,) factors ``box_fit`` stretched the decoded mesh by (x, y, z), for a
-            garment made from a front sketch by ``generate`` or ``fit``; None otherwise. The
-            latent decodes the unstretched mesh.
+            garment made from a front sketch by ``generate`` or ``fit`` (and an ``edit`` of
+            one); None otherwise. The latent decodes the unstretched mesh.
+        box_offset: with ``box_scale``, the (3,) shift of the stretch: ``vertices`` =
+            ``box_scale`` * (the latent's own mesh) + ``box_offset``, per axis.
     """
 
     vertices: np.ndarray
@@ -193,6 +229,7 @@ class Garment3D:
     points_evaluated: int = 0
     edit: EditResult | None = None
     box_scale: np.ndarray | None = None
+    box_offset: np.ndarray | None = None
 
     def stats(self) -> dict:
         return mesh_stats(self.vertices, self.faces).to_json()
@@ -313,7 +350,10 @@ class Pipeline:
     def _box_fit(garment: Garment3D, prepared: np.ndarray) -> None:
         """Stretch ``garment`` in place to the front sketch's box (``box_fit``)."""
         t = time.perf_counter()
-        garment.vertices, garment.box_scale = box_fit(garment.vertices, prepared)
+        own = garment.vertices
+        garment.vertices, garment.box_scale = box_fit(own, prepared)
+        # box_fit is a scale and a shift per axis; the shift, from the means, for edits.
+        garment.box_offset = garment.vertices.mean(axis=0) - garment.box_scale * own.mean(axis=0)
         garment.timings["box_fit"] = time.perf_counter() - t
 
     def _edited_mesh(self, latent: np.ndarray, resolution: int) -> tuple[np.ndarray, np.ndarray]:
@@ -368,7 +408,8 @@ class Pipeline:
 
     def edit(self, latent: np.ndarray, sketch, camera: Camera, *,
              mesh: tuple[np.ndarray, np.ndarray] | None = None,
-             settings: EditSettings | None = None, resolution: int = 128) -> Garment3D:
+             settings: EditSettings | None = None, resolution: int = 128,
+             box: tuple[np.ndarray, np.ndarray] | None = None) -> Garment3D:
         """Edit a garment by sketch: its contour from ``camera`` should follow ``sketch``.
 
         Args:
@@ -378,6 +419,10 @@ class Pipeline:
             mesh: the garment's current (vertices, faces) at ``resolution`` (extracted if None).
             settings: ``EditSettings`` (steps, weights); defaults if None.
             resolution: extraction grid of the edited mesh.
+            box: (scale, offset) of a garment shown stretched (``Garment3D.box_scale`` and
+                ``box_offset``): the garment the sketch was drawn on is scale * (the latent's
+                mesh) + offset, so the edit fits that, and the edited mesh is stretched alike.
+                ``mesh`` is then the stretched mesh.
 
         Returns:
             the edited ``Garment3D`` (its ``edit`` says how the optimisation went).
@@ -395,10 +440,21 @@ class Pipeline:
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
+        decoder, extract = self.model.decoder, self._edited_mesh
+        if box is not None:
+            scale, offset = _box_map(box)
+            decoder = _StretchedDecoder(decoder, scale, offset)
+
+            def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
+                vertices, faces = self._edited_mesh(z, res)
+                return vertices * scale + offset, faces
+
         ink = sketch_ink(sketch, camera)
-        result = edit_latent(self.model.decoder, self._edited_mesh, latent, ink, camera, self.prior,
+        result = edit_latent(decoder, extract, latent, ink, camera, self.prior,
                              settings, mesh=mesh, resolution=int(resolution))
         garment = Garment3D(*result.mesh, result.latent)
+        if box is not None:
+            garment.box_scale, garment.box_offset = scale, offset
         garment.edit = result
         garment.timings = {"edit": result.seconds, "total": time.perf_counter() - t0}
         return garment

@@ -191,6 +191,9 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings}
     if garment.edit is not None:
         info["fit"] = garment.edit.to_json()
+    if garment.box_scale is not None:  # edits fit the stretched garment and keep the stretch
+        info["box"] = {"scale": garment.box_scale.tolist(),
+                       "offset": garment.box_offset.tolist()}
     record = services.store.create(garment.vertices, garment.faces, garment.latent,
                                    sketch=upload.data, sketch_format=upload.format, info=info)
     body = _garment_version_json(record)
@@ -287,14 +290,18 @@ def edit(garment_id: str) -> Response:
     settings = EditSettings.for_steps(steps)
     with _model_errors("the edited garment has no surface ({})"):
         version, mesh = services.store.mesh(garment_id)
+        box = version.info.get("box")
         with services.gate.turn() as waited:
-            garment = services.pipeline.edit(mesh.latent, upload.data, camera,
-                                             mesh=(mesh.vertices, mesh.faces),
-                                             settings=settings, resolution=resolution)
+            garment = services.pipeline.edit(
+                mesh.latent, upload.data, camera, mesh=(mesh.vertices, mesh.faces),
+                settings=settings, resolution=resolution,
+                box=None if box is None else (box["scale"], box["offset"]))
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings,
             "parent": version.number, "camera": camera.to_json(), "edit": garment.edit.to_json()}
+    if box is not None:
+        info["box"] = box
     try:
         record = services.store.add_version(garment_id, garment.vertices, garment.faces,
                                             garment.latent, source="edit", sketch=upload.data,
