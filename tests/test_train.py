@@ -90,6 +90,13 @@ def trained(dataset, tmp_path_factory) -> Path:
     return run / "model.pt"
 
 
+def cli_config(*flags: str) -> TrainConfig:
+    """The TrainConfig ``sketch2cloth train --data d --out r FLAGS`` makes."""
+    parser = argparse.ArgumentParser()
+    add_train_arguments(parser)
+    return config_from_args(parser.parse_args(["--data", "d", "--out", "r", *flags]))
+
+
 def changed_networks(before: dict, after: dict) -> set[str]:
     """The networks ("encoder", "decoder") with a weight that differs between two model files."""
     return {name.split(".", 1)[0] for name, value in before["model"].items()
@@ -342,11 +349,7 @@ def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, trained, 
                     freeze_decoder=True)
     with pytest.raises(TrainError, match="freeze_codes.*needs init_from"):
         tiny_config(dataset, tmp_path / "y", freeze_codes=True)
-    parser = argparse.ArgumentParser()
-    add_train_arguments(parser)
-    args = parser.parse_args(["--data", "d", "--out", "r", "--init-from", "m.pt",
-                              "--freeze-codes"])
-    assert config_from_args(args).freeze_codes
+    assert cli_config("--init-from", "m.pt", "--freeze-codes").freeze_codes
 
 
 def test_anchor_encoder_moves_the_codes_toward_the_encoder_s(dataset, trained, tmp_path):
@@ -384,11 +387,7 @@ def test_anchor_encoder_moves_the_codes_toward_the_encoder_s(dataset, trained, t
             tiny_config(dataset, tmp_path / "x", init_from=trained, anchor_encoder=True, **bad)
     with pytest.raises(TrainError, match="anchor_encoder.*needs init_from"):
         tiny_config(dataset, tmp_path / "y", anchor_encoder=True)
-    parser = argparse.ArgumentParser()
-    add_train_arguments(parser)
-    args = parser.parse_args(["--data", "d", "--out", "r", "--init-from", "m.pt",
-                              "--anchor-encoder"])
-    assert config_from_args(args).anchor_encoder
+    assert cli_config("--init-from", "m.pt", "--anchor-encoder").anchor_encoder
 
 
 def test_finetune_with_the_decoder_frozen_trains_only_the_encoder(dataset, trained, tmp_path):
