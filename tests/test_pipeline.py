@@ -209,3 +209,58 @@ def test_an_edit_of_a_stretched_garment_fits_and_keeps_the_stretch(pipe, sketche
     for bad in (([1, 1], [0, 0, 0]), ([1, 1, 0], [0, 0, 0]), ([1, 1, 1], [0, np.nan, 0]), 3):
         with pytest.raises(PipelineError, match="box must be"):
             pipe.edit(g.latent, wider, front, box=bad)
+
+
+def _folded(path: Path, out: Path) -> Path:
+    """The sketch at ``path`` with fold lines drawn inside its outline, as a draped garment's
+    front render shows them."""
+    from sketch2cloth.sketch.silhouette import filled_silhouette
+
+    image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    inside = cv2.erode(filled_silhouette(image < 128).astype(np.uint8),
+                       np.ones((21, 21), np.uint8))
+    rows, cols = np.nonzero(inside)
+    folds = np.zeros_like(image)
+    for x in np.linspace(cols.min(), cols.max(), 9)[1:-1].astype(int):
+        ys = rows[cols == x]
+        top, bottom = int(ys.min()), int(ys.max())
+        cv2.line(folds, (int(x), bottom), (int(x) + 4, (top + bottom) // 2), 1, 2)
+    image[(folds > 0) & (inside > 0)] = 0
+    cv2.imwrite(str(out), image)
+    return out
+
+
+def test_a_garment_that_misdraws_its_sketch_is_read_again_from_the_outline(
+        pipe, sketches, tmp_path, monkeypatch):
+    """A garment whose front contour lies far from the strokes (``MISFIT_PX``) is read again
+    from the sketch's outline alone, and the reading whose mesh draws the sketch better is
+    kept, with the latent that decodes it; lines inside the outline never reach that reading;
+    a garment that draws its sketch well is read once."""
+    from sketch2cloth import pipeline as module
+    from sketch2cloth.pipeline import box_fit, drawing_misfit, prepare_sketch
+    from sketch2cloth.sketch.silhouette import outline_strokes
+
+    path = _folded(sketches["skirt"][0], tmp_path / "folded.png")
+    prepared = prepare_sketch(path)
+    first, second = pipe.encode(path), pipe.encode(outline_strokes(prepared > 0.5))
+    clean_outline = outline_strokes(prepare_sketch(sketches["skirt"][0]) > 0.5)
+    np.testing.assert_array_equal(second, pipe.encode(clean_outline))  # the folds are gone
+    misfits = []
+    for z in (first, second):
+        mesh = pipe.mesh_from_latent(z)
+        misfits.append(drawing_misfit(box_fit(mesh.vertices, prepared)[0], mesh.faces,
+                                      prepared))
+    monkeypatch.setattr(module, "MISFIT_PX", 0.0)  # every garment is read again
+    g = pipe.generate(path)
+    k = int(np.argmin(misfits))
+    assert g.reading == ("sketch", "outline")[k]
+    assert g.misfit_px == pytest.approx(misfits[k])
+    np.testing.assert_array_equal(g.latent, (first, second)[k])
+    assert g.reading_json() == {"from": g.reading, "misfit_px": round(misfits[k], 3)}
+    monkeypatch.setattr(module, "MISFIT_PX", float("inf"))  # never
+    once = pipe.generate(path)
+    assert once.reading == "sketch" and once.misfit_px == pytest.approx(misfits[0])
+    assert once.points_evaluated < g.points_evaluated or k == 0
+    monkeypatch.undo()
+    clean = pipe.generate(sketches["tshirt"][0])
+    assert clean.reading == "sketch" and clean.misfit_px < module.MISFIT_PX

@@ -77,6 +77,8 @@ class FakePipeline:
             "architecture": "generate_garment('tshirt', 0) for every sketch"}
     box = ([1.05, 0.95, 1.0], [0.01, -0.02, 0.0])
     """The stretch every generated garment reports (``Garment3D.box_scale``, ``box_offset``)."""
+    reading = ("outline", 9.25)
+    """What every generated garment says was read (``Garment3D.reading``, ``misfit_px``)."""
 
     def __init__(self) -> None:
         self.edit_boxes: list = []  # the ``box`` each edit was given
@@ -94,6 +96,7 @@ class FakePipeline:
                                       start_fit=2.0, fit=1.0, radius=1.0)
             garment.timings["fit"] = 0.0
         garment.box_scale, garment.box_offset = (np.array(x) for x in self.box)
+        garment.reading, garment.misfit_px = self.reading
         return garment
 
     def edit(self, latent, sketch, camera, *, mesh=None, settings=None,
@@ -521,6 +524,22 @@ def test_a_garment_fitted_to_its_sketch_says_how_the_fit_went(api, doc):
                 api.upload(sketch_png(), fit="maybe")):
         assert (bad.status, bad.error_code) == (400, "bad_request")
         assert "fit" in bad.json["error"]["message"]
+
+
+def test_a_generated_garment_says_what_the_encoder_read(api, doc):
+    """The body and the stored version 1 report the reading the pipeline kept; an edit made
+    no reading and reports none."""
+    made = api.upload(sketch_png())
+    assert made.status == 201
+    assert made.json["reading"] == {"from": "outline", "misfit_px": 9.25}
+    gid = made.json["id"]
+    front = azimuth_camera(0).to_json()
+    shot = api.json("POST", f"/api/garments/{gid}/capture", {"camera": front}).data
+    edited = api.json("POST", f"/api/garments/{gid}/edit", {
+        "sketch": "data:image/png;base64," + base64.b64encode(shot).decode(), "camera": front})
+    assert edited.status == 200 and "reading" not in edited.json
+    versions = api("GET", f"/api/garments/{gid}").json["versions"]
+    assert versions[0]["reading"] == made.json["reading"] and "reading" not in versions[1]
 
 
 def test_lifecycle_in_process(api):

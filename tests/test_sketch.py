@@ -499,3 +499,28 @@ def test_load_quickdraw_names_the_malformed_line(tmp_path):
     doodles = load_quickdraw(path)
     assert doodles == [Doodle("t-shirt", doodles[0].strokes)]
     assert np.array_equal(doodles[0].strokes[0], [[0, 5], [10, 5], [20, 30]])
+
+
+def test_outline_strokes_keep_the_outer_contour_and_drop_the_lines_inside():
+    """A skirt's trapezoid with a waistband and fold lines drawn inside: the outline alone is
+    the trapezoid's edge (its box the drawing's); none of the inner lines survive."""
+    from sketch2cloth.sketch.silhouette import OUTLINE_WIDTH, filled_silhouette, outline_strokes
+
+    plain = np.zeros((256, 256), np.uint8)
+    corners = np.array([[100, 40], [156, 40], [200, 220], [56, 220]], np.int32)
+    cv2.polylines(plain, [corners], True, 1, 2)
+    folded = plain.copy()
+    cv2.line(folded, (100, 60), (156, 60), 1, 2)  # a waistband
+    for x in (90, 115, 140, 165):  # fold lines rising from the hem
+        cv2.line(folded, (x, 215), (x + 6, 120), 1, 2)
+    outline = outline_strokes(folded.astype(bool))
+    assert np.array_equal(outline, outline_strokes(plain.astype(bool)))
+    region = filled_silhouette(folded.astype(bool))
+    inner = cv2.erode(region.astype(np.uint8), np.ones((3, 3), np.uint8),
+                      iterations=OUTLINE_WIDTH + 1).astype(bool)
+    assert not (outline & inner).any() and (folded.astype(bool) & inner).any()
+    rows, cols = np.nonzero(outline)
+    ink_rows, ink_cols = np.nonzero(folded)
+    assert (rows.min(), rows.max(), cols.min(), cols.max()) == (
+        ink_rows.min(), ink_rows.max(), ink_cols.min(), ink_cols.max())
+    assert outline.sum() > 0.8 * OUTLINE_WIDTH * cv2.arcLength(corners.reshape(-1, 1, 2), True)

@@ -81,6 +81,8 @@ def _generate(args: argparse.Namespace) -> int:
         extra = {}
         if args.save_latent:
             extra["latent"] = str(_save_latent(out, garment.latent))
+        if garment.reading is not None:
+            extra["reading"] = garment.reading_json()
         if garment.edit is not None:
             extra["fit"] = garment.edit.to_json()
         print(json.dumps({"sketch": str(src), "output": str(out), **extra, **garment.stats(),

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from sketch2cloth.edit.contour import sketch_ink
+from sketch2cloth.edit.contour import image_chamfer, sketch_ink
 from sketch2cloth.edit.optimize import (
     EditResult,
     EditSettings,
@@ -32,7 +32,9 @@ from sketch2cloth.geometry.topology import mesh_stats
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
-from sketch2cloth.sketch.preprocess import prepare_sketch
+from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.sketch.preprocess import SketchError, prepare_sketch
+from sketch2cloth.sketch.silhouette import outline_strokes
 
 #: The trained model shipped with the project; every command uses it unless told otherwise.
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "models" / "sketch2cloth.pt"
@@ -107,6 +109,17 @@ higher on 22); the depth kept as it was gave 1.20, unclipped factors 1.13; real-
 8.11 to 7.50 (unclipped 9.81). ``sketch2cloth evaluate`` on all 116 (one run): 1.62 -> 1.20,
 real-dev 8.12 -> 7.63."""
 
+MISFIT_PX = 8.5
+"""A garment whose own front contour sketch lies further than this from the sketch's strokes
+(``drawing_misfit``, pixels at 256) is read a second time, from the sketch's outline alone,
+and the reading that draws the sketch better is kept. Lines inside the outline can mislead
+the encoder: the fold lines of a real draped circle skirt made it a long-sleeve top (chamfer
+23.6 x1e-3; 7.8 from the outline). The limit is the 90th percentile of the shipped model's
+misfit on its own training garments' front sketches (81 of DATA1K's, every 11th: median 3.4
+px), so about one garment in ten pays for a second extraction. On the 116 test garments
+(one run) the second reading was tried for 10 and the chamfer went 1.235 -> 1.217 x1e-3;
+real-dev 8.57 -> 7.01 (tried for 5 of 8; the GPG skirt got worse, 8.1 -> 10.8)."""
+
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
 terraces without shrinking the garment. On 16 test garments it lowered EMD from 8.2 to 6.2
@@ -142,6 +155,21 @@ def stroke_box(prepared: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     x = (np.array([cols.min(), cols.max()]) + 0.5 - front.width / 2) / scale
     y = (front.height / 2 - (np.array([rows.max(), rows.min()]) + 0.5)) / scale
     return np.array([x[0], y[0]]), np.array([x[1], y[1]])
+
+
+def drawing_misfit(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarray) -> float:
+    """How far the contour sketch a mesh draws from the front lies from a sketch's strokes.
+
+    The 2D chamfer (``image_chamfer``: mean distance both ways, pixels at 256) between the ink
+    of ``prepared`` (``prepare_sketch``'s array, 1 = ink) and what Capture would draw of the
+    mesh from the front camera, which frames garment space as the encoder sees the sketch.
+    The mesh should be stretched to the sketch's box (``box_fit``) first. Infinite when the
+    mesh draws nothing.
+    """
+    drawn = render_sketch(vertices, faces, azimuth_camera(0.0)) < 128
+    if not drawn.any():
+        return float("inf")
+    return image_chamfer(prepared > 0.5, drawn)
 
 
 def box_fit(vertices: np.ndarray, prepared: np.ndarray,
@@ -220,6 +248,10 @@ class Garment3D:
             one); None otherwise. The latent decodes the unstretched mesh.
         box_offset: with ``box_scale``, the (3,) shift of the stretch: ``vertices`` =
             ``box_scale`` * (the latent's own mesh) + ``box_offset``, per axis.
+        reading: what ``generate`` encoded: "sketch" (the sketch as drawn) or "outline" (its
+            outer contour alone, ``MISFIT_PX``); None for other garments.
+        misfit_px: ``drawing_misfit`` of the chosen reading's stretched mesh (before a fit),
+            for a garment made by ``generate``; None otherwise.
     """
 
     vertices: np.ndarray
@@ -230,6 +262,17 @@ class Garment3D:
     edit: EditResult | None = None
     box_scale: np.ndarray | None = None
     box_offset: np.ndarray | None = None
+    reading: str | None = None
+    misfit_px: float | None = None
+
+    def reading_json(self) -> dict | None:
+        """``{"from": reading, "misfit_px": ...}`` for a garment ``generate`` made, else None."""
+        if self.reading is None:
+            return None
+        misfit = self.misfit_px
+        return {"from": self.reading,
+                "misfit_px": round(misfit, 3) if misfit is not None and np.isfinite(misfit)
+                else None}
 
     def stats(self) -> dict:
         return mesh_stats(self.vertices, self.faces).to_json()
@@ -328,7 +371,8 @@ class Pipeline:
         ``fit``: also fit the garment to the sketch's lines (``fit``; seconds, not tenths).
         Either way the mesh is then stretched to the sketch's box (``box_fit``: the encoder
         reads a garment's proportions only roughly); its ``latent`` decodes the unstretched
-        mesh.
+        mesh. A garment that draws the sketch badly is read again from the sketch's outline
+        (``MISFIT_PX``; ``reading`` and ``misfit_px`` say which reading was kept).
         """
         t0 = time.perf_counter()
         prepared = prepare_sketch(sketch)
@@ -339,11 +383,42 @@ class Pipeline:
         t2 = time.perf_counter()
         garment = self.mesh_from_latent(z, resolution)
         garment.timings = {"prepare": t1 - t0, "encode": t2 - t1, **garment.timings}
+        garment = self._read_again(garment, prepared, resolution)
         if fit:
             garment = self._fit(garment, prepared, None, resolution)
         else:
             self._box_fit(garment, prepared)
         garment.timings["total"] = time.perf_counter() - t0
+        return garment
+
+    def _read_again(self, garment: Garment3D, prepared: np.ndarray,
+                    resolution: int) -> Garment3D:
+        """The garment, or that of the sketch's outline alone if it draws the sketch better.
+
+        ``garment`` is the first reading's unstretched garment; so is the result, with its
+        ``reading`` and ``misfit_px`` set. A second reading is made only when the first
+        misfits by more than ``MISFIT_PX``.
+        """
+        t = time.perf_counter()
+        misfit = drawing_misfit(box_fit(garment.vertices, prepared)[0], garment.faces, prepared)
+        garment.reading, garment.misfit_px = "sketch", misfit
+        if misfit > MISFIT_PX:
+            try:
+                outline = prepare_sketch(outline_strokes(prepared > 0.5))
+                with torch.no_grad():
+                    z = self.model.encode(torch.from_numpy(outline)[None, None])[0].numpy()
+                other = self.mesh_from_latent(z, resolution)
+            except (SketchError, ValueError):  # no outline to read, or an empty field
+                other = None
+            if other is not None:
+                other_misfit = drawing_misfit(box_fit(other.vertices, prepared)[0],
+                                              other.faces, prepared)
+                if other_misfit < misfit:
+                    other.timings = dict(garment.timings)  # its extraction counts in "reading"
+                    other.points_evaluated += garment.points_evaluated
+                    other.reading, other.misfit_px = "outline", other_misfit
+                    garment = other
+        garment.timings["reading"] = time.perf_counter() - t
         return garment
 
     @staticmethod
@@ -402,6 +477,7 @@ class Pipeline:
                              hold=tuple(azimuth_camera(a) for a in FIT_HOLD))
         fitted = Garment3D(*result.mesh, result.latent, points_evaluated=garment.points_evaluated)
         fitted.edit = result
+        fitted.reading, fitted.misfit_px = garment.reading, garment.misfit_px
         fitted.timings = {**garment.timings, "fit": time.perf_counter() - t0}
         self._box_fit(fitted, prepared)
         return fitted

@@ -29,13 +29,13 @@ from typing import Any, Literal
 
 import cv2
 import numpy as np
-from scipy import ndimage
 from scipy.spatial import cKDTree
 from skimage.feature import hog
 from skimage.measure import find_contours, marching_cubes
 
 from sketch2cloth.geometry.normalize import normalize
 from sketch2cloth.sketch.preprocess import normalize_sketch, prepare_sketch
+from sketch2cloth.sketch.silhouette import filled_silhouette, largest_part
 
 Mesh = tuple[np.ndarray, np.ndarray]
 """A triangle mesh: (V, 3) float64 vertices and (F, 3) int64 faces."""
@@ -48,10 +48,6 @@ DESCRIPTOR_BLUR = 2.0
 #: HOG cell side (pixels at 256) and orientation bins: 16 x 16 cells of 16 px, 9 bins.
 DESCRIPTOR_CELL = 16
 DESCRIPTOR_BINS = 9
-#: Gap-bridging radii (pixels at 256) tried in turn until the outer contour encloses an area.
-GAP_RADII = (1, 2, 4, 8, 16)
-#: A contour counts as closed when its filled area is at least this multiple of the ink's.
-MIN_FILL_RATIO = 2.0
 #: Grid cells across the inflation's square sketch frame.
 INFLATION_RESOLUTION = 128
 
@@ -267,34 +263,6 @@ class RetrievalBaseline:
 # Teddy-style inflation
 
 
-def _fill_outer_contour(strokes: np.ndarray) -> np.ndarray:
-    """Filled region inside the outer contour of (H, W) bool strokes.
-
-    Gaps are bridged by dilating the strokes by a radius r, the region is everything the
-    border's flood fill does not reach, and it is eroded by r again (a closing of the filled
-    region, which keeps its size; closing the strokes alone would not bridge a gap in a
-    straight line). The smallest r of GAP_RADII whose region is at least MIN_FILL_RATIO
-    times the ink's area is used; if none encloses an area, the convex hull of the ink is
-    taken.
-    """
-    ink_area = int(strokes.sum())
-    pad = max(GAP_RADII) + 1
-    padded = np.pad(strokes, pad).view(np.uint8)
-    mask = np.zeros((padded.shape[0] + 2, padded.shape[1] + 2), np.uint8)
-    for radius in GAP_RADII:
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
-        flood = cv2.dilate(padded, kernel)
-        mask[:] = 0
-        cv2.floodFill(flood, mask, (0, 0), 2)
-        region = cv2.erode((flood != 2).view(np.uint8), kernel)[pad:-pad, pad:-pad]
-        if region.sum() >= MIN_FILL_RATIO * ink_area:
-            return region.astype(bool)
-    hull = cv2.convexHull(cv2.findNonZero(strokes.view(np.uint8)))
-    region = np.zeros(strokes.shape, np.uint8)
-    cv2.fillConvexPoly(region, hull, 1)
-    return region.astype(bool)
-
-
 def sketch_silhouette(sketch: Any) -> np.ndarray:
     """The filled silhouette of a sketch's outer contour, its largest 4-connected part.
 
@@ -307,16 +275,7 @@ def sketch_silhouette(sketch: Any) -> np.ndarray:
     ink = as_ink(sketch) >= 0.5
     if not ink.any():
         raise BaselineError("the sketch has no ink")
-    return _largest_part(_fill_outer_contour(ink))
-
-
-def _largest_part(region: np.ndarray) -> np.ndarray:
-    """The largest 4-connected part of an (H, W) bool region, its holes filled."""
-    labels, count = ndimage.label(region)
-    if count > 1:
-        sizes = np.bincount(labels.ravel())[1:]
-        region = labels == 1 + int(np.argmax(sizes))
-    return ndimage.binary_fill_holes(region)
+    return filled_silhouette(ink)
 
 
 def _ball_union_height(dt: np.ndarray, rows_per_chunk: int = 32) -> np.ndarray:
@@ -425,7 +384,7 @@ def inflate_sketch(
         raise BaselineError(f"profile must be one of {PROFILES}, got {profile!r}")
     silhouette = sketch_silhouette(sketch).astype(np.float32)
     coverage = cv2.resize(silhouette, (resolution, resolution), interpolation=cv2.INTER_AREA)
-    mask = _largest_part(coverage >= 0.5)
+    mask = largest_part(coverage >= 0.5)
     if mask.sum() < 4:
         raise BaselineError(f"the silhouette is too small to inflate at resolution {resolution}")
     rows, cols = np.nonzero(mask)

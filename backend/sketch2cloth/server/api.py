@@ -95,7 +95,7 @@ def _version_json(garment_id: str, version: VersionRecord) -> dict[str, Any]:
     return {"version": version.number, "created": version.created, "source": version.source,
             "resolution": info.get("resolution"), "stats": info["stats"],
             "timings": info.get("timings", {}), "files": _files(garment_id, version.number),
-            **({"fit": info["fit"]} if "fit" in info else {})}
+            **{key: info[key] for key in ("reading", "fit") if key in info}}
 
 
 def _garment_version_json(record: GarmentRecord, number: int | None = None) -> dict[str, Any]:
@@ -189,6 +189,8 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings}
+    if garment.reading is not None:
+        info["reading"] = garment.reading_json()
     if garment.edit is not None:
         info["fit"] = garment.edit.to_json()
     if garment.box_scale is not None:  # edits fit the stretched garment and keep the stretch

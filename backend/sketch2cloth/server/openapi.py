@@ -68,7 +68,14 @@ _VERSION_PROPERTIES = {
 
 _FIT_PROPERTY = {"fit": {**_ref("EditResult"), "description": "present when the garment was "
                          "fitted to its sketch's lines (generate with fit): how it went"}}
-_VERSION_ALL = {**_VERSION_PROPERTIES, **_FIT_PROPERTY}
+_READING_PROPERTY = {"reading": {
+    "type": "object", "required": ["from", "misfit_px"], "additionalProperties": False,
+    "description": "present for a garment generated from a sketch: what the encoder read, the "
+                   "sketch as drawn or (when that garment drew the sketch badly) its outline "
+                   "alone, and how far the kept garment's front contour lies from the strokes",
+    "properties": {"from": {"enum": ["sketch", "outline"]},
+                   "misfit_px": {"type": ["number", "null"], "minimum": 0}}}}
+_VERSION_ALL = {**_VERSION_PROPERTIES, **_READING_PROPERTY, **_FIT_PROPERTY}
 
 _FIT_FLAG = ("then fit the garment to the sketch's lines: the latent is optimised, as an edit "
              "from the front view does, so the mesh follows the drawing more closely (a few "
@@ -112,8 +119,8 @@ SCHEMAS: dict[str, Any] = {
     },
     "Timings": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0},
                 "description": "seconds per stage: queue, then prepare, encode, extract, "
-                               "smooth (generate; fit when fitted) or edit (edit), total, store, "
-                               "request"},
+                               "smooth, reading (generate; fit when fitted) or edit (edit), "
+                               "total, store, request"},
     "Version": {"type": "object", "required": list(_VERSION_PROPERTIES),
                 "additionalProperties": False, "properties": _VERSION_ALL},
     "GarmentVersion": {
