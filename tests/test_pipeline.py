@@ -235,10 +235,11 @@ def test_a_garment_that_misdraws_its_sketch_is_read_again_from_the_outline(
     """A garment whose front contour lies far from the strokes (``MISFIT_PX``) is read again
     from the sketch's outline alone, and the reading whose mesh draws the sketch better is
     kept, with the latent that decodes it; lines inside the outline never reach that reading;
-    a garment that draws its sketch well is read once."""
+    a garment that draws its sketch well, or a sketch with few lines inside its outline
+    (``INTERIOR_SHARE``), is read once."""
     from sketch2cloth import pipeline as module
     from sketch2cloth.pipeline import box_fit, drawing_misfit, prepare_sketch
-    from sketch2cloth.sketch.silhouette import outline_strokes
+    from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
 
     path = _folded(sketches["skirt"][0], tmp_path / "folded.png")
     prepared = prepare_sketch(path)
@@ -250,7 +251,8 @@ def test_a_garment_that_misdraws_its_sketch_is_read_again_from_the_outline(
         mesh = pipe.mesh_from_latent(z)
         misfits.append(drawing_misfit(box_fit(mesh.vertices, prepared)[0], mesh.faces,
                                       prepared))
-    monkeypatch.setattr(module, "MISFIT_PX", 0.0)  # every garment is read again
+    assert interior_share(prepared > 0.5) > module.INTERIOR_SHARE  # the folds
+    monkeypatch.setattr(module, "MISFIT_PX", 0.0)  # every garment with folds is read again
     g = pipe.generate(path)
     k = int(np.argmin(misfits))
     assert g.reading == ("sketch", "outline")[k]
@@ -261,6 +263,9 @@ def test_a_garment_that_misdraws_its_sketch_is_read_again_from_the_outline(
     once = pipe.generate(path)
     assert once.reading == "sketch" and once.misfit_px == pytest.approx(misfits[0])
     assert once.points_evaluated < g.points_evaluated or k == 0
+    monkeypatch.setattr(module, "MISFIT_PX", 0.0)
+    monkeypatch.setattr(module, "INTERIOR_SHARE", 1.0)  # no sketch has lines enough inside
+    assert pipe.generate(path).reading == "sketch"
     monkeypatch.undo()
     clean = pipe.generate(sketches["tshirt"][0])
     assert clean.reading == "sketch" and clean.misfit_px < module.MISFIT_PX

@@ -524,3 +524,19 @@ def test_outline_strokes_keep_the_outer_contour_and_drop_the_lines_inside():
     assert (rows.min(), rows.max(), cols.min(), cols.max()) == (
         ink_rows.min(), ink_rows.max(), ink_cols.min(), ink_cols.max())
     assert outline.sum() > 0.8 * OUTLINE_WIDTH * cv2.arcLength(corners.reshape(-1, 1, 2), True)
+
+
+def test_interior_share_counts_the_lines_inside_the_outline():
+    """An outline alone has no ink inside; fold lines drawn inside it raise the share."""
+    from sketch2cloth.sketch.silhouette import interior_share
+
+    plain = np.zeros((256, 256), np.uint8)
+    cv2.polylines(plain, [np.array([[100, 40], [156, 40], [200, 220], [56, 220]], np.int32)],
+                  True, 1, 2)
+    assert interior_share(plain.astype(bool)) == 0.0
+    folded = plain.copy()
+    for x in (90, 115, 140, 165):
+        cv2.line(folded, (x, 210), (x + 6, 120), 1, 2)
+    share = interior_share(folded.astype(bool))
+    inside = folded.sum() - plain.sum()
+    assert 0.8 * inside / folded.sum() < share <= inside / folded.sum()

@@ -34,7 +34,7 @@ from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 from sketch2cloth.sketch.preprocess import SketchError, prepare_sketch
-from sketch2cloth.sketch.silhouette import outline_strokes
+from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
 
 #: The trained model shipped with the project; every command uses it unless told otherwise.
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "models" / "sketch2cloth.pt"
@@ -120,6 +120,16 @@ px), so about one garment in ten pays for a second extraction. ``sketch2cloth ev
 (one run): on the 116 test garments five changed reading and the mean stayed 1.20 x1e-3
 (fitted 1.31 -> 1.21: a skirt's fit, started from its outline's garment, 14.8 -> 5.5);
 real-dev 7.63 -> 6.87 (the circle skirt 16.1 -> 7.5; GPG's skirt 8.1 -> 10.1)."""
+
+INTERIOR_SHARE = 0.15
+"""...and only when more of its ink lies inside the outline than this share
+(``interior_share``): the 90th percentile over the same 81 training front sketches, whose
+lines inside are necklines, a jacket's front, a waistband. Hand-drawn doodles misfit any
+mesh (their lines are rough: 24 of the 25 dev doodles are above ``MISFIT_PX``), and most
+have few lines inside, so their outline is nearly the sketch: read twice, their median time
+went 0.60 -> 1.31 s with nothing gained (on 59 doodle-style redraws of training garments the
+mean chamfer went 5.467 -> 5.462; clean renders with fold lines 3.216 -> 2.993). The real
+draped garments' fold lines give shares of 0.29-0.44 where the second reading changed them."""
 
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
@@ -398,12 +408,13 @@ class Pipeline:
 
         ``garment`` is the first reading's unstretched garment; so is the result, with its
         ``reading`` and ``misfit_px`` set. A second reading is made only when the first
-        misfits by more than ``MISFIT_PX``.
+        misfits by more than ``MISFIT_PX`` and the sketch has lines inside its outline
+        (``INTERIOR_SHARE``).
         """
         t = time.perf_counter()
         misfit = drawing_misfit(box_fit(garment.vertices, prepared)[0], garment.faces, prepared)
         garment.reading, garment.misfit_px = "sketch", misfit
-        if misfit > MISFIT_PX:
+        if misfit > MISFIT_PX and interior_share(prepared > 0.5) > INTERIOR_SHARE:
             try:
                 outline = prepare_sketch(outline_strokes(prepared > 0.5))
                 with torch.no_grad():

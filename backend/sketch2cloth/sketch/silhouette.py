@@ -77,3 +77,22 @@ def outline_strokes(strokes: np.ndarray) -> np.ndarray:
     """
     region = filled_silhouette(strokes)
     return region & ~ndimage.binary_erosion(region, iterations=OUTLINE_WIDTH)
+
+
+INTERIOR_NEAR = 3
+"""Ink within this many pixels of ``outline_strokes``' ring counts as the outline's."""
+
+
+def interior_share(strokes: np.ndarray) -> float:
+    """The share of a sketch's ink that lies inside its outline, away from it.
+
+    Args:
+        strokes: (H, W) bool ink (at least one pixel).
+
+    Returns:
+        a number in [0, 1]: 0 for an outline alone; necklines, a jacket's front or fold lines
+        raise it.
+    """
+    ink = np.ascontiguousarray(strokes, dtype=bool)
+    near = ndimage.binary_dilation(outline_strokes(ink), iterations=INTERIOR_NEAR)
+    return float(1.0 - (ink & near).sum() / max(int(ink.sum()), 1))
