@@ -116,10 +116,8 @@ and the reading that draws the sketch better is kept. Lines inside the outline c
 the encoder: the fold lines of a real draped circle skirt made it a long-sleeve top (chamfer
 23.6 x1e-3; 7.8 from the outline). The limit is the 90th percentile of the shipped model's
 misfit on its own training garments' front sketches (81 of DATA1K's, every 11th: median 3.4
-px), so about one garment in ten pays for a second extraction. ``sketch2cloth evaluate``
-(one run): on the 116 test garments five changed reading and the mean stayed 1.20 x1e-3
-(fitted 1.31 -> 1.21: a skirt's fit, started from its outline's garment, 14.8 -> 5.5);
-real-dev 7.63 -> 6.87 (the circle skirt 16.1 -> 7.5; GPG's skirt 8.1 -> 10.1)."""
+px). ``sketch2cloth evaluate`` (one run, with ``INTERIOR_SHARE``): real-dev 7.63 -> 6.83
+x1e-3 (the circle skirt 16.1 -> 7.6; GPG's skirt 8.1 -> 10.1); no test garment changed."""
 
 INTERIOR_SHARE = 0.15
 """...and only when more of its ink lies inside the outline than this share
