@@ -33,7 +33,7 @@ from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
-from sketch2cloth.sketch.preprocess import SketchError, prepare_sketch
+from sketch2cloth.sketch.preprocess import prepare_sketch
 from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
 
 #: The trained model shipped with the project; every command uses it unless told otherwise.
@@ -414,11 +414,9 @@ class Pipeline:
         garment.reading, garment.misfit_px = "sketch", misfit
         if misfit > MISFIT_PX and interior_share(prepared > 0.5) > INTERIOR_SHARE:
             try:
-                outline = prepare_sketch(outline_strokes(prepared > 0.5))
-                with torch.no_grad():
-                    z = self.model.encode(torch.from_numpy(outline)[None, None])[0].numpy()
-                other = self.mesh_from_latent(z, resolution)
-            except (SketchError, ValueError):  # no outline to read, or an empty field
+                other = self.mesh_from_latent(self.encode(outline_strokes(prepared > 0.5)),
+                                              resolution)
+            except ValueError:  # no outline to read (a SketchError), or an empty field
                 other = None
             if other is not None:
                 other_misfit = drawing_misfit(box_fit(other.vertices, prepared)[0],
