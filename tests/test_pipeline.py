@@ -211,6 +211,56 @@ def test_an_edit_of_a_stretched_garment_fits_and_keeps_the_stretch(pipe, sketche
             pipe.edit(g.latent, wider, front, box=bad)
 
 
+
+def test_the_command_line_edits_the_stretched_mesh_it_exported(pipe, sketches, tmp_path,
+                                                                 capsys):
+    """generate --save-latent keeps the stretch beside the latent (<stem>.box.json); edit
+    finds it there, fits the mesh that was exported (and captured) and writes the edited mesh
+    stretched alike, with its own box file; --no-box edits the latent's own mesh."""
+    path, _ = sketches["skirt"]
+    made = pipe.generate(path)
+    out = tmp_path / "g.obj"
+    assert main(["generate", str(path), "-o", str(out), "--save-latent"]) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["box"] == str(tmp_path / "g.box.json")
+    box = json.loads((tmp_path / "g.box.json").read_text())
+    np.testing.assert_allclose(box["scale"], made.box_scale)
+    np.testing.assert_allclose(box["offset"], made.box_offset)
+    own = pipe.mesh_from_latent(np.load(tmp_path / "g.latent.npy"))
+    np.testing.assert_allclose(trimesh.load(out, force="mesh", process=False).vertices,
+                               own.vertices * made.box_scale + made.box_offset, atol=1e-5)
+    # A clearer stretch than this sketch's, to tell the two edits apart.
+    scale, offset = np.array([1.1, 0.95, 1.0]), np.array([0.01, 0.0, 0.0])
+    (tmp_path / "g.box.json").write_text(json.dumps({"scale": scale.tolist(),
+                                                      "offset": offset.tolist()}))
+    exported = trimesh.Trimesh(own.vertices * scale + offset, own.faces, process=False)
+    exported.export(out)
+    camera = tmp_path / "front.json"
+    camera.write_text(json.dumps(azimuth_camera(0).to_json()))
+    assert main(["capture", str(out), "--camera", str(camera), "-o",
+                 str(tmp_path / "view.png")]) == 0  # the view, redrawn as it is
+    edit = ["edit", "--latent", str(tmp_path / "g.latent.npy"), "--sketch",
+            str(tmp_path / "view.png"), "--camera", str(camera), "--steps", "2"]
+    capsys.readouterr()
+    assert main([*edit, "-o", str(tmp_path / "e.obj")]) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["box_from"] == str(tmp_path / "g.box.json")
+    assert line["box"] == str(tmp_path / "e.box.json")
+    edited = trimesh.load(tmp_path / "e.obj", force="mesh", process=False)
+    width = np.ptp(edited.vertices[:, 0])
+    assert width == pytest.approx(np.ptp(exported.vertices[:, 0]), rel=0.015)
+    assert main([*edit, "-o", str(tmp_path / "e.obj"), "--no-box"]) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["box"] is None and line["box_from"] is None
+    assert not (tmp_path / "e.box.json").exists()  # no stale stretch beside the new latent
+    unstretched = trimesh.load(tmp_path / "e.obj", force="mesh", process=False)
+    assert np.ptp(unstretched.vertices[:, 0]) == pytest.approx(np.ptp(own.vertices[:, 0]),
+                                                               rel=0.015)
+    assert main([*edit, "-o", str(tmp_path / "x.obj"), "--box", str(tmp_path / "none.json")]) == 2
+    (tmp_path / "bad.json").write_text('{"scale": [1, 1], "offset": [0, 0, 0]}')
+    assert main([*edit, "-o", str(tmp_path / "x.obj"), "--box", str(tmp_path / "bad.json")]) == 2
+    assert "box must be" in capsys.readouterr().err
+
 def _folded(path: Path, out: Path) -> Path:
     """The sketch at ``path`` with fold lines drawn inside its outline, as a draped garment's
     front render shows them."""

@@ -81,6 +81,9 @@ def _generate(args: argparse.Namespace) -> int:
         extra = {}
         if args.save_latent:
             extra["latent"] = str(_save_latent(out, garment.latent))
+            box = _save_box(out, garment)
+            if box is not None:
+                extra["box"] = str(box)
         if garment.reading is not None:
             extra["reading"] = garment.reading_json()
         if garment.edit is not None:
@@ -102,6 +105,40 @@ def _save_latent(mesh: Path, latent) -> Path:
     path = _latent_path(mesh)
     np.save(path, np.asarray(latent, dtype=np.float32))
     return path
+
+
+def _box_path(latent: Path) -> Path:
+    """The stretch kept beside a latent file: ``tshirt.latent.npy`` -> ``tshirt.box.json``."""
+    name = latent.name
+    stem = name[: -len(".latent.npy")] if name.endswith(".latent.npy") else latent.stem
+    return latent.with_name(f"{stem}.box.json")
+
+
+def _save_box(mesh: Path, garment) -> Path | None:
+    """Write the stretch from a garment's latent mesh to its exported mesh beside its latent.
+
+    A generated garment is stretched to its sketch's box while its latent decodes the
+    unstretched mesh; ``edit`` needs the stretch to fit the mesh that was exported (and
+    captured). A stale file from an earlier garment of the same name is removed when the
+    garment has no stretch.
+    """
+    path = _box_path(_latent_path(mesh))
+    if garment.box_scale is None:
+        path.unlink(missing_ok=True)
+        return None
+    path.write_text(json.dumps({"scale": [float(v) for v in garment.box_scale],
+                                "offset": [float(v) for v in garment.box_offset]}))
+    return path
+
+
+def _load_box(path: Path) -> tuple[list, list]:
+    """(scale, offset) from a box file (``_save_box``); the pipeline checks the numbers."""
+    try:
+        data = json.loads(path.read_text())
+        return data["scale"], data["offset"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"cannot read the stretch from {path} (JSON with 'scale' and "
+                         f"'offset', as generate --save-latent writes): {exc}") from None
 
 
 def _load_latent(path: Path):
@@ -164,17 +201,24 @@ def _edit(args: argparse.Namespace) -> int:
     from sketch2cloth.pipeline import Pipeline
 
     latent = _load_latent(Path(args.latent))
+    box_in = None if args.no_box else Path(args.box) if args.box else _box_path(Path(args.latent))
+    if args.box and not box_in.exists():
+        raise ValueError(f"no stretch file {box_in}")
+    box = _load_box(box_in) if box_in is not None and box_in.exists() else None
     camera = _read_camera(args.camera)
     settings = EditSettings.for_steps(args.steps)
     t = time.perf_counter()
     pipe = Pipeline.load(args.checkpoint)
     load_s = time.perf_counter() - t
     garment = pipe.edit(latent, Path(args.sketch), camera, settings=settings,
-                        resolution=args.resolution)
+                        resolution=args.resolution, box=box)
     out = Path(args.out)
     garment.export(out)
     latent_out = _save_latent(out, garment.latent)
+    box_out = _save_box(out, garment)
     print(json.dumps({"sketch": str(args.sketch), "output": str(out), "latent": str(latent_out),
+                      "box": str(box_out) if box_out else None,
+                      "box_from": str(box_in) if box is not None else None,
                       **garment.stats(), "edit": garment.edit.to_json(),
                       "timings": {"load_model": round(load_s, 4),
                                   **{k: round(v, 4) for k, v in garment.timings.items()}}}))
@@ -258,7 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--checkpoint", help="model checkpoint (default: the shipped model)")
     gen.add_argument("--save-latent", action="store_true",
                      help="also write each garment's latent code as <mesh stem>.latent.npy "
-                          "(what `edit` takes)")
+                          "and its stretch to the sketch's box as <mesh stem>.box.json (what "
+                          "`edit` takes)")
     gen.add_argument("--fit", action="store_true",
                      help="then fit each garment to its sketch's lines (a few seconds more a "
                           "sketch; closer garments)")
@@ -283,7 +328,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="camera JSON of the view (a file, or the JSON text itself)")
     ed.add_argument("-o", "--out", required=True,
                     help="edited mesh (suffix = format: obj, glb, ply); its latent goes beside "
-                         "it as <stem>.latent.npy")
+                         "it as <stem>.latent.npy, its stretch as <stem>.box.json")
+    stretch = ed.add_mutually_exclusive_group()
+    stretch.add_argument("--box", help="the garment's stretch (generate --save-latent's "
+                         "<stem>.box.json; default: that file beside --latent, if there)")
+    stretch.add_argument("--no-box", action="store_true",
+                         help="edit the latent's own mesh, unstretched, even if a box file is "
+                              "beside it")
     ed.add_argument("--steps", type=int, help="gradient steps (default 32)")
     ed.add_argument("--resolution", type=int, default=128, help="grid cells per axis (128)")
     ed.add_argument("--checkpoint", help="model checkpoint (default: the shipped model)")
