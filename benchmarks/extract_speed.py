@@ -34,8 +34,11 @@ FIELDS = {
     "hemisphere": analytic.hemisphere,
     "bag": analytic.capped_cylinder,
     "bag+noise": lambda: analytic.with_smooth_noise(analytic.capped_cylinder()),
+    # Flat near zero across a slab 6 cells thick at 128, as a decoder unsure of a messy
+    # skirt's flutes: the only field here whose slab is collapsed (the "medial" stage).
+    "tube+slab": lambda: analytic.thick_tube(0.05),
 }
-STAGES = ("band", "signs", "marching_cubes", "filter", "repair")
+STAGES = ("band", "medial", "signs", "marching_cubes", "filter", "repair")
 
 
 class CpuTimed:

@@ -16,6 +16,7 @@ import pytest
 from sketch2cloth.evaluation.metrics import CHAMFER_POINTS, chamfer_points, sample_points
 from sketch2cloth.extract import analytic, repair
 from sketch2cloth.extract.field import FieldProbe
+from sketch2cloth.extract.medial import collapse_thick_slabs
 from sketch2cloth.extract.narrow_band import level_resolutions, sample_narrow_band
 from sketch2cloth.extract.parity import ParityError, propagate_parity
 from sketch2cloth.extract.repair import (
@@ -142,9 +143,8 @@ def test_cost_stays_in_budget(extracted):
     assert bag.points_evaluated < 300_000
     # One call per level, one at the mesh vertices, one at the feet of the suspect vertices.
     assert bag.field_calls == len(level_resolutions(RESOLUTION, 32)) + 2
-    assert {"band", "signs", "marching_cubes", "filter", "repair", "field", "total"} <= set(
-        bag.timings
-    )
+    stages = {"band", "medial", "signs", "marching_cubes", "filter", "repair", "field", "total"}
+    assert stages <= set(bag.timings)
     assert bag.timings["overhead"] == pytest.approx(bag.timings["total"] - bag.timings["field"])
 
 
@@ -215,6 +215,35 @@ def test_band_keeps_every_cell_the_surface_crosses():
     )
     assert probe.points_evaluated < 0.5 * 65**3
 
+
+
+@pytest.mark.parametrize("half_width", [0.03, 0.05, 0.08])
+def test_a_field_flat_across_a_thick_slab_gives_one_sheet_in_its_middle(half_width):
+    # A decoder unsure of where the cloth lies (a messy skirt's flutes) is near zero over a slab
+    # 4 to 10 cells thick; its noisy gradients there used to give a layer at either face of
+    # the slab, joined through pits.
+    slab, tube = analytic.thick_tube(half_width), analytic.open_cylinder()
+    double = extract_open_surface(slab.udf, RESOLUTION, thick_slabs=0)
+    assert face_areas(double.vertices, double.faces).sum() > 1.7 * tube.area
+    result = extract_open_surface(slab.udf, RESOLUTION)
+    v, f = result.vertices, result.faces
+    assert connected_components(f)[0] == 1
+    assert len(boundary_loops(f)) == tube.boundary_loops
+    assert non_manifold_edges(f) == 0
+    assert is_consistently_oriented(f)
+    assert face_areas(v, f).sum() == pytest.approx(tube.area, rel=0.12)
+    assert np.median(tube.udf(v.astype(np.float32))[0]) < 0.3 * SPACING
+
+
+@pytest.mark.parametrize("name", list(SURFACES))
+def test_sharp_fields_have_no_thick_slab_to_collapse(name):
+    for surface in (SURFACES[name](), analytic.with_smooth_noise(SURFACES[name]())):
+        band = sample_narrow_band(FieldProbe(surface.udf), RESOLUTION, 1.0)
+        assert collapse_thick_slabs(band) == (band, 0)
+    slab = sample_narrow_band(FieldProbe(analytic.thick_tube(0.05).udf), RESOLUTION, 1.0)
+    collapsed, count = collapse_thick_slabs(slab)
+    assert count > 0 and collapsed is not slab
+    assert collapse_thick_slabs(slab, thick=0) == (slab, 0)
 
 @pytest.mark.parametrize(
     ("resolution", "coarse", "levels"),

@@ -303,3 +303,37 @@ def with_smooth_noise(
         return _output(dist + noise, grad + noise_grad)
 
     return replace(surface, name=f"{surface.name}+noise", udf=udf)
+
+
+
+def thick_tube(half_width: float, floor: float = 0.002, amplitude: float = 0.001,
+               **cylinder) -> AnalyticSurface:
+    """An open cylinder seen through a field that is flat near zero across a thick slab.
+
+    The field is ``hypot(max(|r - R| - half_width, 0), max(|h| - H, 0)) + floor``, then
+    ``with_smooth_noise`` of ``amplitude``: unsure of the tube's radius by ``half_width`` but
+    sure of where its rims are, as a learned decoder is of a messy skirt (its flutes, its depth
+    that a front sketch does not show) but not of its hem, which the sketch draws. Inside the
+    slab the field's only gradient is the noise's. The slab's medial surface is the tube.
+
+    Args:
+        half_width: half the slab's thickness. floor: the field's value inside it.
+        amplitude: size of the noise (0: none). cylinder: ``open_cylinder``'s arguments.
+    """
+    tube = open_cylinder(**cylinder)
+    low, high = tube.rims
+    centre, axis, radius = 0.5 * (low.center + high.center), low.axis, low.radius
+    half = 0.5 * float(np.linalg.norm(high.center - low.center))
+
+    def udf(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        height, rad, unit = _radial(_as_points(points) - centre, axis)
+        across = np.maximum(np.abs(rad - radius) - half_width, 0.0)
+        along = np.maximum(np.abs(height) - half, 0.0)
+        dist = np.hypot(across, along)
+        safe = np.maximum(dist, 1e-12)[:, None]
+        grad = (across[:, None] * np.sign(rad - radius)[:, None] * unit
+                + along[:, None] * np.sign(height)[:, None] * axis) / safe
+        return _output(dist + floor, grad)
+
+    flat = replace(tube, name="tube+slab", udf=udf)
+    return with_smooth_noise(flat, amplitude=amplitude) if amplitude > 0 else flat

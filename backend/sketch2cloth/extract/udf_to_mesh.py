@@ -5,6 +5,8 @@ positive level gives a double layer around the sheet. Instead, following Guillar
 "MeshUDF: Fast and Differentiable Meshing of Unsigned Distance Field Networks":
 
 1. Sample the field coarse to fine, only on the cells near its surface (``narrow_band``).
+   Where a learned field is flat near zero over a slab several cells thick, re-distance the
+   slab around its medial surface (``medial``), so that it gives one sheet, not two.
 2. Pseudo-signs: two neighbouring grid vertices whose gradients point against each other
    (negative dot product) lie on opposite sides of the sheet. The relations are propagated
    over the band along a maximum-confidence spanning forest (``parity``), so neighbouring cells
@@ -30,6 +32,7 @@ from skimage.measure import marching_cubes
 
 from sketch2cloth.extract import repair
 from sketch2cloth.extract.field import EmptySurfaceError, ExtractionError, FieldError, FieldProbe
+from sketch2cloth.extract.medial import THICK_CELLS, collapse_thick_slabs
 from sketch2cloth.extract.narrow_band import NarrowBand, sample_narrow_band
 from sketch2cloth.extract.parity import propagate_parity
 
@@ -56,9 +59,10 @@ class ExtractResult:
 
     vertices: (V, 3) float64 positions. faces: (F, 3) int64 vertex indices, consistently oriented.
     points_evaluated: points passed to the field. field_calls: calls made to it.
-    timings: seconds per stage: ``band`` (sampling bookkeeping), ``signs``, ``marching_cubes``,
-    ``filter`` (vertex test and face removal), ``repair``, ``field`` (inside the field, all
-    stages), ``total``, and ``overhead`` = total - field.
+    timings: seconds per stage: ``band`` (sampling bookkeeping), ``medial`` (thick slabs
+    collapsed), ``signs``, ``marching_cubes``, ``filter`` (vertex test and face removal),
+    ``repair``, ``field`` (inside the field, all stages), ``total``, and ``overhead`` = total -
+    field.
     """
 
     vertices: np.ndarray
@@ -309,6 +313,7 @@ def extract_open_surface(
     max_hole_field_perimeter: float = 1.0,
     project: bool = False,
     max_batch: int | None = None,
+    thick_slabs: float = THICK_CELLS,
 ) -> ExtractResult:
     """Extract the open sheet where an unsigned distance field is zero.
 
@@ -339,6 +344,9 @@ def extract_open_surface(
         max_hole_field_perimeter: longest loop the field test may close.
         project: move every vertex to p - D(p) grad D(p); needs a field with gradients.
         max_batch: most points per field call (None: no limit).
+        thick_slabs: where the field is below one cell over a slab more than this many cells
+            thick on either side of its middle, the slab is collapsed to its medial surface
+            (``medial.collapse_thick_slabs``); 0: off. An exact field has no such slab.
 
     Returns:
         The mesh, the number of points evaluated and field calls, and per-stage timings.
@@ -354,6 +362,7 @@ def extract_open_surface(
         ("max_hole_perimeter", max_hole_perimeter),
         ("hole_field_ratio", hole_field_ratio),
         ("max_hole_field_perimeter", max_hole_field_perimeter),
+        ("thick_slabs", thick_slabs),
     ):
         number = isinstance(value, int | float | np.number)
         if not (number and np.isfinite(value) and value >= 0):
@@ -364,6 +373,9 @@ def extract_open_surface(
     if project and not probe.has_gradients:
         raise ExtractionError("project=True needs a field that returns gradients")
     clock.lap("band")
+
+    nb, _ = collapse_thick_slabs(nb, thick_slabs)
+    clock.lap("medial")
 
     signed = pseudo_signs(nb) * np.maximum(nb.distances, _FLOOR * nb.spacing)
     clock.lap("signs")
