@@ -29,7 +29,8 @@ __all__ = ["THICK_CELLS", "collapse_thick_slabs"]
 THICK_CELLS = 2.0
 """Half-width, in cells, above which a slab where the field is below one cell is collapsed."""
 
-_CUBE = np.ones((3, 3, 3), dtype=bool)
+_PAD = 12
+"""Cells of S kept around the thick part's box for the distance transform."""
 
 
 def collapse_thick_slabs(band: NarrowBand, thick: float = THICK_CELLS,
@@ -59,25 +60,40 @@ def collapse_thick_slabs(band: NarrowBand, thick: float = THICK_CELLS,
     core = ndimage.binary_erosion(solid, iterations=int(np.ceil(thick)))
     if not core.any():
         return band, 0
-    depth, nearest = ndimage.distance_transform_edt(solid, return_indices=True)
+    # The distance transform is the cost (about 0.1 s at 128, 1 s at 256 for a whole skirt):
+    # only on the box around the core, with _PAD cells more so that every vertex it
+    # re-distances finds its nearest vertex outside S in the box (slabs up to _PAD cells deep),
+    # and one layer outside S all round (S cut by the box must not look deeper).
+    margin = int(np.ceil(thick)) + 2
+    found = np.argwhere(core)
+    lo = np.maximum(found.min(axis=0) - margin - _PAD, 0)
+    hi = np.minimum(found.max(axis=0) + margin + _PAD + 1, shape)
+    crop = tuple(slice(a, b) for a, b in zip(lo, hi, strict=True))
+    sub = np.pad(solid[crop], 1)
+    lo = lo - 1
+    nearest = ndimage.distance_transform_edt(sub, return_distances=False, return_indices=True)
+    grid = np.indices(sub.shape, dtype=nearest.dtype)
     # Voxel centres to the nearest vertex outside: the level set lies half a cell before it.
-    depth = depth - 0.5
+    depth = np.sqrt(((nearest - grid).astype(np.float32) ** 2).sum(axis=0)) - 0.5
     thick_part = depth > thick
     if not thick_part.any():
         return band, 0
     # The rest of the slab (``thick`` cells on either face, and the cap at its rim) goes with
     # it; sharp parts of the field further away keep their own values.
-    margin = int(np.ceil(thick)) + 2
-    region = ndimage.binary_dilation(thick_part, _CUBE, iterations=margin) & solid
+    grown = ndimage.maximum_filter(thick_part.view(np.uint8), size=2 * margin + 1,
+                                   mode="constant")
+    region = np.zeros(shape, dtype=bool)
+    region[crop] = ((grown > 0) & sub)[1:-1, 1:-1, 1:-1]
     flat = region.reshape(-1)[band.keys]
     rows = np.flatnonzero(flat)
     local = band.ijk[rows] - band.box.origin
-    target = nearest[:, local[:, 0], local[:, 1], local[:, 2]].T
-    toward = (target - local).astype(np.float64)
+    inner = local - lo
+    target = nearest[:, inner[:, 0], inner[:, 1], inner[:, 2]].T
+    toward = (target - inner).astype(np.float64)
     toward /= np.maximum(np.linalg.norm(toward, axis=1), 1e-12)[:, None]
     distances = band.distances.copy()
     gradients = band.gradients.copy()
-    distances[rows] = np.maximum(level - depth[tuple(local.T)], 0.0) * h
+    distances[rows] = np.maximum(level - depth[tuple(inner.T)], 0.0) * h
     gradients[rows] = toward
     return NarrowBand(
         resolution=band.resolution, bounds=band.bounds, spacing=band.spacing, box=band.box,
