@@ -528,7 +528,7 @@ def test_outline_strokes_keep_the_outer_contour_and_drop_the_lines_inside():
 
 def test_interior_share_counts_the_lines_inside_the_outline():
     """An outline alone has no ink inside; fold lines drawn inside it raise the share."""
-    from sketch2cloth.sketch.silhouette import interior_share
+    from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
 
     plain = np.zeros((256, 256), np.uint8)
     cv2.polylines(plain, [np.array([[100, 40], [156, 40], [200, 220], [56, 220]], np.int32)],
@@ -540,3 +540,6 @@ def test_interior_share_counts_the_lines_inside_the_outline():
     share = interior_share(folded.astype(bool))
     inside = folded.sum() - plain.sum()
     assert 0.8 * inside / folded.sum() < share <= inside / folded.sum()
+    # The outline the caller already made gives the same share.
+    ink = folded.astype(bool)
+    assert interior_share(ink, outline_strokes(ink)) == share

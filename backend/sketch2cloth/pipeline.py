@@ -412,12 +412,15 @@ class Pipeline:
         t = time.perf_counter()
         misfit = drawing_misfit(box_fit(garment.vertices, prepared)[0], garment.faces, prepared)
         garment.reading, garment.misfit_px = "sketch", misfit
-        if misfit > MISFIT_PX and interior_share(prepared > 0.5) > INTERIOR_SHARE:
-            try:
-                other = self.mesh_from_latent(self.encode(outline_strokes(prepared > 0.5)),
-                                              resolution)
-            except ValueError:  # no outline to read (a SketchError), or an empty field
-                other = None
+        other = None
+        if misfit > MISFIT_PX:
+            ink = prepared > 0.5
+            outline = outline_strokes(ink)  # filled once, for the share and the reading
+            if interior_share(ink, outline) > INTERIOR_SHARE:
+                try:
+                    other = self.mesh_from_latent(self.encode(outline), resolution)
+                except ValueError:  # no outline to read (a SketchError), or an empty field
+                    pass
             if other is not None:
                 other_misfit = drawing_misfit(box_fit(other.vertices, prepared)[0],
                                               other.faces, prepared)

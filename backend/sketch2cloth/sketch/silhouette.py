@@ -83,16 +83,20 @@ INTERIOR_NEAR = 3
 """Ink within this many pixels of ``outline_strokes``' ring counts as the outline's."""
 
 
-def interior_share(strokes: np.ndarray) -> float:
+def interior_share(strokes: np.ndarray, outline: np.ndarray | None = None) -> float:
     """The share of a sketch's ink that lies inside its outline, away from it.
 
     Args:
         strokes: (H, W) bool ink (at least one pixel).
+        outline: ``outline_strokes(strokes)`` when the caller has it already (None: made
+            here).
 
     Returns:
         a number in [0, 1]: 0 for an outline alone; necklines, a jacket's front or fold lines
         raise it.
     """
     ink = np.ascontiguousarray(strokes, dtype=bool)
-    near = ndimage.binary_dilation(outline_strokes(ink), iterations=INTERIOR_NEAR)
+    if outline is None:
+        outline = outline_strokes(ink)
+    near = ndimage.binary_dilation(outline, iterations=INTERIOR_NEAR)
     return float(1.0 - (ink & near).sum() / max(int(ink.sum()), 1))
