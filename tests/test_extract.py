@@ -225,7 +225,9 @@ def test_a_field_flat_across_a_thick_slab_gives_one_sheet_in_its_middle(half_wid
     slab, tube = analytic.thick_tube(half_width), analytic.open_cylinder()
     double = extract_open_surface(slab.udf, RESOLUTION, thick_slabs=0)
     assert face_areas(double.vertices, double.faces).sum() > 1.7 * tube.area
+    assert double.collapsed_vertices == 0
     result = extract_open_surface(slab.udf, RESOLUTION)
+    assert result.collapsed_vertices > 0
     v, f = result.vertices, result.faces
     assert connected_components(f)[0] == 1
     assert len(boundary_loops(f)) == tube.boundary_loops
@@ -240,6 +242,7 @@ def test_sharp_fields_have_no_thick_slab_to_collapse(name):
     for surface in (SURFACES[name](), analytic.with_smooth_noise(SURFACES[name]())):
         band = sample_narrow_band(FieldProbe(surface.udf), RESOLUTION, 1.0)
         assert collapse_thick_slabs(band) == (band, 0)
+    assert extract_open_surface(SURFACES[name]().udf, RESOLUTION).collapsed_vertices == 0
     slab = sample_narrow_band(FieldProbe(analytic.thick_tube(0.05).udf), RESOLUTION, 1.0)
     collapsed, count = collapse_thick_slabs(slab)
     assert count > 0 and collapsed is not slab

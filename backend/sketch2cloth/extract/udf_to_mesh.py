@@ -62,7 +62,8 @@ class ExtractResult:
     timings: seconds per stage: ``band`` (sampling bookkeeping), ``medial`` (thick slabs
     collapsed), ``signs``, ``marching_cubes``, ``filter`` (vertex test and face removal),
     ``repair``, ``field`` (inside the field, all stages), ``total``, and ``overhead`` = total -
-    field.
+    field. collapsed_vertices: band vertices re-distanced around a thick slab's medial surface
+    (0 for a sharp field; many mean the field was unsure where the cloth lies).
     """
 
     vertices: np.ndarray
@@ -70,6 +71,7 @@ class ExtractResult:
     points_evaluated: int
     field_calls: int
     timings: dict[str, float]
+    collapsed_vertices: int = 0
 
 
 class _Clock:
@@ -374,7 +376,7 @@ def extract_open_surface(
         raise ExtractionError("project=True needs a field that returns gradients")
     clock.lap("band")
 
-    nb, _ = collapse_thick_slabs(nb, thick_slabs)
+    nb, collapsed = collapse_thick_slabs(nb, thick_slabs)
     clock.lap("medial")
 
     signed = pseudo_signs(nb) * np.maximum(nb.distances, _FLOOR * nb.spacing)
@@ -409,4 +411,5 @@ def extract_open_surface(
         points_evaluated=probe.points_evaluated,
         field_calls=probe.calls,
         timings=clock.finish(),
+        collapsed_vertices=collapsed,
     )
