@@ -10,7 +10,12 @@ import torch
 import torch.nn.functional as F
 
 from sketch2cloth.model import ModelConfig, ModelConfigError, Sketch2ClothModel
-from sketch2cloth.model.checkpoint import CheckpointError, load_model, save_checkpoint
+from sketch2cloth.model.checkpoint import (
+    CheckpointError,
+    combine_encoders,
+    load_model,
+    save_checkpoint,
+)
 from sketch2cloth.model.decoders import (
     DecoderError,
     GridDecoder,
@@ -296,3 +301,90 @@ def test_checkpoint_errors(tmp_path):
     torch.save(payload, path)
     with pytest.raises(CheckpointError, match="do not fit"):
         load_model(path)
+
+
+# --------------------------------------------------------------------------------------------
+# Encoder ensembles
+
+
+def _member(tmp_path, name, decoder_state=None, codes=None, config=SMALL):
+    """A model file with its own encoder and, unless given, its own decoder and codes."""
+    model = Sketch2ClothModel(config)
+    if decoder_state is not None:
+        model.decoder.load_state_dict(decoder_state)
+    codes = torch.randn(5, config.latent_dim) if codes is None else codes
+    ids = [f"{i:06d}_skirt" for i in range(5)]
+    path = save_checkpoint(tmp_path / f"{name}.pt", model, name="m", version="1",
+                           extra={"codes": codes, "train_ids": ids},
+                           training={"done": ["decoder", "encoder"], "steps": 3})
+    return path, model, codes
+
+
+def test_combined_encoders_give_the_mean_code_and_keep_decoder_and_codes(tmp_path):
+    a_path, a, codes = _member(tmp_path, "a")
+    b_path, b, _ = _member(tmp_path, "b", a.decoder.state_dict(), codes)
+    out = combine_encoders([a_path, b_path], tmp_path / "ens.pt")
+    model, info = load_model(out)
+    assert model.config.encoders == 2 and "2 x ResNet encoder" in info["architecture"]
+    sketches, points = torch.rand(3, 1, 256, 256), random_points(3, 200)
+    a.eval(), b.eval()
+    with torch.no_grad():
+        mean = (a.encode(sketches) + b.encode(sketches)) / 2
+        torch.testing.assert_close(model.encode(sketches), mean)
+        torch.testing.assert_close(model.decoder(mean, points), a.decoder(mean, points),
+                                   rtol=0, atol=0)
+    torch.testing.assert_close(torch.from_numpy(info["train_codes"]), codes, rtol=0, atol=0)
+    assert info["train_ids"] == [f"{i:06d}_skirt" for i in range(5)]
+    assert info["training"]["done"] == ["decoder", "encoder"]
+    assert [m["model"] for m in info["training"]["members"]] == [str(a_path), str(b_path)]
+    # An ensemble combined again with a third model adds all its members.
+    c_path, c, _ = _member(tmp_path, "c", a.decoder.state_dict(), codes)
+    three, _ = load_model(combine_encoders([out, c_path], tmp_path / "ens3.pt"))
+    c.eval()
+    with torch.no_grad():
+        torch.testing.assert_close(three.encode(sketches),
+                                   (a.encode(sketches) + b.encode(sketches)
+                                    + c.encode(sketches)) / 3)
+
+
+def test_single_encoder_files_keep_their_layout():
+    # Files written before ensembles existed have no "encoders" key and encoder.* weights.
+    assert "encoders" not in SMALL.to_dict()
+    assert any(k.startswith("encoder.stem.") for k in Sketch2ClothModel(SMALL).state_dict())
+    two = ModelConfig(encoders=2)
+    assert ModelConfig.from_dict(two.to_dict()) == two
+    with pytest.raises(ModelConfigError, match="encoders"):
+        ModelConfig(encoders=0)
+
+
+def test_combining_models_that_differ_beyond_their_encoders_is_refused(tmp_path):
+    a_path, a, codes = _member(tmp_path, "a")
+    with pytest.raises(CheckpointError, match="at least two"):
+        combine_encoders([a_path], tmp_path / "x.pt")
+    other_decoder, _, _ = _member(tmp_path, "d", codes=codes)
+    with pytest.raises(CheckpointError, match="another decoder"):
+        combine_encoders([a_path, other_decoder], tmp_path / "x.pt")
+    other_codes, _, _ = _member(tmp_path, "c", a.decoder.state_dict())
+    with pytest.raises(CheckpointError, match="other training codes"):
+        combine_encoders([a_path, other_codes], tmp_path / "x.pt")
+    wider = ModelConfig(**{**SMALL.__dict__, "encoder_widths": (8, 16, 16, 16)})
+    other_arch, _, _ = _member(tmp_path, "w", a.decoder.state_dict(), codes, wider)
+    with pytest.raises(CheckpointError, match="another architecture"):
+        combine_encoders([a_path, other_arch], tmp_path / "x.pt")
+    assert not (tmp_path / "x.pt").exists()
+
+
+def test_the_command_line_combines_encoders(tmp_path, capsys):
+    import json
+
+    from sketch2cloth.cli import main
+
+    a_path, a, codes = _member(tmp_path, "a")
+    b_path, _, _ = _member(tmp_path, "b", a.decoder.state_dict(), codes)
+    out = tmp_path / "ens.pt"
+    assert main(["combine-encoders", str(a_path), str(b_path), "-o", str(out)]) == 0
+    line = json.loads(capsys.readouterr().out)
+    assert line["encoders"] == 2 and line["model"] == str(out) and out.is_file()
+    assert main(["combine-encoders", str(a_path), str(tmp_path / "none.pt"), "-o",
+                 str(tmp_path / "x.pt")]) == 2
+    assert "no checkpoint" in capsys.readouterr().err

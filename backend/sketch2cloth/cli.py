@@ -50,6 +50,16 @@ def _garment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _combine_encoders(args: argparse.Namespace) -> int:
+    from sketch2cloth.model.checkpoint import combine_encoders, load_model
+
+    out = combine_encoders(args.models, args.out)
+    _, info = load_model(out)
+    print(json.dumps({"model": str(out), "encoders": info["config"].get("encoders", 1),
+                      "architecture": info["architecture"], "bytes": out.stat().st_size}))
+    return 0
+
+
 def _generate(args: argparse.Namespace) -> int:
     import time
 
@@ -357,6 +367,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     for command, (_module, description) in LAZY_COMMANDS.items():
         sub.add_parser(command, add_help=False, help=description)
+
+    ce = sub.add_parser("combine-encoders",
+                        help="one model whose code is the mean of several models' encoders")
+    ce.add_argument("models", nargs="+", metavar="MODEL",
+                    help="two or more model files with one decoder and one set of codes "
+                         "(encoder runs grown from one model with train --init-from)")
+    ce.add_argument("-o", "--out", required=True, type=Path, help="model file to write")
+    ce.set_defaults(func=_combine_encoders)
 
     g = sub.add_parser("garment", help="make one procedural garment as OBJ + JSON")
     g.add_argument("family", choices=sorted(FAMILIES))

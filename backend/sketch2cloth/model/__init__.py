@@ -36,6 +36,9 @@ class ModelConfig:
     frequencies: octaves of both decoders' Fourier encoding of the coordinates.
     encoder_widths, encoder_blocks, encoder_strides, encoder_norm: the encoder's stages (see
         SketchEncoder).
+    encoders: how many such encoders read the sketch; the code is the mean of theirs
+        (``EncoderEnsemble``; ``combine_encoders`` in ``checkpoint`` builds one from models
+        that share a decoder and codes).
     """
 
     latent_dim: int = 256
@@ -50,8 +53,12 @@ class ModelConfig:
     encoder_blocks: tuple[int, ...] = (2, 2, 2, 2)
     encoder_strides: tuple[int, ...] = (2, 2, 2, 2)
     encoder_norm: str = "batch"
+    encoders: int = 1
 
     def __post_init__(self) -> None:
+        if isinstance(self.encoders, bool) or not isinstance(self.encoders, int) \
+                or self.encoders < 1:
+            raise ModelConfigError(f"encoders must be a positive integer, got {self.encoders!r}")
         if self.decoder not in DECODERS:
             raise ModelConfigError(f"decoder must be one of {sorted(DECODERS)}, "
                                    f"got {self.decoder!r}")
@@ -59,8 +66,12 @@ class ModelConfig:
             raise ModelConfigError("latent_dim must be positive and frequencies non-negative")
 
     def to_dict(self) -> dict:
-        """Plain JSON-able dict (tuples as lists)."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        """Plain JSON-able dict (tuples as lists). ``encoders`` is left out when it is 1, so a
+        single-encoder model's file reads the same as before the key existed."""
+        data = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        if data["encoders"] == 1:
+            del data["encoders"]
+        return data
 
     @classmethod
     def from_dict(cls, data: dict) -> ModelConfig:
@@ -76,6 +87,8 @@ class ModelConfig:
         enc = (f"ResNet encoder widths {list(self.encoder_widths)} blocks "
                f"{list(self.encoder_blocks)} strides {list(self.encoder_strides)} -> "
                f"{self.latent_dim}")
+        if self.encoders > 1:
+            enc = f"{self.encoders} x {enc}, codes averaged"
         if self.decoder == "grid":
             c = self.grid_channels
             res = 4 * 2 ** (len(c) - 1)
@@ -96,6 +109,25 @@ def build_decoder(config: ModelConfig) -> UDFDecoder:
                         config.frequencies)
 
 
+class EncoderEnsemble(nn.Module):
+    """Several encoders of one architecture read the same sketch; the code is their mean.
+
+    Each member regresses the same training codes from the same sketches, trained apart
+    (another run, or more epochs from a parent), so their errors differ in part and the mean
+    lies nearer the code than either on average: averaging predictions, not weights (the
+    average of two members' weights gave worse garments; model card).
+    """
+
+    def __init__(self, members: list[nn.Module]) -> None:
+        super().__init__()
+        if len(members) < 2:
+            raise ModelConfigError("an encoder ensemble needs at least two members")
+        self.members = nn.ModuleList(members)
+
+    def forward(self, sketches: torch.Tensor) -> torch.Tensor:
+        return torch.stack([m(sketches) for m in self.members]).mean(dim=0)
+
+
 class Sketch2ClothModel(nn.Module):
     """Encoder + decoder: (B, 1, 256, 256) sketches -> codes -> distances at query points."""
 
@@ -103,8 +135,12 @@ class Sketch2ClothModel(nn.Module):
         super().__init__()
         self.config = config or ModelConfig()
         c = self.config
-        self.encoder = SketchEncoder(c.latent_dim, c.encoder_widths, c.encoder_blocks,
-                                     c.encoder_strides, c.encoder_norm)
+        def member() -> SketchEncoder:
+            return SketchEncoder(c.latent_dim, c.encoder_widths, c.encoder_blocks,
+                                 c.encoder_strides, c.encoder_norm)
+
+        self.encoder: nn.Module = (member() if c.encoders == 1
+                                   else EncoderEnsemble([member() for _ in range(c.encoders)]))
         self.decoder = build_decoder(self.config)
 
     def encode(self, sketches: torch.Tensor) -> torch.Tensor:

@@ -22,12 +22,13 @@ crash never leaves a half-written checkpoint.
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import torch
 
 from sketch2cloth import __version__
-from sketch2cloth.model import ModelConfig, ModelConfigError, Sketch2ClothModel
+from sketch2cloth.model import EncoderEnsemble, ModelConfig, ModelConfigError, Sketch2ClothModel
 
 FORMAT = "sketch2cloth-checkpoint"
 FORMAT_VERSION = 1
@@ -81,7 +82,9 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") 
     try:
         payload = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as exc:  # torch raises many types for a corrupt or foreign file
-        raise CheckpointError(f"{path} is not a readable checkpoint: {exc}") from exc
+        # torch's own message is pages long and talks of weights_only; the type is enough.
+        raise CheckpointError(f"{path} is not a readable checkpoint (torch.load raised "
+                              f"{type(exc).__name__})") from exc
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not a Sketch2Cloth checkpoint")
     if payload.get("format_version") != FORMAT_VERSION:
@@ -130,3 +133,76 @@ def load_model(path: str | Path, map_location: str | torch.device = "cpu"
     info["train_codes"] = codes.float().numpy() if isinstance(codes, torch.Tensor) else None
     info["train_ids"] = list(extra.get("train_ids") or [])
     return model, info
+
+
+def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | None = None,
+                     version: str | None = None) -> Path:
+    """One model whose encoder is the mean of the encoders of several models (an ensemble).
+
+    The models must share everything but their encoders: the config (bar ``encoders``), the
+    decoder's weights and the training codes with their garment ids. That is what one
+    lineage gives when encoder runs start from one model (``train --stage encoder
+    --init-from M``): each member regressed the same codes, which the same decoder reads. A
+    member that is itself an ensemble adds all of its encoders.
+
+    Args:
+        paths: two or more model files.
+        out: the file to write.
+        name, version: the new model's; the first model's if None.
+
+    Returns:
+        the path written.
+
+    Raises:
+        CheckpointError: fewer than two models, an unreadable one, or models that differ in
+            more than their encoders.
+    """
+    if len(paths) < 2:
+        raise CheckpointError(f"combining encoders needs at least two models, got {len(paths)}")
+    payloads = [load_checkpoint(p) for p in paths]
+    models = [model_from_payload(p) for p in payloads]
+    first, base = models[0], payloads[0]
+    shared = {k: v for k, v in first.config.to_dict().items() if k != "encoders"}
+    codes, ids = (base.get("extra") or {}).get("codes"), (base.get("extra") or {}).get("train_ids")
+    if not isinstance(codes, torch.Tensor) or not ids:
+        raise CheckpointError(f"{paths[0]} holds no training codes: its encoder's targets are "
+                              f"unknown")
+    decoder = first.decoder.state_dict()
+    for path, payload, model in zip(paths[1:], payloads[1:], models[1:], strict=True):
+        theirs = {k: v for k, v in model.config.to_dict().items() if k != "encoders"}
+        if theirs != shared:
+            diff = sorted(k for k in shared if shared[k] != theirs.get(k))
+            raise CheckpointError(f"{path} has another architecture than {paths[0]} ({diff})")
+        other = model.decoder.state_dict()
+        if any(not torch.equal(decoder[k], other[k]) for k in decoder):
+            raise CheckpointError(f"{path} has another decoder than {paths[0]}: its encoder "
+                                  f"regressed codes that decoder does not read")
+        extra = payload.get("extra") or {}
+        their_codes = extra.get("codes")
+        if (extra.get("train_ids") != ids or not isinstance(their_codes, torch.Tensor)
+                or not torch.equal(their_codes, codes)):
+            raise CheckpointError(f"{path} has other training codes than {paths[0]}")
+    members = []
+    for model in models:
+        enc = model.encoder
+        members.extend(enc.members if isinstance(enc, EncoderEnsemble) else [enc])
+    combined = Sketch2ClothModel(replace(first.config, encoders=len(members)))
+    combined.decoder.load_state_dict(decoder)
+    for slot, member in zip(combined.encoder.members, members, strict=True):
+        slot.load_state_dict(member.state_dict())
+    done = set()
+    for payload in payloads:
+        training = payload.get("training") or {}
+        while training:
+            done.update(training.get("done") or ())
+            training = (training.get("init_from") or {}).get("training")
+    training = {
+        "combined": "encoders", "done": sorted(done),
+        "members": [{"model": str(p), "training": q.get("training") or {}}
+                    for p, q in zip(paths, payloads, strict=True)],
+        # The lineage the first member grew from, for tools that walk init_from.
+        "init_from": {"model": str(paths[0]), "training": base.get("training") or {}},
+    }
+    return save_checkpoint(out, combined, extra={"codes": codes, "train_ids": list(ids)},
+                           name=name or base["name"], version=version or base["version"],
+                           training=training)
