@@ -1,0 +1,100 @@
+"""How far the decoder can draw real garments: the best code for each against the encoder's.
+
+    .venv/bin/python benchmarks/real_oracle.py [--real ../shared/data/real-dev]
+        [--checkpoint C] [--steps 400] [--threads 2]
+
+For every real garment mesh of the folder, the garment is generated from its front sketch
+(rendered by the project's renderer, as ``evaluate --real`` does; ``Pipeline.generate``, the
+plain path), and a code is fitted to the garment itself: the decoder frozen, the code starts
+at the encoder's and takes ``--steps`` Adam steps (lr 3e-3) on the paper's clamped L1
+(delta 0.1) between the decoder's distances and the garment's exact UDF at 8,192 of its
+120,000 UDF samples a step, plus the latent norm (1e-4). Both meshes are extracted at 128 the
+same way and scored in the Sketch2Mesh protocol (chamfer x1e-3, one sampling, seed 0).
+
+The fitted code sees the garment, so it is not a method: it bounds what a better reading of
+the sketch could give with this decoder. If it is far below the encoder's figure, the gap to
+the real garments is the encoder's (what the sketch is read as), not the decoder's capacity.
+About 2 minutes for the 8 dev garments on 2 threads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from sketch2cloth.dataset.ingest import MESH_SUFFIXES, load_garment_mesh
+from sketch2cloth.dataset.samples import sample_udf
+from sketch2cloth.evaluation.metrics import chamfer
+from sketch2cloth.pipeline import Pipeline
+from sketch2cloth.render.camera import azimuth_camera
+from sketch2cloth.render.contours import render_sketch
+
+REPO = Path(__file__).resolve().parents[1]
+BATCH = 8192
+DELTA = 0.1
+LATENT_WEIGHT = 1e-4
+
+
+def best_code(pipe: Pipeline, start: np.ndarray, points: np.ndarray, distances: np.ndarray,
+              steps: int, seed: int = 0) -> tuple[np.ndarray, float]:
+    """The code the frozen decoder fits a garment's UDF samples best with, and its last loss."""
+    decoder = pipe.model.decoder
+    for p in decoder.parameters():
+        p.requires_grad_(False)
+    pts = torch.from_numpy(points.astype(np.float32))
+    dist = torch.from_numpy(distances.astype(np.float32)).clamp(max=DELTA)
+    z = torch.from_numpy(start.astype(np.float32))[None].clone().requires_grad_(True)
+    opt = torch.optim.Adam([z], lr=3e-3)
+    gen = torch.Generator().manual_seed(seed)
+    loss = torch.tensor(0.0)
+    for _ in range(steps):
+        idx = torch.randint(0, len(pts), (BATCH,), generator=gen)
+        pred = decoder.query(decoder.prepare(z), pts[idx][None])[0]
+        loss = (pred.clamp(max=DELTA) - dist[idx]).abs().mean() + LATENT_WEIGHT * z.square().sum()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    return z.detach()[0].numpy(), float(loss.detach())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--real", type=Path, default=REPO.parent / "shared/data/real-dev")
+    ap.add_argument("--checkpoint")
+    ap.add_argument("--steps", type=int, default=400)
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args()
+    if args.steps < 1:
+        ap.error("--steps must be at least 1")
+    paths = sorted(p for p in args.real.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
+    if not paths:
+        ap.error(f"no OBJ or PLY garments in {args.real}")
+    torch.set_num_threads(args.threads)
+    pipe = Pipeline.load(args.checkpoint)
+    ours, best = [], []
+    for path in paths:
+        vertices, faces = load_garment_mesh(path)
+        truth = (vertices, faces)
+        sketch = render_sketch(vertices, faces, azimuth_camera(0))
+        garment = pipe.generate(sketch)
+        samples = sample_udf(vertices, faces, np.random.default_rng(0))
+        z, loss = best_code(pipe, pipe.encode(sketch), samples.points, samples.distances,
+                            args.steps)
+        fitted = pipe.mesh_from_latent(z)
+        a = chamfer((garment.vertices, garment.faces), truth, rng=np.random.default_rng(0)) * 1e3
+        b = chamfer((fitted.vertices, fitted.faces), truth, rng=np.random.default_rng(0)) * 1e3
+        ours.append(a)
+        best.append(b)
+        print(f"{path.stem:34s} encoder {a:6.2f}  best code {b:6.2f}  (L1 {loss:.4f}, moved "
+              f"{np.linalg.norm(z - pipe.encode(sketch)):.1f})", flush=True)
+    print(f"\nmodel {args.checkpoint or 'shipped'}: {len(paths)} real garments, chamfer x1e-3 "
+          f"mean: encoder {statistics.fmean(ours):.2f}, best code {statistics.fmean(best):.2f} "
+          f"({args.steps} steps)")
+
+
+if __name__ == "__main__":
+    main()
