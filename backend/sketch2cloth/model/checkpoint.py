@@ -135,6 +135,15 @@ def load_model(path: str | Path, map_location: str | torch.device = "cpu"
     return model, info
 
 
+def lineage_done(training: dict | None) -> set[str]:
+    """The stages done by a model's run and by every run it grew from (``init_from``)."""
+    done: set[str] = set()
+    while training:
+        done.update(training.get("done") or ())
+        training = (training.get("init_from") or {}).get("training")
+    return done
+
+
 def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | None = None,
                      version: str | None = None) -> Path:
     """One model whose encoder is the mean of the encoders of several models (an ensemble).
@@ -190,12 +199,7 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
     combined.decoder.load_state_dict(decoder)
     for slot, member in zip(combined.encoder.members, members, strict=True):
         slot.load_state_dict(member.state_dict())
-    done = set()
-    for payload in payloads:
-        training = payload.get("training") or {}
-        while training:
-            done.update(training.get("done") or ())
-            training = (training.get("init_from") or {}).get("training")
+    done = set().union(*(lineage_done(p.get("training")) for p in payloads))
     training = {
         "combined": "encoders", "done": sorted(done),
         "members": [{"model": str(p), "training": q.get("training") or {}}

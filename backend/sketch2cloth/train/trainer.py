@@ -70,7 +70,12 @@ from torch import nn
 from torch.nn.parallel import DistributedDataParallel
 
 from sketch2cloth.model import ModelConfig, Sketch2ClothModel
-from sketch2cloth.model.checkpoint import load_checkpoint, model_from_payload, save_checkpoint
+from sketch2cloth.model.checkpoint import (
+    lineage_done,
+    load_checkpoint,
+    model_from_payload,
+    save_checkpoint,
+)
 from sketch2cloth.model.decoders import DECODERS, UDFDecoder
 from sketch2cloth.model.losses import LossConfig, clamped_l1, udf_objective
 from sketch2cloth.train.data import (
@@ -509,7 +514,7 @@ class Trainer:
         self.codes = nn.Embedding.from_pretrained(codes.clone(), freeze=False)
         if len(hits) == len(self.train_set):
             self.inherited = ["decoder"]
-            if "encoder" in _lineage_done(payload.get("training")) and not self.cfg.fresh_encoder:
+            if "encoder" in lineage_done(payload.get("training")) and not self.cfg.fresh_encoder:
                 self.inherited.append("encoder")
         if self.cfg.fresh_encoder:
             torch.manual_seed(self.cfg.seed)
@@ -1017,15 +1022,6 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                              "for more families), e.g. jacket=3")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
-
-
-def _lineage_done(training: dict | None) -> set[str]:
-    """The stages done by a model's run and by every run it grew from (``init_from``)."""
-    done: set[str] = set()
-    while training:
-        done.update(training.get("done") or ())
-        training = (training.get("init_from") or {}).get("training")
-    return done
 
 
 def _family(gid: str) -> str:
