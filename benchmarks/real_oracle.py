@@ -8,8 +8,9 @@ For every real garment mesh of the folder, the garment is generated from its fro
 plain path), and a code is fitted to the garment itself: the decoder frozen, the code starts
 at the encoder's and takes ``--steps`` Adam steps (lr 3e-3) on the paper's clamped L1
 (delta 0.1) between the decoder's distances and the garment's exact UDF at 8,192 of its
-120,000 UDF samples a step, plus the latent norm (1e-4). Both meshes are extracted at 128 the
-same way and scored in the Sketch2Mesh protocol (chamfer x1e-3, one sampling, seed 0).
+120,000 UDF samples a step, plus 1e-4 times the code's squared norm. Both meshes are
+extracted at 128 the same way and scored in the Sketch2Mesh protocol (chamfer x1e-3, one
+sampling, seed 0).
 
 The fitted code sees the garment, so it is not a method: it bounds what a better reading of
 the sketch could give with this decoder. If it is far below the encoder's figure, the gap to
@@ -29,6 +30,7 @@ import torch
 from sketch2cloth.dataset.ingest import MESH_SUFFIXES, load_garment_mesh
 from sketch2cloth.dataset.samples import sample_udf
 from sketch2cloth.evaluation.metrics import chamfer
+from sketch2cloth.model.losses import clamped_l1
 from sketch2cloth.pipeline import Pipeline
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
@@ -46,7 +48,7 @@ def best_code(pipe: Pipeline, start: np.ndarray, points: np.ndarray, distances: 
     for p in decoder.parameters():
         p.requires_grad_(False)
     pts = torch.from_numpy(points.astype(np.float32))
-    dist = torch.from_numpy(distances.astype(np.float32)).clamp(max=DELTA)
+    dist = torch.from_numpy(distances.astype(np.float32))
     z = torch.from_numpy(start.astype(np.float32))[None].clone().requires_grad_(True)
     opt = torch.optim.Adam([z], lr=3e-3)
     gen = torch.Generator().manual_seed(seed)
@@ -54,7 +56,7 @@ def best_code(pipe: Pipeline, start: np.ndarray, points: np.ndarray, distances: 
     for _ in range(steps):
         idx = torch.randint(0, len(pts), (BATCH,), generator=gen)
         pred = decoder.query(decoder.prepare(z), pts[idx][None])[0]
-        loss = (pred.clamp(max=DELTA) - dist[idx]).abs().mean() + LATENT_WEIGHT * z.square().sum()
+        loss = clamped_l1(pred, dist[idx], DELTA) + LATENT_WEIGHT * z.square().sum()
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -82,15 +84,15 @@ def main() -> None:
         sketch = render_sketch(vertices, faces, azimuth_camera(0))
         garment = pipe.generate(sketch)
         samples = sample_udf(vertices, faces, np.random.default_rng(0))
-        z, loss = best_code(pipe, pipe.encode(sketch), samples.points, samples.distances,
-                            args.steps)
+        start = pipe.encode(sketch)
+        z, loss = best_code(pipe, start, samples.points, samples.distances, args.steps)
         fitted = pipe.mesh_from_latent(z)
         a = chamfer((garment.vertices, garment.faces), truth, rng=np.random.default_rng(0)) * 1e3
         b = chamfer((fitted.vertices, fitted.faces), truth, rng=np.random.default_rng(0)) * 1e3
         ours.append(a)
         best.append(b)
         print(f"{path.stem:34s} encoder {a:6.2f}  best code {b:6.2f}  (L1 {loss:.4f}, moved "
-              f"{np.linalg.norm(z - pipe.encode(sketch)):.1f})", flush=True)
+              f"{np.linalg.norm(z - start):.1f})", flush=True)
     print(f"\nmodel {args.checkpoint or 'shipped'}: {len(paths)} real garments, chamfer x1e-3 "
           f"mean: encoder {statistics.fmean(ours):.2f}, best code {statistics.fmean(best):.2f} "
           f"({args.steps} steps)")
