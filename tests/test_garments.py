@@ -94,8 +94,9 @@ def test_every_family_has_six_continuous_parameters_and_a_pose():
 
 
 def test_arm_angle_moves_the_sleeves_down():
-    t_pose = generate_garment("longsleeve", 3, params={"arm_angle_deg": 0.0})
-    a_pose = generate_garment("longsleeve", 3, params={"arm_angle_deg": 50.0})
+    length = {"hem_drop_cm": 12.0}  # a top, not a tunic
+    t_pose = generate_garment("longsleeve", 3, params={"arm_angle_deg": 0.0, **length})
+    a_pose = generate_garment("longsleeve", 3, params={"arm_angle_deg": 50.0, **length})
     # In garment units a T-pose is wide and flat, an A-pose narrower and taller.
     t_ext = np.ptp(t_pose.vertices, axis=0)
     a_ext = np.ptp(a_pose.vertices, axis=0)
@@ -174,6 +175,41 @@ def test_a_t_shirt_hem_can_hang_rounder_than_its_chest():
     assert _band_aspect(round_, 0.0, 0.1) > _band_aspect(flat, 0.0, 0.1) + 0.08
     # The shoulders and sleeves keep their depth.
     assert abs(_band_aspect(round_, 0.85, 0.95) - _band_aspect(flat, 0.85, 0.95)) < 0.03
+
+
+def _sleeve_end_aspect(g) -> float:
+    """Depth over height of the outer tenth of a T-posed top's right sleeve."""
+    v = g.vertices
+    end = v[v[:, 0] > v[:, 0].max() - 0.1 * np.ptp(v[:, 0])]
+    return float(np.ptp(end[:, 2]) / np.ptp(end[:, 1]))
+
+
+def test_a_loose_sleeve_can_hang_flat_while_a_jacket_s_stays_a_tube():
+    pose = {"arm_angle_deg": 0.0}
+    tube = generate_garment("tshirt", 4, params={**pose, "sleeve_aspect": 0.95})
+    flat = generate_garment("tshirt", 4, params={**pose, "sleeve_aspect": 0.45})
+    assert _sleeve_end_aspect(flat) < 0.6 * _sleeve_end_aspect(tube)
+    lo, hi = FAMILIES["tshirt"].ranges["sleeve_aspect"]
+    assert lo <= 0.5 and hi >= 0.9  # t-shirts draw both
+    assert FAMILIES["jacket"].ranges["sleeve_aspect"][0] >= 0.7
+
+
+def test_tops_cover_tunics_long_sleeved_dresses_and_deep_necklines():
+    # A long-sleeve top can reach below the hips, and a dress's sleeves down to the wrist.
+    tunic = generate_garment("longsleeve", 2, params={"hem_drop_cm": 38.0, "arm_angle_deg": 10.0})
+    short = generate_garment("longsleeve", 2, params={"hem_drop_cm": 0.0, "arm_angle_deg": 10.0})
+    assert np.ptp(tunic.vertices[:, 1]) > 1.3 * np.ptp(short.vertices[:, 1])
+    assert mesh_stats(tunic.vertices, tunic.faces).boundary_loops == 4
+    dress = generate_garment("dress", 3, params={"sleeves": True, "sleeve_length_cm": 58.0,
+                                                 "arm_angle_deg": 0.0})
+    capped = generate_garment("dress", 3, params={"sleeves": True, "sleeve_length_cm": 12.0,
+                                                  "arm_angle_deg": 0.0})
+    def width_over_height(g):
+        return np.ptp(g.vertices[:, 0]) / np.ptp(g.vertices[:, 1])
+
+    assert width_over_height(dress) > 1.4 * width_over_height(capped)
+    assert mesh_stats(dress.vertices, dress.faces).boundary_loops == 4
+    assert FAMILIES["tshirt"].ranges["neck_depth_cm"][1] >= 20.0
 
 
 def test_save_writes_obj_and_json(tmp_path):

@@ -41,8 +41,12 @@ from sketch2cloth.geometry.topology import mesh_stats
 FORMAT_VERSION = 1
 #: Version of the procedural garment generator: garments of one (seed, index) change with it.
 #: 2: flutes, straighter flared skirts, flatter skirts, rounder t-shirt hems (sets built before
-#: have no ``generator`` in dataset.json and read as 1).
-GENERATOR_VERSION = 2
+#: have no ``generator`` in dataset.json and read as 1). 3: t-shirts', long sleeves' and dresses'
+#: sleeves hang flatter (depth/height 0.45-0.95, was 0.75-0.95), t-shirts' necklines reach
+#: deeper (up to 20 cm, was 15), long-sleeve tops reach tunic length (hem up to 40 cm below the
+#: waist, was 16) and dresses' sleeves reach the wrist (8-60 cm, was 8-24); the other five
+#: families are unchanged.
+GENERATOR_VERSION = 3
 N_VIEWS = 36
 IMAGE_SIZE = 256
 #: Fraction of garments held out for testing (by a hash of the garment id).

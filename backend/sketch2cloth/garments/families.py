@@ -95,6 +95,11 @@ def _with(base: dict[str, Range], **over: Range) -> dict[str, Range]:
     return out
 
 
+# A loose sleeve hangs from the arm: its cross-section is taller than deep, down to about half
+# as deep as tall (the real draped tees' short sleeves measure 0.4-0.9; version 2's tubes
+# were 0.75-0.95 everywhere, which is still what a jacket's sleeve keeps).
+_HANGING_SLEEVE = (0.45, 0.95)
+
 _SLEEVELESS = {k: v for k, v in _TOP.items() if not k.startswith(("sleeve_", "cuff_"))}
 _SLEEVELESS.update({
     "strap_width_cm": (3.5, 8.0),
@@ -115,13 +120,15 @@ _TROUSERS = _with(
 FAMILIES: dict[str, Family] = {
     f.name: f
     for f in [
-        Family("tshirt", "top", _with(_TOP, neck_depth_cm=(3.0, 15.0), hem_round=(0.0, 0.25)),
+        Family("tshirt", "top", _with(_TOP, neck_depth_cm=(3.0, 20.0), hem_round=(0.0, 0.25),
+                                      sleeve_aspect=_HANGING_SLEEVE),
                {}, lambda p: 4),
         Family(
             "longsleeve",
             "top",
             _with(_TOP, sleeve_length_cm=(50.0, 62.0), cuff_ratio=(0.55, 0.8),
-                  sleeve_width=(1.3, 1.7), hem_drop_cm=(-6.0, 16.0)),
+                  sleeve_width=(1.3, 1.7), hem_drop_cm=(-6.0, 40.0),
+                  sleeve_aspect=_HANGING_SLEEVE),
             {},
             lambda p: 4,
         ),
@@ -148,8 +155,8 @@ FAMILIES: dict[str, Family] = {
             "top",
             _with(_SLEEVELESS, hem_drop_cm=(45.0, 85.0), hem_flare=(1.1, 2.0),
                   waist_shaping=(0.5, 1.0), chest_ease=(1.03, 1.18), fold_amplitude=(0.06, 0.22),
-                  sleeve_length_cm=(8.0, 24.0), sleeve_width=(1.3, 1.7), cuff_ratio=(0.75, 0.98),
-                  sleeve_aspect=(0.75, 0.95), flute_amplitude=(0.0, 0.12),
+                  sleeve_length_cm=(8.0, 60.0), sleeve_width=(1.3, 1.7), cuff_ratio=(0.6, 0.98),
+                  sleeve_aspect=_HANGING_SLEEVE, flute_amplitude=(0.0, 0.12),
                   flute_count=(6.0, 12.0)),
             {"sleeves": ((False, True), (0.5, 0.5))},
             lambda p: 4,
