@@ -11,6 +11,7 @@ import pytest
 
 from sketch2cloth.cli import main
 from sketch2cloth.dataset.build import (
+    GENERATOR_CHANGES,
     GENERATOR_VERSION,
     DatasetError,
     build_dataset,
@@ -20,6 +21,7 @@ from sketch2cloth.dataset.build import (
     is_test,
     parse_shard,
     unpack_views,
+    upgrade_dataset,
 )
 from sketch2cloth.dataset.samples import SampleSpec
 from sketch2cloth.garments.families import FAMILIES
@@ -109,6 +111,84 @@ def test_a_set_made_by_an_older_generator_is_not_resumed(built, tmp_path):
     with pytest.raises(DatasetError, match="generator version 1"):
         build_dataset(old, count=4, seed=11, progress=False)
     assert not (old / "garments").exists()
+
+
+def _as_older_set(root: Path, copy: Path) -> None:
+    """``copy``: ``root`` as the generator before this one built it, each garment marked."""
+    shutil.copytree(root, copy)
+    recipe = json.loads((copy / "dataset.json").read_text())
+    recipe["generator"] = GENERATOR_VERSION - 1
+    (copy / "dataset.json").write_text(json.dumps(recipe))
+    for gid in finished_ids(copy):
+        (copy / "garments" / gid / "kept").touch()
+
+
+def test_upgrade_builds_only_the_changed_families_again(built, tmp_path):
+    root, _ = built  # garments 0-3: tshirt, longsleeve, tank, jacket
+    old = tmp_path / "old"
+    _as_older_set(root, old)
+    changed = set(GENERATOR_CHANGES[GENERATOR_VERSION])
+    report = upgrade_dataset(old, progress=False)
+    assert report.from_version == GENERATOR_VERSION - 1 and report.to_version == GENERATOR_VERSION
+    assert set(report.families) == changed and not report.failed
+    ids = sorted(finished_ids(old))
+    assert ids == sorted(finished_ids(root))
+    rebuilt = [g for g in ids if g.split("_", 1)[1] in changed]
+    assert report.rebuilt == len(rebuilt) >= 1
+    for gid in ids:
+        folder = old / "garments" / gid
+        assert (folder / "kept").exists() == (gid not in rebuilt), gid
+        # Rebuilt or kept, every garment is what a fresh build of this version makes.
+        for name in ("udf.npy", "sketches.npy", "boundary_udf.npy"):
+            assert np.array_equal(np.load(folder / name),
+                                  np.load(root / "garments" / gid / name)), (gid, name)
+    recipe = json.loads((old / "dataset.json").read_text())
+    assert recipe["generator"] == GENERATOR_VERSION and "upgrading" not in recipe
+    # Now it grows as a set of this version does, and a second upgrade has nothing to do.
+    assert build_dataset(old, count=5, seed=11, progress=False).made == 1
+    again = upgrade_dataset(old, progress=False)
+    assert again.rebuilt == 0 and again.families == []
+
+
+def test_an_interrupted_upgrade_finishes_when_run_again(built, tmp_path, monkeypatch):
+    import sketch2cloth.dataset.build as build_module
+
+    root, _ = built
+    old = tmp_path / "old"
+    _as_older_set(root, old)
+    real = build_module.build_procedural
+    calls = []
+
+    def killed_after_one(*args, **kwargs):
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(args)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(build_module, "build_procedural", killed_after_one)
+    with pytest.raises(KeyboardInterrupt):
+        upgrade_dataset(old, progress=False)
+    recipe = json.loads((old / "dataset.json").read_text())
+    assert recipe["upgrading"]["ids"] and len(finished_ids(old)) < len(finished_ids(root))
+    # Run again, it builds the rest and clears the record.
+    monkeypatch.setattr(build_module, "build_procedural", real)
+    report = upgrade_dataset(old, progress=False)
+    assert report.rebuilt == len(recipe["upgrading"]["ids"]) - 1
+    assert sorted(finished_ids(old)) == sorted(finished_ids(root))
+    assert "upgrading" not in json.loads((old / "dataset.json").read_text())
+
+
+def test_upgrade_refuses_a_newer_set_and_a_folder_that_is_not_one(built, tmp_path):
+    root, _ = built
+    newer = tmp_path / "newer"
+    newer.mkdir()
+    recipe = json.loads((root / "dataset.json").read_text())
+    (newer / "dataset.json").write_text(json.dumps({**recipe, "generator": GENERATOR_VERSION + 1}))
+    with pytest.raises(DatasetError, match="cannot go back"):
+        upgrade_dataset(newer, progress=False)
+    with pytest.raises(DatasetError, match="not a data set folder"):
+        upgrade_dataset(tmp_path / "nothing", progress=False)
+    assert main(["dataset", "upgrade", str(tmp_path / "nothing")]) == 2
 
 
 def test_shards_together_make_the_single_build(built, tmp_path):

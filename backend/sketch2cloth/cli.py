@@ -33,6 +33,22 @@ def _dataset_build(args: argparse.Namespace) -> int:
     return 0 if n_done > 0 else 1
 
 
+def _dataset_upgrade(args: argparse.Namespace) -> int:
+    from sketch2cloth.dataset.build import upgrade_dataset
+
+    report = upgrade_dataset(args.data, workers=args.workers, progress=not args.quiet)
+    print(json.dumps({
+        "data": str(args.data), "from_generator": report.from_version,
+        "to_generator": report.to_version, "families": report.families,
+        "rebuilt": report.rebuilt, "failed": len(report.failed),
+        "seconds": round(report.seconds, 2), "train": len(report.split["train"]),
+        "test": len(report.split["test"]),
+    }))
+    for gid, reason in report.failed:
+        print(f"skipped {gid}: {reason}", file=sys.stderr)
+    return 0
+
+
 def _dataset_preview(args: argparse.Namespace) -> int:
     from sketch2cloth.dataset.preview import write_preview
 
@@ -294,6 +310,14 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--up", choices=("y", "z"), default="y", help="up axis of --meshes files")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=_dataset_build)
+
+    up = ds_sub.add_parser(
+        "upgrade", help="bring a data set built by an older garment generator to this one's "
+        "version: only the changed families' garments are built again (resumable)")
+    up.add_argument("data", type=Path, help="data set folder")
+    up.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    up.add_argument("--quiet", action="store_true", help="no progress bar")
+    up.set_defaults(func=_dataset_upgrade)
 
     pv = ds_sub.add_parser("preview", help="contact sheet of a data set's garments and sketches")
     pv.add_argument("dataset", help="data set folder")

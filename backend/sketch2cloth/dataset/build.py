@@ -47,6 +47,12 @@ FORMAT_VERSION = 1
 #: waist, was 16) and dresses' sleeves reach the wrist (8-60 cm, was 8-24); the other five
 #: families are unchanged.
 GENERATOR_VERSION = 3
+#: The families each generator version changed; the others' garments are bit-identical to the
+#: version before's, so ``upgrade_dataset`` builds only these again.
+GENERATOR_CHANGES: dict[int, tuple[str, ...]] = {
+    2: ("tshirt", "dress", "skirt"),
+    3: ("tshirt", "longsleeve", "dress"),
+}
 N_VIEWS = 36
 IMAGE_SIZE = 256
 #: Fraction of garments held out for testing (by a hash of the garment id).
@@ -275,9 +281,7 @@ def _check_recipe(root: Path, recipe: Recipe) -> None:
                     f"{value!r}; use another --out folder or the same settings")
     else:
         root.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(asdict(recipe), indent=2))
-        os.replace(tmp, path)
+        _write_json(path, asdict(recipe))
 
 
 def finished_ids(root: Path) -> set[str]:
@@ -335,8 +339,6 @@ def build_dataset(
         spec: UDF sample band sizes.
         progress: show a tqdm bar.
     """
-    from tqdm import tqdm
-
     root = Path(out)
     spec = spec or SampleSpec()
     if count < 0:
@@ -368,6 +370,17 @@ def build_dataset(
                 jobs.append(("mesh", str(root), str(path), seed, spec_dict, up))
 
     t0 = time.perf_counter()
+    made, failed = _run_jobs(jobs, workers, progress)
+    add_boundary_band(root, spec, workers=workers, progress=progress)
+    split = write_split(root)
+    return BuildReport(made, skipped, failed, time.perf_counter() - t0, split)
+
+
+def _run_jobs(jobs: list[tuple], workers: int, progress: bool
+              ) -> tuple[int, list[tuple[str, str]]]:
+    """Build ``jobs`` (``_run_job``'s tuples) with a progress bar; (made, [(id, error)])."""
+    from tqdm import tqdm
+
     failed: list[tuple[str, str]] = []
     made = 0
     with (_results(_run_job, jobs, workers) as results,
@@ -380,9 +393,88 @@ def build_dataset(
                 failed.append((gid, error))
                 bar.write(f"skipped {gid}: {error}")
             bar.update(1)
-    add_boundary_band(root, spec, workers=workers, progress=progress)
+    return made, failed
+
+
+@dataclass
+class UpgradeReport:
+    """What ``upgrade_dataset`` did: the versions, the families it built again, how many."""
+
+    from_version: int
+    to_version: int
+    families: list[str]
+    rebuilt: int
+    failed: list[tuple[str, str]]
+    seconds: float
+    split: dict[str, list[str]]
+
+
+def upgrade_dataset(root: str | Path, workers: int = 1, progress: bool = True) -> UpgradeReport:
+    """Bring a data set built by an older generator to this one's version, in place.
+
+    Only the procedural garments of the families changed since the set's version
+    (``GENERATOR_CHANGES``) are built again, from the set's own seed and sample bands;
+    ingested meshes and the other families' garments are kept as they are, since this
+    generator makes them bit-identical. The set then reads as built by this version, so
+    ``dataset build`` can grow it. Resumable: the garments still to build are recorded in
+    dataset.json (``upgrading``) before the first is removed, and running it again finishes
+    them.
+
+    Raises:
+        DatasetError: not a data set folder, or one made by a newer generator.
+    """
+    root = Path(root)
+    if workers < 1:
+        raise DatasetError("--workers must be >= 1")
+    path = root / "dataset.json"
+    if not path.is_file():
+        raise DatasetError(f"{root} is not a data set folder (no dataset.json)")
+    recipe = json.loads(path.read_text())
+    pending = recipe.get("upgrading")
+    version = int(recipe.get("generator", 1))
+    if version > GENERATOR_VERSION:
+        raise DatasetError(f"{root} was made by generator version {version}; this sketch2cloth "
+                           f"makes version {GENERATOR_VERSION} and cannot go back")
+    t0 = time.perf_counter()
+    if pending is None:
+        families = sorted({f for v in range(version + 1, GENERATOR_VERSION + 1)
+                           for f in GENERATOR_CHANGES.get(v, ())})
+        stale = []
+        for gid in sorted(finished_ids(root)):
+            meta = json.loads((root / "garments" / gid / "meta.json").read_text())
+            if meta.get("source") == "procedural" and meta.get("family") in families:
+                stale.append(gid)
+        pending = {"from": version, "families": families, "ids": stale}
+        recipe = {**recipe, "generator": GENERATOR_VERSION, "upgrading": pending}
+        _write_json(path, recipe)
+        for gid in stale:  # out of sight first (finished_ids skips dot folders), then gone
+            folder = root / "garments" / gid
+            trash = root / "garments" / f".stale-{gid}"
+            shutil.rmtree(trash, ignore_errors=True)
+            os.replace(folder, trash)
+            shutil.rmtree(trash)
+    done = finished_ids(root)
+    samples = {k: v for k, v in recipe["samples"].items() if k in SampleSpec.__dataclass_fields__}
+    samples.setdefault("boundary", 0)  # a set from before the band: ``dataset build`` adds it
+    spec = SampleSpec(**samples)
+    jobs = [("procedural", str(root), int(gid.split("_", 1)[0]), int(recipe["seed"]),
+             asdict(spec), "y") for gid in pending["ids"] if gid not in done]
+    for stray in (root / "garments").glob(".stale-*"):  # an upgrade killed while removing
+        shutil.rmtree(stray, ignore_errors=True)
+    made, failed = _run_jobs(jobs, workers, progress)
+    # Done, also with failures: a garment this generator cannot make is one a fresh build of
+    # this version lacks too (and ``dataset build`` tries again).
+    _write_json(path, {k: v for k, v in recipe.items() if k != "upgrading"})
     split = write_split(root)
-    return BuildReport(made, skipped, failed, time.perf_counter() - t0, split)
+    return UpgradeReport(int(pending["from"]), GENERATOR_VERSION, list(pending["families"]),
+                         made, failed, time.perf_counter() - t0, split)
+
+
+def _write_json(path: Path, data: dict) -> None:
+    """Write ``data`` to ``path`` atomically (a killed process leaves the old file)."""
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
 
 
 @contextmanager
@@ -456,7 +548,5 @@ def add_boundary_band(root: str | Path, spec: SampleSpec | None = None, workers:
     band = {"boundary": spec.boundary, "boundary_width": spec.boundary_width}
     if {k: recipe["samples"].get(k) for k in band} != band:
         recipe["samples"].update(band)
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(recipe, indent=2))
-        os.replace(tmp, path)
+        _write_json(path, recipe)
     return len(todo)
