@@ -11,6 +11,7 @@ import pytest
 import trimesh
 
 from sketch2cloth.cli import main
+from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.garments.generate import generate_garment
 from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError
 from sketch2cloth.render.camera import azimuth_camera
@@ -28,7 +29,7 @@ def sketches(tmp_path_factory):
     """Front sketches of fresh procedural garments (not in any training set: seed 424242)."""
     folder = tmp_path_factory.mktemp("sketches")
     out = {}
-    for family in ("tshirt", "skirt", "trousers"):
+    for family in FAMILIES:
         g = generate_garment(family, 424242)
         path = folder / f"{family}.png"
         cv2.imwrite(str(path), render_sketch(g.vertices, g.faces, azimuth_camera(0)))
@@ -89,7 +90,7 @@ def test_generated_garments_take_the_sketch_s_width_and_height(pipe, sketches):
     from sketch2cloth.pipeline import BOX_FIT_LIMITS
 
     stretched, decoded = 0.0, 0.0
-    for family in ("tshirt", "skirt", "trousers"):
+    for family in FAMILIES:  # one garment each: a single one may come out either way
         path, truth = sketches[family]
         g = pipe.generate(path)
         box = np.array([truth.vertices[:, :2].min(0), truth.vertices[:, :2].max(0)])
