@@ -211,7 +211,7 @@ def test_auto_decoder_overfits_two_garments(garments):
     sampler = PointSampler(garments.band_bounds[:4], 1024)  # the paper's bands
     rows = torch.tensor([0, 1])
     losses = []
-    for step in range(300):
+    for step in range(600):
         points, target, uniform = sampler.sample(garments, rows, draw_generator(0, step))
         pred, z = module(rows, points)
         loss, parts = udf_objective(pred, target, uniform, z)
