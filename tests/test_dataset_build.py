@@ -178,6 +178,34 @@ def test_an_interrupted_upgrade_finishes_when_run_again(built, tmp_path, monkeyp
     assert "upgrading" not in json.loads((old / "dataset.json").read_text())
 
 
+def test_an_upgrade_killed_while_removing_builds_every_changed_garment_again(
+        built, tmp_path, monkeypatch):
+    import sketch2cloth.dataset.build as build_module
+
+    root, _ = built
+    old = tmp_path / "old"
+    _as_older_set(root, old)
+    real_rmtree = shutil.rmtree
+
+    def killed_at_the_first_removal(path, *args, **kwargs):
+        if ".stale-" in str(path) and not kwargs.get("ignore_errors"):
+            raise KeyboardInterrupt
+        return real_rmtree(path, *args, **kwargs)
+
+    monkeypatch.setattr(build_module.shutil, "rmtree", killed_at_the_first_removal)
+    with pytest.raises(KeyboardInterrupt):
+        upgrade_dataset(old, progress=False)
+    monkeypatch.setattr(build_module.shutil, "rmtree", real_rmtree)
+    report = upgrade_dataset(old, progress=False)
+    changed = set(GENERATOR_CHANGES[GENERATOR_VERSION])
+    rebuilt = [g for g in finished_ids(root) if g.split("_", 1)[1] in changed]
+    assert report.rebuilt == len(rebuilt)
+    # None of the old garments survived the interruption.
+    for gid in rebuilt:
+        assert not (old / "garments" / gid / "kept").exists(), gid
+    assert sorted(finished_ids(old)) == sorted(finished_ids(root))
+
+
 def test_upgrade_refuses_a_newer_set_and_a_folder_that_is_not_one(built, tmp_path):
     root, _ = built
     newer = tmp_path / "newer"

@@ -436,6 +436,8 @@ def upgrade_dataset(root: str | Path, workers: int = 1, progress: bool = True) -
         raise DatasetError(f"{root} was made by generator version {version}; this sketch2cloth "
                            f"makes version {GENERATOR_VERSION} and cannot go back")
     t0 = time.perf_counter()
+    for stray in (root / "garments").glob(".stale-*"):  # an upgrade killed while removing
+        shutil.rmtree(stray, ignore_errors=True)
     if pending is None:
         families = sorted({f for v in range(version + 1, GENERATOR_VERSION + 1)
                            for f in GENERATOR_CHANGES.get(v, ())})
@@ -444,23 +446,24 @@ def upgrade_dataset(root: str | Path, workers: int = 1, progress: bool = True) -
             meta = json.loads((root / "garments" / gid / "meta.json").read_text())
             if meta.get("source") == "procedural" and meta.get("family") in families:
                 stale.append(gid)
-        pending = {"from": version, "families": families, "ids": stale}
+        pending = {"from": version, "families": families, "ids": stale, "removed": False}
         recipe = {**recipe, "generator": GENERATOR_VERSION, "upgrading": pending}
         _write_json(path, recipe)
-        for gid in stale:  # out of sight first (finished_ids skips dot folders), then gone
+    if not pending["removed"]:  # every old garment goes before any new one is built
+        for gid in pending["ids"]:  # out of sight first (finished_ids skips dot folders)
             folder = root / "garments" / gid
-            trash = root / "garments" / f".stale-{gid}"
-            shutil.rmtree(trash, ignore_errors=True)
-            os.replace(folder, trash)
-            shutil.rmtree(trash)
+            if folder.exists():
+                trash = root / "garments" / f".stale-{gid}"
+                os.replace(folder, trash)
+                shutil.rmtree(trash)
+        pending["removed"] = True
+        _write_json(path, recipe)
     done = finished_ids(root)
     samples = {k: v for k, v in recipe["samples"].items() if k in SampleSpec.__dataclass_fields__}
     samples.setdefault("boundary", 0)  # a set from before the band: ``dataset build`` adds it
     spec = SampleSpec(**samples)
     jobs = [("procedural", str(root), int(gid.split("_", 1)[0]), int(recipe["seed"]),
              asdict(spec), "y") for gid in pending["ids"] if gid not in done]
-    for stray in (root / "garments").glob(".stale-*"):  # an upgrade killed while removing
-        shutil.rmtree(stray, ignore_errors=True)
     made, failed = _run_jobs(jobs, workers, progress)
     # Done, also with failures: a garment this generator cannot make is one a fresh build of
     # this version lacks too (and ``dataset build`` tries again).
