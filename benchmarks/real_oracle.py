@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/real_oracle.py [--real ../shared/data/real-dev]
         [--checkpoint C] [--steps 400] [--threads 2]
+    .venv/bin/python benchmarks/real_oracle.py --data DATA [--limit 116] [--family skirt]
 
 For every real garment mesh of the folder, the garment is generated from its front sketch
 (rendered by the project's renderer, as ``evaluate --real`` does; ``Pipeline.generate``, the
@@ -16,17 +17,24 @@ The fitted code sees the garment, so it is not a method: it bounds what a better
 the sketch could give with this decoder. If it is far below the encoder's figure, the gap to
 the real garments is the encoder's (what the sketch is read as), not the decoder's capacity.
 About 2 minutes for the 8 dev garments on 2 threads.
+
+With ``--data`` the garments are a data set's test split instead (the first ``--limit``, or
+those of one ``--family``): the sketch is the stored front view and the samples the stored
+120,000, as ``evaluate`` and training read them. Session 16 measured the shipped model's
+worst test garments so: skirts the encoder gives 4.1-5.7, best codes 0.3-1.2.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from sketch2cloth.dataset.build import load_stored_mesh, stored_sketch
 from sketch2cloth.dataset.ingest import MESH_SUFFIXES, load_garment_mesh
 from sketch2cloth.dataset.samples import sample_udf
 from sketch2cloth.evaluation.metrics import chamfer
@@ -63,37 +71,67 @@ def best_code(pipe: Pipeline, start: np.ndarray, points: np.ndarray, distances: 
     return z.detach()[0].numpy(), float(loss.detach())
 
 
+def real_garments(folder: Path):
+    """(name, truth mesh, front sketch, UDF points, distances) of every mesh file of a folder."""
+    paths = sorted(p for p in folder.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
+    for path in paths:
+        vertices, faces = load_garment_mesh(path)
+        samples = sample_udf(vertices, faces, np.random.default_rng(0))
+        yield (path.stem, (vertices, faces), render_sketch(vertices, faces, azimuth_camera(0)),
+               samples.points, samples.distances)
+
+
+def test_garments(root: Path, limit: int | None, family: str | None):
+    """The same for a data set's test split, from what the set stores."""
+    ids = json.loads((root / "split.json").read_text())["test"]
+    if family:
+        ids = [g for g in ids if g.split("_", 1)[1] == family]
+    for gid in ids[:limit]:
+        folder = root / "garments" / gid
+        yield (gid, load_stored_mesh(folder), stored_sketch(folder, 0),
+               np.load(folder / "points.npy").astype(np.float32),
+               np.load(folder / "udf.npy").astype(np.float32))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--real", type=Path, default=REPO.parent / "shared/data/real-dev")
+    ap.add_argument("--data", type=Path, help="a data set: its test garments instead of --real")
+    ap.add_argument("--limit", type=int, help="with --data: the first N test garments")
+    ap.add_argument("--family", help="with --data: only this family's test garments")
     ap.add_argument("--checkpoint")
     ap.add_argument("--steps", type=int, default=400)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
     if args.steps < 1:
         ap.error("--steps must be at least 1")
-    paths = sorted(p for p in args.real.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
-    if not paths:
-        ap.error(f"no OBJ or PLY garments in {args.real}")
+    if args.data is not None:
+        if not (args.data / "split.json").is_file():
+            ap.error(f"{args.data} is not a data set folder (no split.json)")
+        garments = test_garments(args.data, args.limit, args.family)
+        what = f"test garments of {args.data}"
+    else:
+        if not any(p.suffix.lower() in MESH_SUFFIXES for p in args.real.iterdir()):
+            ap.error(f"no OBJ or PLY garments in {args.real}")
+        garments = real_garments(args.real)
+        what = "real garments"
     torch.set_num_threads(args.threads)
     pipe = Pipeline.load(args.checkpoint)
     ours, best = [], []
-    for path in paths:
-        vertices, faces = load_garment_mesh(path)
-        truth = (vertices, faces)
-        sketch = render_sketch(vertices, faces, azimuth_camera(0))
+    for name, truth, sketch, points, distances in garments:
         garment = pipe.generate(sketch)
-        samples = sample_udf(vertices, faces, np.random.default_rng(0))
         start = pipe.encode(sketch)
-        z, loss = best_code(pipe, start, samples.points, samples.distances, args.steps)
+        z, loss = best_code(pipe, start, points, distances, args.steps)
         fitted = pipe.mesh_from_latent(z)
         a = chamfer((garment.vertices, garment.faces), truth, rng=np.random.default_rng(0)) * 1e3
         b = chamfer((fitted.vertices, fitted.faces), truth, rng=np.random.default_rng(0)) * 1e3
         ours.append(a)
         best.append(b)
-        print(f"{path.stem:34s} encoder {a:6.2f}  best code {b:6.2f}  (L1 {loss:.4f}, moved "
+        print(f"{name:34s} encoder {a:6.2f}  best code {b:6.2f}  (L1 {loss:.4f}, moved "
               f"{np.linalg.norm(z - start):.1f})", flush=True)
-    print(f"\nmodel {args.checkpoint or 'shipped'}: {len(paths)} real garments, chamfer x1e-3 "
+    if not ours:
+        ap.error("no garments to measure")
+    print(f"\nmodel {args.checkpoint or 'shipped'}: {len(ours)} {what}, chamfer x1e-3 "
           f"mean: encoder {statistics.fmean(ours):.2f}, best code {statistics.fmean(best):.2f} "
           f"({args.steps} steps)")
 
