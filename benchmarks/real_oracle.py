@@ -20,8 +20,9 @@ About 2 minutes for the 8 dev garments on 2 threads.
 
 With ``--data`` the garments are a data set's test split instead (the first ``--limit``, or
 those of one ``--family``): the sketch is the stored front view and the samples the stored
-120,000, as ``evaluate`` and training read them. Session 16 measured the shipped model's
-worst test garments so: skirts the encoder gives 4.1-5.7, best codes 0.3-1.2.
+120,000, as ``evaluate`` and training read them. Session 16, the shipped model on the first
+37 test garments of version 3: the encoder's garments 1.28 x1e-3 on average, the best codes
+0.47; its worst, a dress, a skirt and shorts, 5.20 / 4.10 / 3.18 against 0.73 / 0.31 / 0.58.
 """
 
 from __future__ import annotations
