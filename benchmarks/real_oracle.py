@@ -85,8 +85,9 @@ def real_garments(folder: Path):
 def test_garments(root: Path, limit: int | None, family: str | None):
     """The same for a data set's test split, from what the set stores."""
     ids = json.loads((root / "split.json").read_text())["test"]
-    if family:
-        ids = [g for g in ids if g.split("_", 1)[1] == family]
+    if family:  # from meta.json, as evaluate reads it: an ingested mesh's id names none
+        ids = [g for g in ids if json.loads((root / "garments" / g / "meta.json").read_text())
+               .get("family") == family]
     for gid in ids[:limit]:
         folder = root / "garments" / gid
         yield (gid, load_stored_mesh(folder), stored_sketch(folder, 0),
