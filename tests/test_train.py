@@ -306,6 +306,61 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
         train(tiny_config(dataset, tmp_path / "x", init_from=tmp_path / "missing.pt"))
 
 
+def test_new_codes_only_fits_the_new_garments_and_keeps_every_known_code(dataset, tmp_path):
+    # A model trained (decoder and encoder) on the first three training garments.
+    ids = json.loads((dataset / "split.json").read_text())["train"]
+    small = tmp_path / "small"
+    (small / "garments").mkdir(parents=True)
+    shutil.copy(dataset / "dataset.json", small / "dataset.json")
+    for gid in ids[:3]:
+        (small / "garments" / gid).symlink_to(dataset / "garments" / gid)
+    write_split(small)
+    base = tmp_path / "base"
+    train(tiny_config(small, base, epochs={"decoder": 8, "encoder": 1}))
+    before = load_checkpoint(base / "model.pt")
+    model, _ = load_model(base / "model.pt")
+    data = load_garments(dataset)
+    with torch.no_grad():
+        anchors = sum(model.encode(torch.stack([torch.from_numpy(clean_sketch(s, view))
+                                                 for s in data.sketches])[:, None])
+                      for view in ANCHOR_VIEWS) / len(ANCHOR_VIEWS)
+
+    # Zero epochs: the new codes start at the encoder's codes for their front sketches.
+    start = tmp_path / "start"
+    train(tiny_config(dataset, start, stages=("decoder",), init_from=base / "model.pt",
+                      new_codes_only=True, epochs={"decoder": 0}))
+    codes = load_checkpoint(start / "model.pt")["extra"]["codes"]
+    assert torch.allclose(codes[3:], anchors[3:], atol=1e-5)
+
+    grown = tmp_path / "grown"
+    result = train(tiny_config(dataset, grown, stages=("decoder",), init_from=base / "model.pt",
+                               new_codes_only=True, epochs={"decoder": 6}))
+    assert result.finished
+    after = load_checkpoint(grown / "model.pt")
+    assert changed_networks(before, after) == set()  # the decoder is frozen
+    codes = after["extra"]["codes"]
+    assert torch.equal(codes[:3], before["extra"]["codes"])  # the known codes are kept
+    assert all(not torch.allclose(codes[k], anchors[k]) for k in range(3, len(ids)))
+    log = [json.loads(x) for x in (grown / "log.jsonl").read_text().splitlines()]
+    note = next(r for r in log if r["event"] == "init_from")
+    assert (note["known_codes"], note["new_codes"], note["new_codes_start"]) == (
+        3, len(ids) - 3, "encoder")
+    # Only the two new garments are drawn: one batch of two an epoch.
+    assert result.steps == 6
+    fits = [r["fit_l1"] for r in log if r["event"] == "val"]  # measured on the new garments
+    assert fits[-1] < fits[0], fits
+    # The encoder stage follows on the grown run, on every code.
+    assert train(tiny_config(dataset, grown, stages=("encoder",), epochs={"encoder": 1})).finished
+
+    with pytest.raises(TrainError, match="no new code to fit"):
+        train(tiny_config(dataset, tmp_path / "x", stages=("decoder",), init_from=grown /
+                          "model.pt", new_codes_only=True))
+    with pytest.raises(TrainError, match="new_codes_only.*needs init_from"):
+        tiny_config(dataset, tmp_path / "y", new_codes_only=True)
+    config = cli_config("--init-from", "m.pt", "--new-codes-only")
+    assert config.new_codes_only and config.freeze_decoder
+
+
 def test_fresh_encoder_retrains_only_the_encoder_on_a_model_s_codes(dataset, trained, tmp_path):
     before = load_checkpoint(trained)
     # The model knows a code for every training garment, so its decoder stands in for the

@@ -185,6 +185,12 @@ class TrainConfig:
         rather than the model's: to retrain it, with other augmentation or more epochs, on a
         decoder and codes kept as they are. When ``init_from`` knows a code for every training
         garment, its decoder stage counts as done, so ``--stage encoder`` can run at once.
+    new_codes_only: with ``init_from``, the decoder stage fits only the codes of the training
+        garments the model has none for: the decoder is frozen (``freeze_decoder`` is implied)
+        and every known code stays exactly as it was, so growing a data set costs steps for
+        the new garments alone. Each new code starts at the model's encoder code for its
+        garment's clean front sketches (``ANCHOR_VIEWS``; the mean code if the model has no
+        trained encoder), which lies nearer its garment than the mean does.
     progress: show tqdm bars (rank 0 only).
     boundary_share, boundary_weight: on data sets with a boundary band, the share of each
         garment's points drawn from it and their weight in the L1 term (``LossConfig``).
@@ -220,6 +226,7 @@ class TrainConfig:
     freeze_codes: bool = False
     fresh_encoder: bool = False
     anchor_encoder: bool = False
+    new_codes_only: bool = False
     boundary_share: float = BOUNDARY_SHARE
     boundary_weight: float = LossConfig.boundary_weight
     oversample: dict[str, int] = field(default_factory=dict)
@@ -267,6 +274,12 @@ class TrainConfig:
             raise TrainError("anchor_encoder (--anchor-encoder) needs init_from (--init-from) "
                              "with its trained encoder (no --fresh-encoder) and codes free to "
                              "move (no --freeze-codes)")
+        if self.new_codes_only:
+            if self.init_from is None or self.freeze_codes or self.anchor_encoder:
+                raise TrainError("new_codes_only (--new-codes-only) needs init_from "
+                                 "(--init-from), whose codes it keeps, and fits the new codes "
+                                 "alone (no --freeze-codes or --anchor-encoder)")
+            self.freeze_decoder = True
         if self.decoder not in DECODERS:
             raise TrainError(f"decoder must be one of {sorted(DECODERS)}, got {self.decoder!r}")
 
@@ -276,6 +289,7 @@ class TrainConfig:
                 "seed": self.seed, "decoder": self.decoder,
                 "freeze_decoder": self.freeze_decoder, "freeze_codes": self.freeze_codes,
                 "anchor_encoder": self.anchor_encoder,
+                "new_codes_only": self.new_codes_only,
                 "boundary_share": self.boundary_share,
                 "boundary_weight": self.boundary_weight,
                 "oversample": dict(sorted(self.oversample.items()))}
@@ -437,6 +451,7 @@ class Trainer:
         self.loss_config = LossConfig(boundary_weight=config.boundary_weight)
         self.parent: dict | None = None  # the model an --init-from run started from
         self.anchors: torch.Tensor | None = None  # anchor_encoder's codes, per training garment
+        self.new_rows: list[int] | None = None  # training garments init_from knew no code for
         self._restore_or_init()
 
     # ---- state --------------------------------------------------------------------------
@@ -473,6 +488,7 @@ class Trainer:
             self.codes = nn.Embedding.from_pretrained(extra["codes"], freeze=False)
             self.parent = extra.get("parent")
             self.inherited = list(extra.get("inherited", []))
+            self.new_rows = extra.get("new_rows")
             self.done = list(extra["done"])
             self.history = list(extra["history"])
             self.elapsed_before = float(extra["elapsed_s"])
@@ -481,6 +497,7 @@ class Trainer:
                     raise TrainError(f"{cfg.out} has an interrupted {extra['progress']['stage']} "
                                      f"stage: pass --resume to continue it, or use another --out")
                 legacy = {"freeze_decoder": False, "freeze_codes": False, "anchor_encoder": False,
+                          "new_codes_only": False,
                           "boundary_share": 0.0, "boundary_weight": 1.0, "oversample": {}}
                 if {**legacy, **extra["settings"]} != cfg.exactness_key():
                     raise TrainError(f"--resume needs the interrupted stage's settings "
@@ -512,6 +529,19 @@ class Trainer:
             mine, theirs = (torch.tensor(c) for c in zip(*hits, strict=True))
             codes[mine] = known_codes[theirs]
         self.codes = nn.Embedding.from_pretrained(codes.clone(), freeze=False)
+        known = {k for k, _ in hits}
+        self.new_rows = [k for k in range(len(self.train_set)) if k not in known]
+        start = "mean"
+        if self.cfg.new_codes_only:
+            if not self.new_rows:
+                raise TrainError(f"--new-codes-only: {path} already holds a code for every "
+                                 f"training garment of {self.cfg.data}: no new code to fit")
+            if "encoder" in lineage_done(payload.get("training")):
+                self.model.to(self.dist.device)
+                with torch.no_grad():
+                    self.codes.weight[self.new_rows] = self._encoder_anchors(
+                        torch.tensor(self.new_rows)).to(self.codes.weight)
+                start = "encoder"
         if len(hits) == len(self.train_set):
             self.inherited = ["decoder"]
             if "encoder" in lineage_done(payload.get("training")) and not self.cfg.fresh_encoder:
@@ -522,7 +552,8 @@ class Trainer:
             self.model.encoder.load_state_dict(fresh.state_dict())
         self.init_note = {"model": str(path), "known_codes": len(hits),
                           "new_codes": len(self.train_set) - len(hits),
-                          "fresh_encoder": self.cfg.fresh_encoder}
+                          "fresh_encoder": self.cfg.fresh_encoder,
+                          **({"new_codes_start": start} if self.cfg.new_codes_only else {})}
 
     def _state(self, optimizer: torch.optim.Optimizer | None) -> dict:
         return {
@@ -531,7 +562,7 @@ class Trainer:
             "optimizer": optimizer.state_dict() if optimizer is not None else None,
             "settings": self.cfg.exactness_key(), "torch_rng": torch.get_rng_state(),
             "elapsed_s": self.elapsed_before + time.perf_counter() - self.t_start,
-            "parent": self.parent, "inherited": self.inherited,
+            "parent": self.parent, "inherited": self.inherited, "new_rows": self.new_rows,
         }
 
     def summary(self) -> dict:
@@ -641,20 +672,22 @@ class Trainer:
 
     def _epoch_batches(self, stage: str, epoch: int) -> list[torch.Tensor]:
         """The global batches of an epoch: (B,) int64 garment indices each."""
-        pool = self._epoch_pool()
+        pool = self._epoch_pool(stage)
         n = len(pool)
         b = min(self.cfg.batch_size, n)
         perm = pool[torch.randperm(n, generator=draw_generator(self.cfg.seed, STAGE_IDS[stage],
                                                                 epoch))]
         return [perm[i * b:(i + 1) * b] for i in range(n // b)]
 
-    def _epoch_pool(self) -> torch.Tensor:
+    def _epoch_pool(self, stage: str) -> torch.Tensor:
         """Every training garment's index once, and again for each extra draw ``oversample``
-        asks of its family."""
+        asks of its family (the decoder stage of ``new_codes_only``: the new garments only)."""
         ids = self.train_set.ids
-        extra = [i for i, gid in enumerate(ids)
-                 for _ in range(self.cfg.oversample.get(_family(gid), 1) - 1)]
-        return torch.cat([torch.arange(len(ids)), torch.tensor(extra, dtype=torch.int64)])
+        rows = list(range(len(ids)))
+        if stage == "decoder" and self.cfg.new_codes_only:
+            rows = list(self.new_rows or [])
+        extra = [i for i in rows for _ in range(self.cfg.oversample.get(_family(ids[i]), 1) - 1)]
+        return torch.tensor(rows + extra, dtype=torch.int64)
 
     def _run_stage(self, stage: str) -> bool:
         """Train one stage from its saved position; False when stopped early."""
@@ -871,27 +904,32 @@ class Trainer:
 
     def _fit_l1(self) -> float:
         """Clamped L1 of the decoder with the fitted codes on some training garments."""
-        rows = torch.arange(min(VAL_FIT_GARMENTS, len(self.train_set)))
+        rows = torch.arange(len(self.train_set))
+        if self.cfg.new_codes_only:  # the known codes do not move
+            rows = torch.tensor(self.new_rows, dtype=torch.int64)
+        rows = rows[:VAL_FIT_GARMENTS]
         points, target = self._fixed_points(self.train_set, rows)
         total = 0.0
-        for chunk in rows.split(8):
-            z = self.codes.weight[chunk.to(self.dist.device)]
-            pred = self.model.decoder(z, points[chunk].to(self.dist.device))
-            total += float(clamped_l1(pred, target[chunk].to(pred.device))) * len(chunk)
+        for at in torch.arange(len(rows)).split(8):
+            z = self.codes.weight[rows[at].to(self.dist.device)]
+            pred = self.model.decoder(z, points[at].to(self.dist.device))
+            total += float(clamped_l1(pred, target[at].to(pred.device))) * len(at)
         return total / len(rows)
 
     @torch.no_grad()
-    def _encoder_anchors(self) -> torch.Tensor:
-        """(N, L) the encoder's code per training garment, averaged over ``ANCHOR_VIEWS``."""
+    def _encoder_anchors(self, rows: torch.Tensor | None = None) -> torch.Tensor:
+        """(N, L) the encoder's code per training garment (or per garment of ``rows``),
+        averaged over ``ANCHOR_VIEWS``."""
+        rows = torch.arange(len(self.train_set)) if rows is None else rows
         self.model.eval()
         try:
-            total = torch.zeros_like(self.codes.weight)
+            total = torch.zeros(len(rows), self.codes.weight.shape[1], device=self.dist.device)
             for view in ANCHOR_VIEWS:
-                for chunk in torch.arange(len(self.train_set)).split(32):
+                for at in torch.arange(len(rows)).split(32):
                     sketches = torch.stack([
                         torch.from_numpy(clean_sketch(self.train_set.sketches[int(k)], view))
-                        for k in chunk])[:, None].to(self.dist.device)
-                    total[chunk.to(self.dist.device)] += self.model.encode(sketches)
+                        for k in rows[at]])[:, None].to(self.dist.device)
+                    total[at.to(self.dist.device)] += self.model.encode(sketches)
         finally:
             self.model.train()
         return total / len(ANCHOR_VIEWS)
@@ -952,7 +990,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     --points-per-shape, --decoder {grid,paper}, --stage {all,decoder,encoder,finetune},
     --workers, --seed, --val-every, --device, --threads, --checkpoint-minutes, --max-steps,
     --max-minutes, --init-from MODEL, --freeze-decoder, --anchor-encoder, --freeze-codes,
-    --fresh-encoder, --boundary-share, --boundary-weight, --oversample, --quiet, --log-every.
+    --new-codes-only, --fresh-encoder, --boundary-share, --boundary-weight, --oversample,
+    --quiet, --log-every.
     Defaults suit two CPU cores and a data set of about 1,000 garments.
     """
     d = DEFAULT_EPOCHS
@@ -1006,6 +1045,11 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--freeze-codes", action="store_true",
                         help="with --init-from: the decoder stage trains only the decoder, the "
                              "codes kept, so the encoder trained on them stays valid")
+    parser.add_argument("--new-codes-only", action="store_true",
+                        help="with --init-from and --stage decoder: fit codes only for the "
+                             "training garments the model has none for, each starting at the "
+                             "encoder's code for its front sketch; the decoder and every known "
+                             "code are kept (the cheap way to grow a data set)")
     parser.add_argument("--fresh-encoder", action="store_true",
                         help="with --init-from: start the encoder from new random weights (the "
                              "decoder and codes kept), e.g. --stage encoder with other "
@@ -1052,6 +1096,7 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
         progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder,
         freeze_codes=args.freeze_codes, anchor_encoder=args.anchor_encoder,
+        new_codes_only=args.new_codes_only,
         fresh_encoder=args.fresh_encoder, boundary_share=args.boundary_share,
         boundary_weight=args.boundary_weight, oversample=dict(args.oversample))
 
