@@ -229,3 +229,18 @@ def test_write_report(tmp_path):
     assert "| garment | inflation chamfer x1e-3 | ours chamfer x1e-3 |" in text
     assert "| c | failed | 3.00 |" in text
     assert garment_table(ROWS, ["ours"], metric="emd").splitlines()[2] == "| a | 2.00 |"
+
+
+def test_retrieval_pool_says_when_the_baseline_knows_fewer_garments_than_the_model():
+    from sketch2cloth.evaluation.run import retrieval_pool
+
+    model = [f"{i:06d}_skirt" for i in range(10)]
+    same = retrieval_pool(model + ["000099_tank"], model)
+    assert same["like_for_like"] and same["shared"] == 10 and same["retrieval_pool"] == 11
+    assert "like-for-like baseline" in same["note"] and "fewer" not in same["note"]
+    smaller = retrieval_pool(model[:4], model)
+    assert not smaller["like_for_like"]
+    assert (smaller["retrieval_pool"], smaller["model_training_garments"], smaller["shared"]) == (
+        4, 10, 4)
+    assert "knows fewer garments than the model" in smaller["note"]
+    assert not retrieval_pool(model, [])["like_for_like"]  # a model file without its ids

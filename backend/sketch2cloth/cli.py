@@ -260,7 +260,9 @@ def _evaluate(args: argparse.Namespace) -> int:
     for path in result["files"]:
         if path.endswith(".md"):
             print(Path(path).read_text())
-    print(json.dumps({"files": result["files"]}))
+    if not result["pool"]["like_for_like"]:
+        print(f"warning: {result['pool']['note']}", file=sys.stderr)
+    print(json.dumps({"files": result["files"], "retrieval_pool": result["pool"]}))
     return 0
 
 

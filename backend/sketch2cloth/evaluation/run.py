@@ -8,7 +8,10 @@ sketch rendered by the same renderer. Each method turns the query into a mesh:
 - ``ours``: the learned model (sketch -> latent -> UDF -> open mesh),
 - ``ours+fit`` (with ``fit``): the same, then fitted to the sketch's lines
   (``Pipeline.fit``),
-- ``retrieval``: the nearest training garment by HOG descriptor of the front sketch,
+- ``retrieval``: the nearest training garment of the data set by HOG descriptor of the front
+  sketch (its pool is the data set's training split: for a like-for-like baseline, evaluate
+  on the data set the model was trained on; ``--limit`` keeps the same test garments across
+  builds of one generator, as the split is stable per garment id and sorted by it),
 - ``inflation``: a Teddy-style inflation of the sketch's silhouette,
 
 and each mesh is scored against the truth by :func:`~sketch2cloth.evaluation.metrics.
@@ -19,7 +22,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +48,33 @@ def _score(method: str, predict: Callable, sketch: np.ndarray, truth, gid: str, 
     return {**row, **evaluate_pair(pred, truth, rng, expected_loops=expected)}
 
 
+def retrieval_pool(pool_ids: Sequence[str], model_ids: Sequence[str]) -> dict:
+    """How retrieval's pool compares with the garments the model was trained on.
+
+    Returns ``{"retrieval_pool", "model_training_garments", "shared", "like_for_like",
+    "note"}``; ``like_for_like`` is True when the pool holds every one of the model's
+    training garments (by id), and ``note`` says so in a sentence for the reports. A pool
+    smaller than the model's training set makes the baseline weaker than it is: on the first
+    116 test garments of generator version 3, retrieval's chamfer is 2.37 x1e-3 over 884
+    training garments, 1.84 over 2,674 and 1.58 over 5,359 (model card, session 17).
+    """
+    pool, model = set(pool_ids), set(model_ids)
+    shared = len(pool & model)
+    like = bool(model) and model <= pool
+    note = (f"Retrieval searches the {len(pool):,} training garments of this data set; the "
+            f"model was trained on {len(model):,}")
+    if not model:
+        note += " (its file lists none)."
+    elif like:
+        note += ", all of them in the pool (a like-for-like baseline)."
+    else:
+        note += (f", {shared:,} of them in the pool: the baseline knows fewer garments than "
+                 f"the model. Evaluate on the data set the model was trained on for a "
+                 f"like-for-like baseline.")
+    return {"retrieval_pool": len(pool), "model_training_garments": len(model),
+            "shared": shared, "like_for_like": like, "note": note}
+
+
 def evaluate(
     data: str | Path, out: str | Path, checkpoint: str | Path | None = None,
     real: str | Path | None = None, limit: int | None = None, resolution: int = 128,
@@ -56,7 +86,8 @@ def evaluate(
     seconds a garment more).
 
     Returns:
-        ``{"test": summary, "real": summary or None, "files": [...]}``.
+        ``{"test": summary, "real": summary or None, "files": [...], "pool":
+        retrieval_pool(...)}``.
     """
     from tqdm import tqdm
 
@@ -74,6 +105,8 @@ def evaluate(
         raise ValueError(f"{root} has no test garments")
     pipe = Pipeline.load(checkpoint)
     retrieval = RetrievalBaseline.from_dataset(root, split="train")
+    pool = retrieval_pool(json.loads(split_path.read_text())["train"],
+                          pipe.info.get("train_ids") or [])
 
     def ours(sketch):
         g = pipe.generate(sketch, resolution=resolution)
@@ -100,7 +133,7 @@ def evaluate(
     out = Path(out)
     test_summary = summarise(rows)
     files = list(write_report(out, test_summary, methods, rows, title="Procedural test split",
-                              stem="evaluation_test"))
+                              notes=pool["note"], stem="evaluation_test"))
     real_summary = None
     if real is not None:
         real_rows: list[dict] = []
@@ -114,5 +147,6 @@ def evaluate(
                                         family, None, rng))
         real_summary = summarise(real_rows)
         files += write_report(out, real_summary, methods, real_rows, title="Real garments",
-                              stem="evaluation_real")
-    return {"test": test_summary, "real": real_summary, "files": [str(f) for f in files]}
+                              notes=pool["note"], stem="evaluation_real")
+    return {"test": test_summary, "real": real_summary, "files": [str(f) for f in files],
+            "pool": pool}
