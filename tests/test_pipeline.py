@@ -147,26 +147,27 @@ def _front_fit(garment, sketch) -> float:
 
 
 def test_fitting_follows_the_sketch_closer_than_the_encoder_alone(pipe, sketches):
-    """Trousers: the encoder's garment, then fitted to the same sketch. The fit draws the
+    """A dress: the encoder's garment, then fitted to the same sketch. The fit draws the
     sketch's lines closer, lies closer to the true garment, keeps its openings, and
     ``Pipeline.fit`` on the plain garment gives the same code as ``generate(fit=True)``."""
     from sketch2cloth.evaluation.metrics import chamfer
     from sketch2cloth.geometry.topology import boundary_loops
 
-    path, truth = sketches["trousers"]
+    path, truth = sketches["dress"]
     sketch = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     plain = pipe.generate(path)
     fitted = pipe.generate(path, fit=True)
     assert fitted.edit is not None and fitted.edit.changed and plain.edit is None
-    # The encoder's garment already lies about 2 px from the strokes (3.4 px with the
-    # fifth milestone's weights); the fit takes a sixth of that off at least and brings
-    # the contour within 1.8 px of the strokes (1.65 px with either weights).
+    # The encoder's garment lies about 2.4 px from the strokes (the shipped weights of
+    # session 17; their trousers lie within 1 px already, so the fit keeps their code); the
+    # fit takes a sixth of that off at least and brings the contour within 1.8 px of the
+    # strokes (1.0 px).
     fitted_px, plain_px = _front_fit(fitted, sketch), _front_fit(plain, sketch)
     assert fitted_px < 0.82 * plain_px and fitted_px < 1.8
     rng = np.random.default_rng(0)
     assert chamfer((fitted.vertices, fitted.faces), (truth.vertices, truth.faces), rng=rng) < \
         chamfer((plain.vertices, plain.faces), (truth.vertices, truth.faces), rng=rng)
-    assert len(boundary_loops(fitted.faces)) == len(boundary_loops(plain.faces)) == 3
+    assert len(boundary_loops(fitted.faces)) == len(boundary_loops(plain.faces)) == 4
     assert set(fitted.timings) >= {"encode", "extract", "fit", "total"}
     again = pipe.fit(plain, path)
     np.testing.assert_allclose(again.latent, fitted.latent, atol=1e-5)
