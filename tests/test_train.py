@@ -103,6 +103,26 @@ def changed_networks(before: dict, after: dict) -> set[str]:
             if not torch.equal(value, after["model"][name])}
 
 
+def first_training_garments(dataset: Path, out: Path, n: int) -> Path:
+    """A data set folder ``out`` of ``dataset``'s first n training garments (linked)."""
+    (out / "garments").mkdir(parents=True)
+    shutil.copy(dataset / "dataset.json", out / "dataset.json")
+    for gid in json.loads((dataset / "split.json").read_text())["train"][:n]:
+        (out / "garments" / gid).symlink_to(dataset / "garments" / gid)
+    write_split(out)
+    return out
+
+
+@torch.no_grad()
+def encoder_anchors(model_path: Path, dataset: Path) -> torch.Tensor:
+    """(N, L) a model's encoder code per training garment, averaged over ANCHOR_VIEWS."""
+    model, _ = load_model(model_path)
+    data = load_garments(dataset)
+    return sum(model.encode(torch.stack([torch.from_numpy(clean_sketch(s, view))
+                                         for s in data.sketches])[:, None])
+               for view in ANCHOR_VIEWS) / len(ANCHOR_VIEWS)
+
+
 def step_losses(run: Path) -> list[tuple[str, int, float]]:
     lines = [json.loads(x) for x in (run / "log.jsonl").read_text().splitlines()]
     return [(r["stage"], r["step"], r["loss"]) for r in lines if r["event"] == "step"]
@@ -263,12 +283,7 @@ def test_resume_repeats_the_uninterrupted_run(dataset, tmp_path):
 def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, tmp_path):
     # A smaller data set (the first three training garments) trains the model to start from.
     ids = json.loads((dataset / "split.json").read_text())["train"]
-    small = tmp_path / "small"
-    (small / "garments").mkdir(parents=True)
-    shutil.copy(dataset / "dataset.json", small / "dataset.json")
-    for gid in ids[:3]:
-        (small / "garments" / gid).symlink_to(dataset / "garments" / gid)
-    write_split(small)
+    small = first_training_garments(dataset, tmp_path / "small", 3)
     base = tmp_path / "base"
     train(tiny_config(small, base, stages=("decoder",), epochs={"decoder": 8}))
     before = load_checkpoint(base / "model.pt")
@@ -309,21 +324,11 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
 def test_new_codes_only_fits_the_new_garments_and_keeps_every_known_code(dataset, tmp_path):
     # A model trained (decoder and encoder) on the first three training garments.
     ids = json.loads((dataset / "split.json").read_text())["train"]
-    small = tmp_path / "small"
-    (small / "garments").mkdir(parents=True)
-    shutil.copy(dataset / "dataset.json", small / "dataset.json")
-    for gid in ids[:3]:
-        (small / "garments" / gid).symlink_to(dataset / "garments" / gid)
-    write_split(small)
+    small = first_training_garments(dataset, tmp_path / "small", 3)
     base = tmp_path / "base"
     train(tiny_config(small, base, epochs={"decoder": 8, "encoder": 1}))
     before = load_checkpoint(base / "model.pt")
-    model, _ = load_model(base / "model.pt")
-    data = load_garments(dataset)
-    with torch.no_grad():
-        anchors = sum(model.encode(torch.stack([torch.from_numpy(clean_sketch(s, view))
-                                                 for s in data.sketches])[:, None])
-                      for view in ANCHOR_VIEWS) / len(ANCHOR_VIEWS)
+    anchors = encoder_anchors(base / "model.pt", dataset)
 
     # Zero epochs: the new codes start at the encoder's codes for their front sketches.
     start = tmp_path / "start"
@@ -409,12 +414,7 @@ def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, trained, 
 
 def test_anchor_encoder_moves_the_codes_toward_the_encoder_s(dataset, trained, tmp_path):
     before = load_checkpoint(trained)
-    model, _ = load_model(trained)
-    data = load_garments(dataset)
-    with torch.no_grad():
-        anchors = sum(model.encode(torch.stack([torch.from_numpy(clean_sketch(s, view))
-                                                 for s in data.sketches])[:, None])
-                      for view in ANCHOR_VIEWS) / len(ANCHOR_VIEWS)
+    anchors = encoder_anchors(trained, dataset)
     moved = tmp_path / "moved"
     result = train(tiny_config(dataset, moved, stages=("decoder",), init_from=trained,
                                freeze_decoder=True, anchor_encoder=True,
