@@ -56,7 +56,7 @@ def retrieval_pool(pool_ids: Sequence[str], model_ids: Sequence[str]) -> dict:
     training garments (by id), and ``note`` says so in a sentence for the reports. A pool
     smaller than the model's training set makes the baseline weaker than it is: on the first
     116 test garments of generator version 3, retrieval's chamfer is 2.37 x1e-3 over 884
-    training garments, 1.84 over 2,674 and 1.58 over 5,359 (model card, session 17).
+    training garments, 1.84 over 2,674 and 1.59 over 5,359 (model card, session 17).
     """
     pool, model = set(pool_ids), set(model_ids)
     shared = len(pool & model)

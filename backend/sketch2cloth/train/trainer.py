@@ -531,27 +531,28 @@ class Trainer:
         self.codes = nn.Embedding.from_pretrained(codes.clone(), freeze=False)
         known = {k for k, _ in hits}
         self.new_rows = [k for k in range(len(self.train_set)) if k not in known]
+        has_encoder = "encoder" in lineage_done(payload.get("training"))
         start = "mean"
         if self.cfg.new_codes_only:
             if not self.new_rows:
                 raise TrainError(f"--new-codes-only: {path} already holds a code for every "
                                  f"training garment of {self.cfg.data}: no new code to fit")
-            if "encoder" in lineage_done(payload.get("training")):
+            if has_encoder:
                 self.model.to(self.dist.device)
                 with torch.no_grad():
                     self.codes.weight[self.new_rows] = self._encoder_anchors(
                         torch.tensor(self.new_rows)).to(self.codes.weight)
                 start = "encoder"
-        if len(hits) == len(self.train_set):
+        if not self.new_rows:
             self.inherited = ["decoder"]
-            if "encoder" in lineage_done(payload.get("training")) and not self.cfg.fresh_encoder:
+            if has_encoder and not self.cfg.fresh_encoder:
                 self.inherited.append("encoder")
         if self.cfg.fresh_encoder:
             torch.manual_seed(self.cfg.seed)
             fresh = Sketch2ClothModel(self.model.config).encoder
             self.model.encoder.load_state_dict(fresh.state_dict())
         self.init_note = {"model": str(path), "known_codes": len(hits),
-                          "new_codes": len(self.train_set) - len(hits),
+                          "new_codes": len(self.new_rows),
                           "fresh_encoder": self.cfg.fresh_encoder,
                           **({"new_codes_start": start} if self.cfg.new_codes_only else {})}
 
