@@ -105,8 +105,7 @@ def evaluate(
         raise ValueError(f"{root} has no test garments")
     pipe = Pipeline.load(checkpoint)
     retrieval = RetrievalBaseline.from_dataset(root, split="train")
-    pool = retrieval_pool(json.loads(split_path.read_text())["train"],
-                          pipe.info.get("train_ids") or [])
+    pool = retrieval_pool(retrieval.ids, pipe.info.get("train_ids") or [])
 
     def ours(sketch):
         g = pipe.generate(sketch, resolution=resolution)
