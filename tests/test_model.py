@@ -13,6 +13,7 @@ from sketch2cloth.model import ModelConfig, ModelConfigError, Sketch2ClothModel
 from sketch2cloth.model.checkpoint import (
     CheckpointError,
     combine_encoders,
+    load_checkpoint,
     load_model,
     save_checkpoint,
 )
@@ -323,7 +324,7 @@ def _member(tmp_path, name, decoder_state=None, codes=None, config=SMALL):
 def test_combined_encoders_give_the_mean_code_and_keep_decoder_and_codes(tmp_path):
     a_path, a, codes = _member(tmp_path, "a")
     b_path, b, _ = _member(tmp_path, "b", a.decoder.state_dict(), codes)
-    out = combine_encoders([a_path, b_path], tmp_path / "ens.pt")
+    out = combine_encoders([a_path, b_path], tmp_path / "ens.pt", float16=False)
     model, info = load_model(out)
     assert model.config.encoders == 2 and "2 x ResNet encoder" in info["architecture"]
     sketches, points = torch.rand(3, 1, 256, 256), random_points(3, 200)
@@ -339,12 +340,45 @@ def test_combined_encoders_give_the_mean_code_and_keep_decoder_and_codes(tmp_pat
     assert [m["model"] for m in info["training"]["members"]] == [str(a_path), str(b_path)]
     # An ensemble combined again with a third model adds all its members.
     c_path, c, _ = _member(tmp_path, "c", a.decoder.state_dict(), codes)
-    three, _ = load_model(combine_encoders([out, c_path], tmp_path / "ens3.pt"))
+    three, _ = load_model(combine_encoders([out, c_path], tmp_path / "ens3.pt", float16=False))
     c.eval()
     with torch.no_grad():
         torch.testing.assert_close(three.encode(sketches),
                                    (a.encode(sketches) + b.encode(sketches)
                                     + c.encode(sketches)) / 3)
+
+
+def test_combined_encoders_are_stored_as_float16_and_computed_in_float32(tmp_path):
+    a_path, a, codes = _member(tmp_path, "a")
+    b_path, b, _ = _member(tmp_path, "b", a.decoder.state_dict(), codes)
+    full = combine_encoders([a_path, b_path], tmp_path / "full.pt", float16=False)
+    half = combine_encoders([a_path, b_path], tmp_path / "half.pt")
+    stored = load_checkpoint(half)
+    assert stored["float16"] == ["encoder."]
+    for key, tensor in stored["model"].items():
+        if not tensor.is_floating_point():
+            assert tensor.dtype == torch.int64  # BatchNorm's batch count is kept as it is
+        else:
+            assert tensor.dtype == (torch.float16 if key.startswith("encoder.") else torch.float32)
+    assert stored["extra"]["codes"].dtype == torch.float32
+    encoder_bytes = sum(t.numel() * 4 for k, t in stored["model"].items()
+                        if k.startswith("encoder.") and t.is_floating_point())
+    assert full.stat().st_size - half.stat().st_size > 0.45 * encoder_bytes
+    model, info = load_model(half)
+    assert all(p.dtype == torch.float32 for p in model.parameters())
+    torch.testing.assert_close(torch.from_numpy(info["train_codes"]), codes, rtol=0, atol=0)
+    sketches, points = torch.rand(3, 1, 256, 256), random_points(3, 200)
+    a.eval(), b.eval()
+    with torch.no_grad():
+        mean = (a.encode(sketches) + b.encode(sketches)) / 2
+        code = model.encode(sketches)
+        assert ((code - mean).norm(dim=1) / mean.norm(dim=1)).max() < 2e-3
+        torch.testing.assert_close(model.decoder(mean, points), a.decoder(mean, points),
+                                   rtol=0, atol=0)
+    # A float16 ensemble combines again with a float32 model of its lineage.
+    c_path, c, _ = _member(tmp_path, "c", a.decoder.state_dict(), codes)
+    three, _ = load_model(combine_encoders([half, c_path], tmp_path / "three.pt"))
+    assert three.config.encoders == 3
 
 
 def test_single_encoder_files_keep_their_layout():

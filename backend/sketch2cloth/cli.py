@@ -69,7 +69,7 @@ def _garment(args: argparse.Namespace) -> int:
 def _combine_encoders(args: argparse.Namespace) -> int:
     from sketch2cloth.model.checkpoint import combine_encoders, load_model
 
-    out = combine_encoders(args.models, args.out)
+    out = combine_encoders(args.models, args.out, float16=not args.float32)
     _, info = load_model(out)
     print(json.dumps({"model": str(out), "encoders": info["config"].get("encoders", 1),
                       "architecture": info["architecture"], "bytes": out.stat().st_size}))
@@ -400,6 +400,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="two or more model files with one decoder and one set of codes "
                          "(encoder runs grown from one model with train --init-from)")
     ce.add_argument("-o", "--out", required=True, type=Path, help="model file to write")
+    ce.add_argument("--float32", action="store_true",
+                    help="store the encoders as float32 (default float16: half the size, the "
+                         "code within 1e-3 of its length)")
     ce.set_defaults(func=_combine_encoders)
 
     g = sub.add_parser("garment", help="make one procedural garment as OBJ + JSON")

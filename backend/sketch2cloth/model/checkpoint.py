@@ -13,6 +13,9 @@ A checkpoint is one ``torch.save`` file holding a plain dict::
                     keeps its optimizer, schedule, position and latent codes here, its
                     model.pt only the codes and garment ids (the training codes' spread is
                     what latent editing stays within)
+    float16         (optional) the state_dict key prefixes whose floating-point weights are
+                    stored as float16 to halve their size; they are read back into the
+                    float32 modules, so a model computes in float32 whatever it was stored as
 
 Only tensors, numbers, strings, lists and dicts are stored, so ``torch.load(weights_only=True)``
 reads it. Files are written to a temporary name beside the target and renamed into place, so a
@@ -40,7 +43,8 @@ class CheckpointError(ValueError):
 
 def save_checkpoint(path: str | Path, model: Sketch2ClothModel, config: ModelConfig | None = None,
                     extra: dict | None = None, *, name: str = "sketch2cloth",
-                    version: str = __version__, training: dict | None = None) -> Path:
+                    version: str = __version__, training: dict | None = None,
+                    float16: tuple[str, ...] = ()) -> Path:
     """Write a checkpoint atomically.
 
     Args:
@@ -51,6 +55,8 @@ def save_checkpoint(path: str | Path, model: Sketch2ClothModel, config: ModelCon
         name: the model's name.
         version: the model's version string.
         training: JSON-able training summary.
+        float16: state_dict key prefixes (``"encoder."``) whose floating-point tensors are
+            stored as float16. Integer buffers (BatchNorm's batch count) stay as they are.
 
     Returns:
         the path written.
@@ -60,11 +66,15 @@ def save_checkpoint(path: str | Path, model: Sketch2ClothModel, config: ModelCon
         raise CheckpointError("the config given does not match the model's own config")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    state = {k: v.half() if v.is_floating_point() and k.startswith(float16) else v
+             for k, v in model.state_dict().items()} if float16 else model.state_dict()
     payload = {
         "format": FORMAT, "format_version": FORMAT_VERSION, "name": name, "version": version,
         "architecture": config.architecture(), "config": config.to_dict(),
-        "model": model.state_dict(), "training": training or {}, "extra": extra or {},
+        "model": state, "training": training or {}, "extra": extra or {},
     }
+    if float16:
+        payload["float16"] = list(float16)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
         torch.save(payload, tmp)
@@ -145,7 +155,7 @@ def lineage_done(training: dict | None) -> set[str]:
 
 
 def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | None = None,
-                     version: str | None = None) -> Path:
+                     version: str | None = None, float16: bool = True) -> Path:
     """One model whose encoder is the mean of the encoders of several models (an ensemble).
 
     The models must share everything but their encoders: the config (bar ``encoders``), the
@@ -154,10 +164,18 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
     --init-from M``): each member regressed the same codes, which the same decoder reads. A
     member that is itself an ensemble adds all of its encoders.
 
+    The encoders are stored as float16 unless ``float16`` is False: each encoder is most of a
+    model file (15 MB, the decoder 11 MB and 5,000 codes 5 MB), and at float16 precision the code moves
+    by less than 1e-3 of its length, which leaves the mesh within the sampling noise of the
+    chamfer distance (session 18, on the example sketches). The decoder and the codes stay
+    float32: extraction reads the decoder's zero level, and the lineage checks here compare
+    them exactly.
+
     Args:
         paths: two or more model files.
         out: the file to write.
         name, version: the new model's; the first model's if None.
+        float16: store the encoders' weights as float16.
 
     Returns:
         the path written.
@@ -209,4 +227,4 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
     }
     return save_checkpoint(out, combined, extra={"codes": codes, "train_ids": list(ids)},
                            name=name or base["name"], version=version or base["version"],
-                           training=training)
+                           training=training, float16=("encoder.",) if float16 else ())
