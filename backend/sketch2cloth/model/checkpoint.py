@@ -164,10 +164,10 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
     --init-from M``): each member regressed the same codes, which the same decoder reads. A
     member that is itself an ensemble adds all of its encoders.
 
-    The encoders are stored as float16 unless ``float16`` is False: each encoder is most of a
-    model file (15 MB, the decoder 11 MB and 5,000 codes 5 MB), and at float16 precision the code moves
-    by less than 1e-3 of its length, which leaves the mesh within the sampling noise of the
-    chamfer distance (session 18, on the example sketches). The decoder and the codes stay
+    The encoders are stored as float16 unless ``float16`` is False. An encoder is the largest
+    part of a model file (15 MB; the decoder 11 MB, 5,000 codes 5 MB), and at float16 the code
+    moves by less than 1e-3 of its length, which leaves the mesh within the sampling noise of
+    the chamfer distance (session 18, on the example sketches). The decoder and the codes stay
     float32: extraction reads the decoder's zero level, and the lineage checks here compare
     them exactly.
 
