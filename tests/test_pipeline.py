@@ -175,6 +175,35 @@ def test_fitting_follows_the_sketch_closer_than_the_encoder_alone(pipe, sketches
         pipe.fit(plain, path, resolution=8)
 
 
+def test_a_fitted_garment_is_stretched_to_the_box_only_when_that_draws_the_sketch_better(
+        pipe, sketches):
+    """After a fit, the box fit rescales the whole garment by its extremes, which can undo
+    what the fit drew; the mesh kept is the one, stretched or not, that draws the sketch
+    closer. With the shipped weights the test dress is kept stretched and a tank (seed 2) as
+    fitted, so both branches are taken."""
+    from sketch2cloth.pipeline import box_fit, drawing_misfit
+    from sketch2cloth.sketch.preprocess import prepare_sketch
+
+    tank = generate_garment("tank", 2)
+    tank_sketch = render_sketch(tank.vertices, tank.faces, azimuth_camera(0))
+    dress_sketch = cv2.imread(str(sketches["dress"][0]), cv2.IMREAD_GRAYSCALE)
+    stretched_kept = []
+    for sketch in (dress_sketch, tank_sketch):
+        fitted = pipe.generate(sketch, fit=True)
+        assert fitted.edit is not None and fitted.edit.changed
+        prepared = prepare_sketch(sketch)
+        own = (fitted.vertices - fitted.box_offset) / fitted.box_scale
+        stretched = box_fit(own, prepared)[0]
+        kept = drawing_misfit(fitted.vertices, fitted.faces, prepared)
+        assert kept == min(drawing_misfit(own, fitted.faces, prepared),
+                           drawing_misfit(stretched, fitted.faces, prepared))
+        stretched_kept.append(not np.allclose(fitted.box_scale, 1.0))
+        if not stretched_kept[-1]:
+            assert np.array_equal(fitted.box_offset, np.zeros(3))
+            np.testing.assert_array_equal(fitted.vertices, own)
+    assert stretched_kept == [True, False]
+
+
 def test_generate_command_fit_reports_the_fit(sketches, tmp_path, capsys):
     out = tmp_path / "skirt.obj"
     assert main(["generate", str(sketches["skirt"][0]), "-o", str(out), "--fit",

@@ -93,6 +93,17 @@ with the side view held, and raised it to 1.95 without: fitted to the front alon
 bulged in depth and tore (2.8 -> 4.8). Weight 0.5 gave 1.53; holding only the garment's
 depth (the side silhouette's width at each height), 1.48 to 1.65."""
 
+FIT_STRETCH_ONLY_IF_CLOSER = True
+"""After a fit that changed the garment, the mesh is stretched to the sketch's box
+(``box_fit``) only when the stretched mesh draws the sketch better (``drawing_misfit``) than
+the fitted one; otherwise its box is (1, 1, 1), (0, 0, 0). The fit already draws the sketch's
+width and height, and the box fit rescales the whole garment by its extremes: a hem the fit
+flared a little too wide narrows the body (a tank, 0.85 -> 2.88 x1e-3 fitted, its box factor
+0.95). On the 116 test garments (the fit changed 79; one run, ens6) the fitted path's mean
+chamfer went 1.205 -> 1.160 (the unstretched mesh kept for 38, lower on 29 of them and higher
+on 10); never stretching after a fit gave 1.173, real-dev 6.41 -> 6.46; this rule gave real-dev
+6.43 (one garment of 8 changed, a t-shirt, 5.78 -> 5.97)."""
+
 FIT_HOLD = (90.0,)
 """Azimuths (degrees) of the views ``Pipeline.fit`` keeps as the encoder made them."""
 
@@ -379,9 +390,11 @@ class Pipeline:
 
         ``fit``: also fit the garment to the sketch's lines (``fit``; seconds, not tenths).
         Either way the mesh is then stretched to the sketch's box (``box_fit``: the encoder
-        reads a garment's proportions only roughly); its ``latent`` decodes the unstretched
-        mesh. A garment that draws the sketch badly is read again from the sketch's outline
-        (``MISFIT_PX``; ``reading`` and ``misfit_px`` say which reading was kept).
+        reads a garment's proportions only roughly; a fitted mesh only if that draws the
+        sketch better, ``FIT_STRETCH_ONLY_IF_CLOSER``); its ``latent`` decodes the
+        unstretched mesh. A garment that draws the sketch badly is read again from the
+        sketch's outline (``MISFIT_PX``; ``reading`` and ``misfit_px`` say which reading was
+        kept).
         """
         t0 = time.perf_counter()
         prepared = prepare_sketch(sketch)
@@ -466,7 +479,9 @@ class Pipeline:
         Returns:
             the fitted ``Garment3D`` (its ``edit`` says how the optimisation went; the
             starting garment itself when nothing fitted better), stretched to the sketch's
-            box (``box_fit``) as ``generate`` stretches its garments.
+            box (``box_fit``) as ``generate`` stretches its garments, unless the fitted mesh
+            draws the sketch better unstretched (``FIT_STRETCH_ONLY_IF_CLOSER``; its box is
+            then the identity).
         """
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
@@ -490,7 +505,13 @@ class Pipeline:
         fitted.edit = result
         fitted.reading, fitted.misfit_px = garment.reading, garment.misfit_px
         fitted.timings = {**garment.timings, "fit": time.perf_counter() - t0}
+        own = fitted.vertices
         self._box_fit(fitted, prepared)
+        if FIT_STRETCH_ONLY_IF_CLOSER and result.changed and (
+                drawing_misfit(own, fitted.faces, prepared)
+                < drawing_misfit(fitted.vertices, fitted.faces, prepared)):
+            # The fit drew the sketch's box already, better than the stretch does.
+            fitted.vertices, fitted.box_scale, fitted.box_offset = own, np.ones(3), np.zeros(3)
         return fitted
 
     def edit(self, latent: np.ndarray, sketch, camera: Camera, *,
