@@ -101,7 +101,7 @@ width and height, and the box fit rescales the whole garment by its extremes: a 
 flared a little too wide narrows the body (a tank, 0.85 -> 2.88 x1e-3 fitted, its box factor
 0.95). On the 116 test garments (the fit changed 79; one run, ens6) the fitted path's mean
 chamfer went 1.205 -> 1.160 (the unstretched mesh kept for 38, lower on 29 of them and higher
-on 10); never stretching after a fit gave 1.173, real-dev 6.41 -> 6.46; this rule gave real-dev
+on 9); never stretching after a fit gave 1.173, real-dev 6.41 -> 6.46; this rule gave real-dev
 6.43 (one garment of 8 changed, a t-shirt, 5.78 -> 5.97)."""
 
 FIT_HOLD = (90.0,)
