@@ -278,6 +278,22 @@ def test_cli_build_and_errors(tmp_path, capsys):
     assert "--shard" in capsys.readouterr().err
     assert main(["dataset", "build", "--out", str(tmp_path / "x")]) == 2
     assert "nothing to build" in capsys.readouterr().err
+    # --rim-band adds the rim band to the set built without it; then it is part of the recipe.
+    from sketch2cloth.dataset.build import RIM_FILES
+
+    assert main(["dataset", "build", "--out", str(out), "--count", "1", "--quiet",
+                 "--rim-band", "300"]) == 0
+    capsys.readouterr()
+    recipe = json.loads((out / "dataset.json").read_text())
+    assert recipe["samples"]["rim"] == 300 and recipe["samples"]["rim_width"] == 0.15
+    gid = sorted(finished_ids(out))[0]
+    assert np.load(out / "garments" / gid / RIM_FILES[0]).shape == (300, 3)
+    # Resuming without the flag is refused, with what to do.
+    assert main(["dataset", "build", "--out", str(out), "--count", "1", "--quiet"]) == 2
+    assert "same settings" in capsys.readouterr().err
+    assert main(["dataset", "build", "--out", str(tmp_path / "y"), "--count", "1",
+                 "--rim-band", "-5"]) == 2
+    assert "--rim-band" in capsys.readouterr().err
 
 
 def test_parse_shard():
@@ -298,22 +314,23 @@ def test_preview_contact_sheet(built, tmp_path):
 
 
 def test_a_set_built_before_the_boundary_band_is_upgraded_in_place(tmp_path):
-    """Building again on an older set (no boundary band in dataset.json or the garments) adds
-    the band without rebuilding the garments; training refuses a half-upgraded set."""
-    from sketch2cloth.dataset.build import BOUNDARY_FILES
+    """Building again on an older set (no boundary or rim band in dataset.json or the
+    garments) adds the bands without rebuilding the garments; training refuses a
+    half-upgraded set."""
+    from sketch2cloth.dataset.build import BOUNDARY_FILES, RIM_FILES
     from sketch2cloth.train.data import TrainDataError, load_garments
 
-    spec = SampleSpec(near=100, mid=100, surface=100, uniform=100, boundary=200)
+    spec = SampleSpec(near=100, mid=100, surface=100, uniform=100, boundary=200, rim=150)
     root = tmp_path / "old"
     build_dataset(root, count=3, seed=5, spec=spec, progress=False)
     # Make it look like a set of an earlier release.
     recipe = json.loads((root / "dataset.json").read_text())
-    for key in ("boundary", "boundary_width"):
+    for key in ("boundary", "boundary_width", "rim", "rim_width"):
         recipe["samples"].pop(key)
     (root / "dataset.json").write_text(json.dumps(recipe))
     stored = {}
     for gid in finished_ids(root):
-        for name in BOUNDARY_FILES:
+        for name in (*BOUNDARY_FILES, *RIM_FILES):
             stored[gid, name] = np.load(root / "garments" / gid / name)
             (root / "garments" / gid / name).unlink()
     assert len(load_garments(root, split="train").band_bounds) == 4  # still trains as it was
@@ -321,12 +338,19 @@ def test_a_set_built_before_the_boundary_band_is_upgraded_in_place(tmp_path):
     assert report.made == 0 and report.skipped == 3
     recipe = json.loads((root / "dataset.json").read_text())
     assert recipe["samples"]["boundary"] == 200 and recipe["samples"]["boundary_width"] == 0.06
+    assert recipe["samples"]["rim"] == 150 and recipe["samples"]["rim_width"] == 0.15
     for (gid, name), array in stored.items():  # the same points a fresh build writes
         assert np.array_equal(np.load(root / "garments" / gid / name), array)
+    # The rim band is read as the end of the boundary band.
     train = load_garments(root, split="train")
-    assert train.band_bounds[-1] == (400, 600) and train.points.shape[1] == 600
-    # A garment that lost its band is named, with what to run.
+    assert train.band_bounds[-1] == (400, 750) and train.points.shape[1] == 750
+    rim = np.load(root / "garments" / train.ids[0] / RIM_FILES[0])
+    assert np.array_equal(train.points[0, 600:].numpy(), rim)
+    # A garment that lost a band is named, with what to run.
     gid = train.ids[0]
+    (root / "garments" / gid / RIM_FILES[1]).unlink()
+    with pytest.raises(TrainDataError, match=f"{gid} has no rim band.*dataset build"):
+        load_garments(root, split="train")
     (root / "garments" / gid / BOUNDARY_FILES[0]).unlink()
     with pytest.raises(TrainDataError, match=f"{gid} has no boundary band.*dataset build"):
         load_garments(root, split="train")

@@ -422,3 +422,31 @@ def test_the_command_line_combines_encoders(tmp_path, capsys):
     assert main(["combine-encoders", str(a_path), str(tmp_path / "none.pt"), "-o",
                  str(tmp_path / "x.pt")]) == 2
     assert "no checkpoint" in capsys.readouterr().err
+
+
+def test_an_ensemble_takes_a_decoder_trained_further_on_the_same_codes(tmp_path):
+    """--decoder-from: the decoder of a run that kept every code (``--freeze-codes``) reads the
+    codes the encoders regressed, so the ensemble keeps its encoders and takes that decoder;
+    a decoder fitted with other codes is refused."""
+    a_path, a, codes = _member(tmp_path, "a")
+    b_path, b, _ = _member(tmp_path, "b", a.decoder.state_dict(), codes)
+    ens = combine_encoders([a_path, b_path], tmp_path / "ens.pt")
+    further, donor, _ = _member(tmp_path, "further", codes=codes)  # its own decoder weights
+    out = combine_encoders([ens], tmp_path / "swapped.pt", decoder_from=further)
+    model, info = load_model(out)
+    ensemble, _ = load_model(ens)
+    assert model.config.encoders == 2
+    sketches, points = torch.rand(2, 1, 256, 256), random_points(2, 100)
+    with torch.no_grad():
+        torch.testing.assert_close(model.encode(sketches), ensemble.encode(sketches),
+                                   rtol=0, atol=0)
+        z = ensemble.encode(sketches)
+        torch.testing.assert_close(model.decoder(z, points), donor.decoder(z, points),
+                                   rtol=0, atol=0)
+        assert not torch.equal(model.decoder(z, points), a.decoder(z, points))
+    torch.testing.assert_close(torch.from_numpy(info["train_codes"]), codes, rtol=0, atol=0)
+    assert info["training"]["decoder_from"]["model"] == str(further)
+    other, _, _ = _member(tmp_path, "other")  # its own codes
+    with pytest.raises(CheckpointError, match="other training codes.*freeze-codes"):
+        combine_encoders([ens], tmp_path / "x.pt", decoder_from=other)
+    assert not (tmp_path / "x.pt").exists()

@@ -9,6 +9,7 @@ from sketch2cloth.dataset.samples import (
     SamplingError,
     UDFSamples,
     boundary_samples,
+    rim_samples,
     sample_surface,
     sample_udf,
 )
@@ -257,3 +258,53 @@ def test_boundary_band_of_a_closed_mesh_falls_back_to_the_surface():
     faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
     points, udf = boundary_samples(vertices, faces, np.random.default_rng(0), count=500)
     assert points.shape == (500, 3) and udf.astype(float).max() <= 0.06 + 1e-3
+
+
+def notched_sheet(n: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """A flat square sheet in z = 0 with a V cut into its top edge, as a neckline is."""
+    xs = np.linspace(-0.5, 0.5, n + 1)
+    gx, gy = np.meshgrid(xs, xs)
+    vertices = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1)
+    k = np.arange(n * (n + 1)).reshape(n, n + 1)[:, :n].ravel()
+    faces = np.concatenate([np.stack([k, k + 1, k + n + 2], 1),
+                            np.stack([k, k + n + 2, k + n + 1], 1)])
+    centre = vertices[faces].mean(axis=1)
+    in_v = centre[:, 1] > 0.5 - 2.0 * (0.2 - np.abs(centre[:, 0]))  # apex 0.4 below the top
+    faces = faces[~in_v]
+    used = np.unique(faces)
+    remap = np.full(len(vertices), -1)
+    remap[used] = np.arange(len(used))
+    return vertices[used], remap[faces]
+
+
+def test_rim_band_lies_past_the_rims_in_the_cloths_plane():
+    """The rim band steps out of the cloth across its openings, in the cloth's own plane:
+    it fills the inside of a V cut into a sheet, where a decoder would otherwise close the
+    V, and its distances are exact."""
+    vertices, faces = notched_sheet()
+    points, udf = rim_samples(vertices, faces, np.random.default_rng(4), count=3000, width=0.15)
+    assert points.shape == (3000, 3) and points.dtype == np.float16 and udf.dtype == np.float16
+    p = points.astype(np.float64)
+    assert np.abs(p[:, 2]).max() < 0.06 and np.median(np.abs(p[:, 2])) < 0.01  # in the plane
+    # The points lie off the cloth (in the V or past the edges), within the band's width.
+    flat = unsigned_distance(p * [1, 1, 0], vertices, faces)
+    assert flat.max() <= 0.15 + 2e-3 and np.median(flat) > 0.05 and (flat > 1e-3).mean() > 0.9
+    in_v = (p[:, 1] > 0.5 - 2.0 * (0.2 - np.abs(p[:, 0]))) & (p[:, 1] < 0.5)
+    # The boundary band's random directions put far fewer points in the V's plane.
+    b, _ = boundary_samples(vertices, faces, np.random.default_rng(4), count=3000, width=0.15)
+    b = b.astype(np.float64)
+    b_in_v = (b[:, 1] > 0.5 - 2.0 * (0.2 - np.abs(b[:, 0]))) & (b[:, 1] < 0.5)
+    assert (in_v & (np.abs(p[:, 2]) < 0.01)).sum() > 3 * (b_in_v & (np.abs(b[:, 2]) < 0.01)).sum()
+    exact = brute_force_distance(p[:300], vertices, faces)
+    assert np.abs(udf[:300].astype(np.float64) - exact).max() < 1e-3
+    again, _ = rim_samples(vertices, faces, np.random.default_rng(4), count=3000, width=0.15)
+    assert np.array_equal(again, points)
+
+
+def test_rim_band_of_a_closed_mesh_falls_back_to_the_surface():
+    vertices = np.array([[0, 0, 0], [0.5, 0, 0], [0, 0.5, 0], [0, 0, 0.5]], dtype=float)
+    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    points, udf = rim_samples(vertices, faces, np.random.default_rng(0), count=500, width=0.06)
+    assert points.shape == (500, 3) and udf.astype(float).max() <= 0.06 + 1e-3
+    with pytest.raises(SamplingError, match="rim_width"):
+        SampleSpec(rim_width=0.0)

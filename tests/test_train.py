@@ -45,7 +45,7 @@ from sketch2cloth.train.trainer import (
     train,
 )
 
-SPEC = SampleSpec(near=800, mid=400, surface=400, uniform=400, boundary=400)
+SPEC = SampleSpec(near=800, mid=400, surface=400, uniform=400, boundary=400, rim=200)
 TINY = ModelConfig(latent_dim=32, grid_channels=(32, 16, 8), grid_mlp_hidden=32,
                    encoder_widths=(8, 16, 16, 32), encoder_blocks=(1, 1, 1, 1))
 
@@ -133,13 +133,15 @@ def step_losses(run: Path) -> list[tuple[str, int, float]]:
 
 
 def test_load_garments_layout(garments, dataset):
-    n = SPEC.total + SPEC.boundary
+    n = SPEC.total + SPEC.boundary + SPEC.rim
     assert len(garments) == 5 and garments.points.shape == (5, n, 3)
     assert garments.points.dtype == torch.float16 and garments.udf.shape == (5, n)
     assert garments.band_bounds == ((0, 800), (800, 1200), (1200, 1600), (1600, 2000),
-                                    (2000, 2400))
-    # The boundary band comes last, within its width of the garment.
-    assert garments.udf[:, 2000:].float().max() <= SPEC.boundary_width + 1e-3
+                                    (2000, 2600))
+    # The boundary band comes last, within its width of the garment, then the rim band
+    # (read as part of it), within the rim band's width.
+    assert garments.udf[:, 2000:2400].float().max() <= SPEC.boundary_width + 1e-3
+    assert garments.udf[:, 2400:].float().max() <= SPEC.rim_width + 0.05
     assert garments.sketches[0].shape == (36, 3, 256, 32)
     assert len(load_garments(dataset, split="test")) == 1
     with pytest.raises(TrainDataError, match="split"):
@@ -162,7 +164,7 @@ def test_point_sampler_bands_and_determinism(garments):
     assert boundary.shape == (2, 1000) and boundary[:, 850:].all() and not boundary[:, :850].any()
     # Near points are within the near band's width; surface points on the surface.
     assert udf[:, :425].max() <= 0.05 + 1e-3 and udf[:, 595:765].max() < 1e-3
-    assert udf[:, 850:].max() <= SPEC.boundary_width + 1e-3
+    assert udf[:, 850:].max() <= SPEC.rim_width + 0.05
     # Each row comes from its own garment: its points are among that garment's samples.
     g3 = garments.points[3].float()
     assert torch.cdist(points[0, :20], g3).min(dim=1).values.max() == 0
@@ -326,7 +328,9 @@ def test_new_codes_only_fits_the_new_garments_and_keeps_every_known_code(dataset
     ids = json.loads((dataset / "split.json").read_text())["train"]
     small = first_training_garments(dataset, tmp_path / "small", 3)
     base = tmp_path / "base"
-    train(tiny_config(small, base, epochs={"decoder": 8, "encoder": 1}))
+    # 30 epochs: shorter runs leave the tiny decoder blind to the code (its output moves by 1e-8
+    # when a code does), and a fit could not show.
+    train(tiny_config(small, base, epochs={"decoder": 30, "encoder": 1}))
     before = load_checkpoint(base / "model.pt")
     anchors = encoder_anchors(base / "model.pt", dataset)
 
@@ -353,7 +357,7 @@ def test_new_codes_only_fits_the_new_garments_and_keeps_every_known_code(dataset
     # Only the two new garments are drawn: one batch of two an epoch.
     assert result.steps == 6
     fits = [r["fit_l1"] for r in log if r["event"] == "val"]  # measured on the new garments
-    assert fits[-1] < fits[0], fits
+    assert fits[-1] < fits[0] - 1e-6, fits
     # The encoder stage follows on the grown run, on every code.
     assert train(tiny_config(dataset, grown, stages=("encoder",), epochs={"encoder": 1})).finished
 

@@ -13,11 +13,15 @@ from pathlib import Path
 
 def _dataset_build(args: argparse.Namespace) -> int:
     from sketch2cloth.dataset.build import build_dataset, parse_shard
+    from sketch2cloth.dataset.samples import SampleSpec
 
+    if args.rim_band < 0:
+        print("sketch2cloth: error: --rim-band must be >= 0", file=sys.stderr)
+        return 2
     report = build_dataset(
         args.out, count=args.count, seed=args.seed, workers=args.workers,
         shard=parse_shard(args.shard), meshes=args.meshes, up=args.up,
-        progress=not args.quiet,
+        spec=SampleSpec(rim=args.rim_band), progress=not args.quiet,
     )
     n_done = report.made + report.skipped
     rate = report.made / report.seconds if report.seconds > 0 and report.made else 0.0
@@ -69,7 +73,8 @@ def _garment(args: argparse.Namespace) -> int:
 def _combine_encoders(args: argparse.Namespace) -> int:
     from sketch2cloth.model.checkpoint import combine_encoders, load_model
 
-    out = combine_encoders(args.models, args.out, float16=not args.float32)
+    out = combine_encoders(args.models, args.out, float16=not args.float32,
+                           decoder_from=args.decoder_from)
     _, info = load_model(out)
     print(json.dumps({"model": str(out), "encoders": info["config"].get("encoders", 1),
                       "architecture": info["architecture"], "bytes": out.stat().st_size}))
@@ -310,6 +315,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--shard", default="0/1", help="i/n: this job's share of an array job")
     b.add_argument("--meshes", type=Path, help="folder of OBJ/PLY garments to ingest")
     b.add_argument("--up", choices=("y", "z"), default="y", help="up axis of --meshes files")
+    b.add_argument("--rim-band", type=int, default=0, metavar="N",
+                   help="also store N points past the open rims in the cloth's plane per "
+                        "garment (training reads them with the boundary band; default 0). "
+                        "Session 19: 16000 taught the decoder V necklines, and opened "
+                        "jackets' fronts too wide (models/MODEL_CARD.md)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=_dataset_build)
 
@@ -403,6 +413,9 @@ def build_parser() -> argparse.ArgumentParser:
     ce.add_argument("--float32", action="store_true",
                     help="store the encoders as float32 (default float16: half the size, the "
                          "code within 1e-3 of its length)")
+    ce.add_argument("--decoder-from", metavar="MODEL",
+                    help="take the decoder of this model, trained further with the codes kept "
+                         "(train --stage decoder --init-from M --freeze-codes)")
     ce.set_defaults(func=_combine_encoders)
 
     g = sub.add_parser("garment", help="make one procedural garment as OBJ + JSON")

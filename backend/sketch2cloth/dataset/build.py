@@ -9,6 +9,11 @@ Layout of a data set folder (all arrays are .npy, memory-mappable)::
     DIR/garments/<id>/points.npy (120000, 3) float16, bands in the order near, mid, surface,
                                  uniform (counts in dataset.json)
     DIR/garments/<id>/udf.npy    (120000,) float16 exact distances of those points
+    DIR/garments/<id>/boundary_points.npy, boundary_udf.npy  the boundary band (16000 points
+                                 around the open rims, ``boundary_samples``) and distances
+    DIR/garments/<id>/rim_points.npy, rim_udf.npy  the rim band (16000 points past the rims in
+                                 the cloth's plane, ``rim_samples``); training reads it as part
+                                 of the boundary band
     DIR/garments/<id>/sketches.npy (36, 3, 256, 32) uint8: per view the outline, interior and
                                  mask bitmaps, np.packbits along the last axis
 
@@ -33,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sketch2cloth.dataset.samples import SampleSpec, boundary_samples, sample_udf
+from sketch2cloth.dataset.samples import SampleSpec, boundary_samples, rim_samples, sample_udf
 from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.garments.generate import generate_garment, write_obj
 from sketch2cloth.geometry.topology import mesh_stats
@@ -77,12 +82,15 @@ class Recipe:
 
 BOUNDARY_FILES = ("boundary_points.npy", "boundary_udf.npy")
 """A garment's boundary band: points (N, 3) float16 and their exact distances (N,) float16."""
+RIM_FILES = ("rim_points.npy", "rim_udf.npy")
+"""A garment's rim band (``rim_samples``), stored as the boundary band is."""
 
 
-def boundary_rng(gid: str) -> np.random.Generator:
-    """The boundary band's own random stream, a function of the garment id only: a new build
-    and an older set upgraded by ``add_boundary_band`` get the same points."""
-    return np.random.default_rng(int.from_bytes(hashlib.sha1(f"boundary/{gid}".encode())
+def boundary_rng(gid: str, band: str = "boundary") -> np.random.Generator:
+    """A band's own random stream (``band``: "boundary" or "rim"), a function of the garment
+    id only: a new build and an older set upgraded by ``add_boundary_band`` get the same
+    points."""
+    return np.random.default_rng(int.from_bytes(hashlib.sha1(f"{band}/{gid}".encode())
                                                 .digest()[:8], "big"))
 
 
@@ -171,10 +179,12 @@ def _write_garment(root: Path, gid: str, vertices: np.ndarray, faces: np.ndarray
     write_obj(tmp / "mesh.obj", vertices, faces)
     np.save(tmp / "points.npy", samples.points)
     np.save(tmp / "udf.npy", samples.distances)
-    if spec.boundary > 0:  # from the stored mesh, as add_boundary_band does for older sets
-        error = _boundary_job((str(tmp), gid, spec.boundary, spec.boundary_width))
-        if error is not None:
-            raise DatasetError(f"boundary band of {error}")
+    for band, count, width in (("boundary", spec.boundary, spec.boundary_width),
+                               ("rim", spec.rim, spec.rim_width)):
+        if count > 0:  # from the stored mesh, as add_boundary_band does for older sets
+            error = _boundary_job((str(tmp), gid, count, width, band))
+            if error is not None:
+                raise DatasetError(f"{band} band of {error}")
     np.save(tmp / "sketches.npy", sketches)
     timings["save_s"] = time.perf_counter() - t
     meta = {**meta, "id": gid, "stats": mesh_stats(vertices, faces).to_json(),
@@ -267,15 +277,19 @@ def _check_recipe(root: Path, recipe: Recipe) -> None:
     if path.exists():
         old = json.loads(path.read_text())
         for key, value in asdict(recipe).items():
-            if key == "samples" and "boundary" not in old.get(key, {}):
-                # A set built before the boundary band: build_dataset adds it at the end.
-                value = {k: v for k, v in value.items() if not k.startswith("boundary")}
+            before = old.get(key)
+            for band in ("boundary", "rim"):
+                if key == "samples" and not (before or {}).get(band):
+                    # A set built before the band, or without it: build_dataset adds it at
+                    # the end (when this build asks for it).
+                    value = {k: v for k, v in value.items() if not k.startswith(band)}
+                    before = {k: v for k, v in (before or {}).items() if not k.startswith(band)}
             if key == "generator" and old.get(key, 1) != value:
                 raise DatasetError(
                     f"{root} holds garments of generator version {old.get(key, 1)}; this "
                     f"sketch2cloth makes version {value}, so resuming would mix the two; "
                     "build into another --out folder")
-            if old.get(key) != value:
+            if key != "generator" and before != value:
                 raise DatasetError(
                     f"{root} was built with {key}={old.get(key)!r}, this build asks for "
                     f"{value!r}; use another --out folder or the same settings")
@@ -461,6 +475,7 @@ def upgrade_dataset(root: str | Path, workers: int = 1, progress: bool = True) -
     done = finished_ids(root)
     samples = {k: v for k, v in recipe["samples"].items() if k in SampleSpec.__dataclass_fields__}
     samples.setdefault("boundary", 0)  # a set from before the band: ``dataset build`` adds it
+    samples.setdefault("rim", 0)
     spec = SampleSpec(**samples)
     jobs = [("procedural", str(root), int(gid.split("_", 1)[0]), int(recipe["seed"]),
              asdict(spec), "y") for gid in pending["ids"] if gid not in done]
@@ -497,14 +512,17 @@ def _results(fn: Callable, jobs: list, workers: int, chunksize: int = 1) -> Iter
             pool.join()
 
 
-def _boundary_job(job: tuple[str, str, int, float]) -> str | None:
-    """Write the boundary band of garment ``gid`` stored in ``folder``; the error, or None."""
-    folder, gid, count, width = job
+def _boundary_job(job: tuple[str, str, int, float, str]) -> str | None:
+    """Write the boundary or rim band of garment ``gid`` stored in ``folder``; the error, or
+    None."""
+    folder, gid, count, width, band = job
     folder_path = Path(folder)
+    draw, files = (boundary_samples, BOUNDARY_FILES) if band == "boundary" else (rim_samples,
+                                                                                RIM_FILES)
     try:
         vertices, faces = load_stored_mesh(folder_path)
-        points, udf = boundary_samples(vertices, faces, boundary_rng(gid), count, width)
-        for name, array in zip(BOUNDARY_FILES, (points, udf), strict=True):
+        points, udf = draw(vertices, faces, boundary_rng(gid, band), count, width)
+        for name, array in zip(files, (points, udf), strict=True):
             tmp = folder_path / f".{name}.tmp-{os.getpid()}.npy"
             np.save(tmp, array)
             os.replace(tmp, folder_path / name)
@@ -515,12 +533,13 @@ def _boundary_job(job: tuple[str, str, int, float]) -> str | None:
 
 def add_boundary_band(root: str | Path, spec: SampleSpec | None = None, workers: int = 1,
                       progress: bool = True) -> int:
-    """Give every finished garment of a data set its boundary band, then record the band in
-    dataset.json; garments that have it are skipped, so an interrupted pass resumes.
+    """Give every finished garment of a data set its boundary band and its rim band, then
+    record the bands in dataset.json; garments that have a band are skipped, so an
+    interrupted pass resumes.
 
-    Data sets built before the band existed are upgraded by this (``dataset build`` runs it
-    at the end of every build). Returns the number of garments written; 0 and no change when
-    ``spec.boundary`` is 0.
+    Data sets built before a band existed are upgraded by this (``dataset build`` runs it
+    at the end of every build). Returns the number of bands written; 0 and no change for a
+    band whose count in ``spec`` is 0.
 
     Raises:
         DatasetError: a garment's band could not be written (the others are kept).
@@ -529,27 +548,33 @@ def add_boundary_band(root: str | Path, spec: SampleSpec | None = None, workers:
 
     root = Path(root)
     spec = spec or SampleSpec()
-    if spec.boundary == 0:
-        return 0
-    todo = [(str(root / "garments" / gid), gid, spec.boundary, spec.boundary_width)
-            for gid in sorted(finished_ids(root))
-            if not all((root / "garments" / gid / name).is_file() for name in BOUNDARY_FILES)]
-    errors: list[str] = []
-    if todo:
-        with (_results(_boundary_job, todo, workers, chunksize=8) as results,
-              tqdm(total=len(todo), unit="garment", disable=not progress,
-                   desc="boundary band", dynamic_ncols=True) as bar):
-            for error in results:
-                if error is not None:
-                    errors.append(error)
-                    bar.write(f"boundary band failed for {error}")
-                bar.update(1)
-    if errors:
-        raise DatasetError(f"{len(errors)} garments have no boundary band; first: {errors[0]}")
-    path = root / "dataset.json"
-    recipe = json.loads(path.read_text())
-    band = {"boundary": spec.boundary, "boundary_width": spec.boundary_width}
-    if {k: recipe["samples"].get(k) for k in band} != band:
-        recipe["samples"].update(band)
-        _write_json(path, recipe)
-    return len(todo)
+    written = 0
+    for band, count, width, files in (
+            ("boundary", spec.boundary, spec.boundary_width, BOUNDARY_FILES),
+            ("rim", spec.rim, spec.rim_width, RIM_FILES)):
+        if count == 0:
+            continue
+        todo = [(str(root / "garments" / gid), gid, count, width, band)
+                for gid in sorted(finished_ids(root))
+                if not all((root / "garments" / gid / name).is_file() for name in files)]
+        errors: list[str] = []
+        if todo:
+            with (_results(_boundary_job, todo, workers, chunksize=8) as results,
+                  tqdm(total=len(todo), unit="garment", disable=not progress,
+                       desc=f"{band} band", dynamic_ncols=True) as bar):
+                for error in results:
+                    if error is not None:
+                        errors.append(error)
+                        bar.write(f"{band} band failed for {error}")
+                    bar.update(1)
+        if errors:
+            raise DatasetError(f"{len(errors)} garments have no {band} band; first: "
+                               f"{errors[0]}")
+        path = root / "dataset.json"
+        recipe = json.loads(path.read_text())
+        record = {band: count, f"{band}_width": width}
+        if {k: recipe["samples"].get(k) for k in record} != record:
+            recipe["samples"].update(record)
+            _write_json(path, recipe)
+        written += len(todo)
+    return written

@@ -58,6 +58,8 @@ class SampleSpec:
     offset_power: offset length is ``width * u ** offset_power``, u uniform in [0, 1).
     boundary, boundary_width: the boundary band (``boundary_samples``), stored apart from the
     paper's four (``sample_udf`` does not draw it; ``total`` does not count it).
+    rim, rim_width: the rim band (``rim_samples``): points past the open rims in the cloth's
+    own plane, stored apart too and read as part of the boundary band (0: none).
     """
 
     near: int = 48_000
@@ -69,13 +71,15 @@ class SampleSpec:
     offset_power: float = 2.0
     boundary: int = 16_000
     boundary_width: float = 0.06
+    rim: int = 0
+    rim_width: float = 0.15
 
     def __post_init__(self) -> None:
-        for name in ("near", "mid", "surface", "uniform", "boundary"):
+        for name in ("near", "mid", "surface", "uniform", "boundary", "rim"):
             value = getattr(self, name)
             if not isinstance(value, int | np.integer) or value < 0:
                 raise SamplingError(f"SampleSpec.{name} must be a non-negative int, got {value!r}")
-        for name in ("near_width", "mid_width", "offset_power", "boundary_width"):
+        for name in ("near_width", "mid_width", "offset_power", "boundary_width", "rim_width"):
             if not getattr(self, name) > 0:
                 raise SamplingError(f"SampleSpec.{name} must be positive")
 
@@ -237,3 +241,69 @@ def boundary_samples(vertices: np.ndarray, faces: np.ndarray, rng: np.random.Gen
     points = np.clip(points, -1.0, 1.0).astype(np.float16)
     distances = unsigned_distance(points.astype(np.float64), vertices, faces)
     return points, distances.astype(np.float16)
+
+
+#: Standard deviation of a rim point's offset along the cloth's normal (garment units).
+RIM_JITTER = 0.01
+
+
+def rim_samples(vertices: np.ndarray, faces: np.ndarray, rng: np.random.Generator,
+                count: int = SampleSpec.rim, width: float = SampleSpec.rim_width,
+                jitter: float = RIM_JITTER) -> tuple[np.ndarray, np.ndarray]:
+    """Points past the garment's open rims, in the cloth's own plane.
+
+    Where a garment is open inside a surface that would otherwise go on (a V neckline, a
+    jacket's front gap, a deep scoop), the cloth's continuation across the opening is where
+    a decoder fills the hole: the paper's bands sample around the cloth, and the boundary
+    band's random directions leave the rim's plane at most angles. Session 19 measured it:
+    with d2's decoder even the best code for a V-neck t-shirt (fitted to the garment's own
+    samples) came out with a round neck, the field flat across the V. This band takes a
+    point on a boundary edge (length-weighted), steps away from the edge's face in that
+    face's plane, perpendicular to the edge, by ``width * u`` (u uniform in [0, 1)), and adds
+    a normal offset of standard deviation ``jitter``.
+
+    Args:
+        vertices: (V, 3) float array inside [-1, 1]^3.
+        faces: (F, 3) int array.
+        rng: source of randomness.
+        count: number of points.
+        width: how far past the rim (the default 0.15 spans a deep V's half-width, 7-10 cm,
+            about 0.16-0.23 in garment space, to its middle).
+        jitter: standard deviation of the offset along the face's normal.
+
+    Returns:
+        points (count, 3) float16 and their exact distances (count,) float16; a closed mesh
+        (no boundary) gives ``boundary_samples``' fallback, points around the surface.
+    """
+    vertices = as_vertices(vertices)
+    faces = as_faces(faces, len(vertices))
+    edges, opposite = _rim_edges(faces)
+    if len(edges) == 0:
+        return boundary_samples(vertices, faces, rng, count, width)
+    a, b, c = vertices[edges[:, 0]], vertices[edges[:, 1]], vertices[opposite]
+    pick = _pick_weighted(np.cumsum(np.linalg.norm(b - a, axis=1)), count, rng)
+    a, b, c = a[pick], b[pick], c[pick]
+    base = a + rng.random(count)[:, None] * (b - a)
+    normal = _unit(np.cross(b - a, c - a))
+    out = _unit(np.cross(normal, b - a))
+    out *= np.where(np.einsum("ij,ij->i", c - a, out) > 0, -1.0, 1.0)[:, None]
+    steps = width * rng.random(count)
+    points = base + out * steps[:, None] + normal * (jitter * rng.standard_normal(count))[:, None]
+    points = np.clip(points, -1.0, 1.0).astype(np.float16)
+    distances = unsigned_distance(points.astype(np.float64), vertices, faces)
+    return points, distances.astype(np.float16)
+
+
+def _rim_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Boundary edges (B, 2), each with the third vertex (B,) of the one face that uses it."""
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    opposite = np.concatenate([faces[:, 2], faces[:, 0], faces[:, 1]])
+    _, inverse, counts = np.unique(np.sort(edges, axis=1), axis=0, return_inverse=True,
+                                   return_counts=True)
+    once = counts[inverse.ravel()] == 1
+    return edges[once], opposite[once]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(v, axis=1, keepdims=True)
+    return v / np.where(norm > 0, norm, 1.0)

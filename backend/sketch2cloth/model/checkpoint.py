@@ -155,7 +155,8 @@ def lineage_done(training: dict | None) -> set[str]:
 
 
 def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | None = None,
-                     version: str | None = None, float16: bool = True) -> Path:
+                     version: str | None = None, float16: bool = True,
+                     decoder_from: str | Path | None = None) -> Path:
     """One model whose encoder is the mean of the encoders of several models (an ensemble).
 
     The models must share everything but their encoders: the config (bar ``encoders``), the
@@ -171,11 +172,17 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
     float32: extraction reads the decoder's zero level, and the lineage checks here compare
     them exactly.
 
+    ``decoder_from`` takes the decoder of another model of the lineage whose decoder was
+    trained further with every code kept (``train --stage decoder --init-from M
+    --freeze-codes``): it reads the same codes, so the members' encoders stay valid. Its codes
+    and garment ids must equal the members'.
+
     Args:
-        paths: two or more model files.
+        paths: two or more model files (one is enough with ``decoder_from``).
         out: the file to write.
         name, version: the new model's; the first model's if None.
         float16: store the encoders' weights as float16.
+        decoder_from: a model file whose decoder the result takes (None: the members').
 
     Returns:
         the path written.
@@ -184,7 +191,7 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
         CheckpointError: fewer than two models, an unreadable one, or models that differ in
             more than their encoders.
     """
-    if len(paths) < 2:
+    if len(paths) < (1 if decoder_from is not None else 2):
         raise CheckpointError(f"combining encoders needs at least two models, got {len(paths)}")
     payloads = [load_checkpoint(p) for p in paths]
     models = [model_from_payload(p) for p in payloads]
@@ -209,6 +216,22 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
         if (extra.get("train_ids") != ids or not isinstance(their_codes, torch.Tensor)
                 or not torch.equal(their_codes, codes)):
             raise CheckpointError(f"{path} has other training codes than {paths[0]}")
+    source = None
+    if decoder_from is not None:
+        source = load_checkpoint(decoder_from)
+        donor = model_from_payload(source)
+        theirs = {k: v for k, v in donor.config.to_dict().items() if k != "encoders"}
+        if theirs != shared:
+            diff = sorted(k for k in shared if shared[k] != theirs.get(k))
+            raise CheckpointError(f"{decoder_from} has another architecture than {paths[0]} "
+                                  f"({diff})")
+        extra = source.get("extra") or {}
+        if (extra.get("train_ids") != ids or not isinstance(extra.get("codes"), torch.Tensor)
+                or not torch.equal(extra["codes"], codes)):
+            raise CheckpointError(f"{decoder_from} has other training codes than {paths[0]}: "
+                                  f"its decoder reads codes the encoders did not regress (train "
+                                  f"it with --freeze-codes)")
+        decoder = donor.decoder.state_dict()
     members = []
     for model in models:
         enc = model.encoder
@@ -225,6 +248,11 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
         # The lineage the first member grew from, for tools that walk init_from.
         "init_from": {"model": str(paths[0]), "training": base.get("training") or {}},
     }
+    if source is not None:
+        training["decoder_from"] = {"model": str(decoder_from),
+                                    "training": source.get("training") or {}}
+        done |= lineage_done(source.get("training"))
+        training["done"] = sorted(done)
     return save_checkpoint(out, combined, extra={"codes": codes, "train_ids": list(ids)},
                            name=name or base["name"], version=version or base["version"],
                            training=training, float16=("encoder.",) if float16 else ())

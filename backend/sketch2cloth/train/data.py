@@ -1,15 +1,17 @@
 """Training data in memory: UDF samples as float16 tensors, sketches drawn and augmented per step.
 
 A data set folder (see ``sketch2cloth.dataset.build``) is read once: every garment's points
-(120,000 x 3, and 16,000 more with the boundary band) and distances go into two float16
-tensors (about 1.1 MB a garment, so 1,000 garments are 1.1 GB), and its packed contour
+(120,000 x 3, and 16,000 more with the boundary band, 16,000 more with the rim band) and
+distances go into two float16 tensors (about 1.2 MB a garment, so 1,000 garments are 1.2 GB),
+and its packed contour
 maps are memory-mapped (the page cache shares them between processes). Each step then draws
 what it needs with seeded generators:
 
 - ``PointSampler``: a few thousand of a garment's 120,000 points, by band (default 50% near,
   20% mid, 20% surface, 10% uniform), as float32; sets with a boundary band (points around
   the open rims, ``dataset.samples.boundary_samples``) give it a share of its own, and its
-  points are marked so the objective can weigh them;
+  points are marked so the objective can weigh them; a set's rim band (points past the rims
+  in the cloth's plane, ``dataset.samples.rim_samples``) is read as part of that band;
 - ``training_sketch``: one of the 36 views (``sample_view``: mostly the front and the views next
   to it, because people draw front views), augmented by ``augment_sketch`` and normalised by
   ``normalize_sketch``, exactly what ``prepare_sketch`` gives at inference;
@@ -28,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from sketch2cloth.dataset.build import BOUNDARY_FILES, N_VIEWS, unpack_views
+from sketch2cloth.dataset.build import BOUNDARY_FILES, N_VIEWS, RIM_FILES, unpack_views
 from sketch2cloth.sketch.augment import augment_sketch
 from sketch2cloth.sketch.preprocess import SketchError, normalize_sketch
 
@@ -36,6 +38,7 @@ BANDS = ("near", "mid", "surface", "uniform")
 """The paper's sample bands, in the order they are stored in points.npy."""
 
 BOUNDARY_BAND = "boundary"
+RIM_BAND = "rim"
 """The band around the open rims, stored beside points.npy and loaded after the others."""
 
 DEFAULT_MIX = (0.5, 0.2, 0.2, 0.1)
@@ -109,8 +112,11 @@ def band_bounds(root: str | Path) -> tuple[tuple[int, int], ...]:
     the set has one, from dataset.json."""
     recipe = json.loads((Path(root) / "dataset.json").read_text())
     counts = [int(recipe["samples"][name]) for name in BANDS]
-    if int(recipe["samples"].get(BOUNDARY_BAND, 0)) > 0:
-        counts.append(int(recipe["samples"][BOUNDARY_BAND]))
+    # The rim band (points past the rims in the cloth's plane) is read as part of the boundary
+    # band: both sample the space just past the openings.
+    extra = int(recipe["samples"].get(BOUNDARY_BAND, 0)) + int(recipe["samples"].get(RIM_BAND, 0))
+    if extra > 0:
+        counts.append(extra)
     stops = np.cumsum(counts)
     return tuple((int(s - c), int(s)) for s, c in zip(stops, counts, strict=True))
 
@@ -143,6 +149,9 @@ def load_garments(root: str | Path, ids: list[str] | None = None, split: str = "
     bounds = band_bounds(root)
     total = bounds[-1][1]
     has_boundary = len(bounds) > len(BANDS)
+    samples = json.loads((root / "dataset.json").read_text())["samples"]
+    parts = [(band, files) for band, files in (("boundary", BOUNDARY_FILES), ("rim", RIM_FILES))
+             if int(samples.get(band, 0)) > 0]
     paper_total = bounds[len(BANDS) - 1][1]
     points = torch.empty((len(ids), total, 3), dtype=torch.float16)
     udf = torch.empty((len(ids), total), dtype=torch.float16)
@@ -154,15 +163,17 @@ def load_garments(root: str | Path, ids: list[str] | None = None, split: str = "
         p = np.load(folder / "points.npy")
         d = np.load(folder / "udf.npy")
         if has_boundary:
-            if not all((folder / name).is_file() for name in BOUNDARY_FILES):
-                raise TrainDataError(
-                    f"garment {gid} has no boundary band, which {root}/dataset.json promises; "
-                    f"run `sketch2cloth dataset build` on the folder again to add it")
             if p.shape != (paper_total, 3):
                 raise TrainDataError(f"garment {gid}: expected {paper_total} samples as "
                                      f"dataset.json says, got points {p.shape}")
-            p = np.concatenate([p, np.load(folder / BOUNDARY_FILES[0])])
-            d = np.concatenate([d, np.load(folder / BOUNDARY_FILES[1])])
+            for band, files in parts:
+                if not all((folder / name).is_file() for name in files):
+                    raise TrainDataError(
+                        f"garment {gid} has no {band} band, which {root}/dataset.json "
+                        f"promises; run `sketch2cloth dataset build` on the folder again to "
+                        f"add it")
+                p = np.concatenate([p, np.load(folder / files[0])])
+                d = np.concatenate([d, np.load(folder / files[1])])
         if p.shape != (total, 3) or d.shape != (total,):
             raise TrainDataError(f"garment {gid}: expected {total} samples as dataset.json says, "
                                  f"got points {p.shape} and udf {d.shape}")
