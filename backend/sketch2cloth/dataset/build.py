@@ -84,6 +84,13 @@ BOUNDARY_FILES = ("boundary_points.npy", "boundary_udf.npy")
 """A garment's boundary band: points (N, 3) float16 and their exact distances (N,) float16."""
 RIM_FILES = ("rim_points.npy", "rim_udf.npy")
 """A garment's rim band (``rim_samples``), stored as the boundary band is."""
+_EXTRA_BANDS = {"boundary": (boundary_samples, BOUNDARY_FILES), "rim": (rim_samples, RIM_FILES)}
+"""The bands stored beside points.npy: how each is drawn, and its files."""
+
+
+def _extra_bands(spec: SampleSpec) -> tuple[tuple[str, int, float], ...]:
+    """(band, count, width) of each band stored beside points.npy, in loading order."""
+    return (("boundary", spec.boundary, spec.boundary_width), ("rim", spec.rim, spec.rim_width))
 
 
 def boundary_rng(gid: str, band: str = "boundary") -> np.random.Generator:
@@ -179,8 +186,7 @@ def _write_garment(root: Path, gid: str, vertices: np.ndarray, faces: np.ndarray
     write_obj(tmp / "mesh.obj", vertices, faces)
     np.save(tmp / "points.npy", samples.points)
     np.save(tmp / "udf.npy", samples.distances)
-    for band, count, width in (("boundary", spec.boundary, spec.boundary_width),
-                               ("rim", spec.rim, spec.rim_width)):
+    for band, count, width in _extra_bands(spec):
         if count > 0:  # from the stored mesh, as add_boundary_band does for older sets
             error = _boundary_job((str(tmp), gid, count, width, band))
             if error is not None:
@@ -278,7 +284,7 @@ def _check_recipe(root: Path, recipe: Recipe) -> None:
         old = json.loads(path.read_text())
         for key, value in asdict(recipe).items():
             before = old.get(key)
-            for band in ("boundary", "rim"):
+            for band in _EXTRA_BANDS:
                 if key == "samples" and not (before or {}).get(band):
                     # A set built before the band, or without it: build_dataset adds it at
                     # the end (when this build asks for it).
@@ -517,8 +523,7 @@ def _boundary_job(job: tuple[str, str, int, float, str]) -> str | None:
     None."""
     folder, gid, count, width, band = job
     folder_path = Path(folder)
-    draw, files = (boundary_samples, BOUNDARY_FILES) if band == "boundary" else (rim_samples,
-                                                                                RIM_FILES)
+    draw, files = _EXTRA_BANDS[band]
     try:
         vertices, faces = load_stored_mesh(folder_path)
         points, udf = draw(vertices, faces, boundary_rng(gid, band), count, width)
@@ -549,11 +554,10 @@ def add_boundary_band(root: str | Path, spec: SampleSpec | None = None, workers:
     root = Path(root)
     spec = spec or SampleSpec()
     written = 0
-    for band, count, width, files in (
-            ("boundary", spec.boundary, spec.boundary_width, BOUNDARY_FILES),
-            ("rim", spec.rim, spec.rim_width, RIM_FILES)):
+    for band, count, width in _extra_bands(spec):
         if count == 0:
             continue
+        files = _EXTRA_BANDS[band][1]
         todo = [(str(root / "garments" / gid), gid, count, width, band)
                 for gid in sorted(finished_ids(root))
                 if not all((root / "garments" / gid / name).is_file() for name in files)]

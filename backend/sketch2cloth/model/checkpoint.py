@@ -202,35 +202,31 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
         raise CheckpointError(f"{paths[0]} holds no training codes: its encoder's targets are "
                               f"unknown")
     decoder = first.decoder.state_dict()
-    for path, payload, model in zip(paths[1:], payloads[1:], models[1:], strict=True):
+
+    def same_lineage(path, payload: dict, model: Sketch2ClothModel, codes_hint: str = "") -> None:
+        """Refuse a model with another architecture or other training codes than the first."""
         theirs = {k: v for k, v in model.config.to_dict().items() if k != "encoders"}
         if theirs != shared:
             diff = sorted(k for k in shared if shared[k] != theirs.get(k))
             raise CheckpointError(f"{path} has another architecture than {paths[0]} ({diff})")
-        other = model.decoder.state_dict()
-        if any(not torch.equal(decoder[k], other[k]) for k in decoder):
-            raise CheckpointError(f"{path} has another decoder than {paths[0]}: its encoder "
-                                  f"regressed codes that decoder does not read")
         extra = payload.get("extra") or {}
         their_codes = extra.get("codes")
         if (extra.get("train_ids") != ids or not isinstance(their_codes, torch.Tensor)
                 or not torch.equal(their_codes, codes)):
-            raise CheckpointError(f"{path} has other training codes than {paths[0]}")
+            raise CheckpointError(f"{path} has other training codes than {paths[0]}{codes_hint}")
+
+    for path, payload, model in zip(paths[1:], payloads[1:], models[1:], strict=True):
+        same_lineage(path, payload, model)
+        other = model.decoder.state_dict()
+        if any(not torch.equal(decoder[k], other[k]) for k in decoder):
+            raise CheckpointError(f"{path} has another decoder than {paths[0]}: its encoder "
+                                  f"regressed codes that decoder does not read")
     source = None
     if decoder_from is not None:
         source = load_checkpoint(decoder_from)
         donor = model_from_payload(source)
-        theirs = {k: v for k, v in donor.config.to_dict().items() if k != "encoders"}
-        if theirs != shared:
-            diff = sorted(k for k in shared if shared[k] != theirs.get(k))
-            raise CheckpointError(f"{decoder_from} has another architecture than {paths[0]} "
-                                  f"({diff})")
-        extra = source.get("extra") or {}
-        if (extra.get("train_ids") != ids or not isinstance(extra.get("codes"), torch.Tensor)
-                or not torch.equal(extra["codes"], codes)):
-            raise CheckpointError(f"{decoder_from} has other training codes than {paths[0]}: "
-                                  f"its decoder reads codes the encoders did not regress (train "
-                                  f"it with --freeze-codes)")
+        same_lineage(decoder_from, source, donor, ": its decoder reads codes the encoders did "
+                                                  "not regress (train it with --freeze-codes)")
         decoder = donor.decoder.state_dict()
     members = []
     for model in models:
