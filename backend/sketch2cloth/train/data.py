@@ -1,11 +1,11 @@
 """Training data in memory: UDF samples as float16 tensors, sketches drawn and augmented per step.
 
 A data set folder (see ``sketch2cloth.dataset.build``) is read once: every garment's points
-(120,000 x 3, and 16,000 more with the boundary band, 16,000 more with the rim band) and
-distances go into two float16 tensors (about 1.2 MB a garment, so 1,000 garments are 1.2 GB),
-and its packed contour
-maps are memory-mapped (the page cache shares them between processes). Each step then draws
-what it needs with seeded generators:
+(120,000 x 3, 16,000 more with the boundary band, and N more with a rim band, ``dataset build
+--rim-band N``) and distances go into two float16 tensors (about 1.1 MB a garment without a
+rim band, so 1,000 garments are 1.1 GB), and its packed contour maps are memory-mapped (the
+page cache shares them between processes). Each step then draws what it needs with seeded
+generators:
 
 - ``PointSampler``: a few thousand of a garment's 120,000 points, by band (default 50% near,
   20% mid, 20% surface, 10% uniform), as float32; sets with a boundary band (points around
@@ -38,8 +38,9 @@ BANDS = ("near", "mid", "surface", "uniform")
 """The paper's sample bands, in the order they are stored in points.npy."""
 
 BOUNDARY_BAND = "boundary"
-RIM_BAND = "rim"
 """The band around the open rims, stored beside points.npy and loaded after the others."""
+RIM_BAND = "rim"
+"""The optional band past the open rims in the cloth's plane: read as the boundary band's end."""
 
 DEFAULT_MIX = (0.5, 0.2, 0.2, 0.1)
 """Share of each band (near, mid, surface, uniform) among the points drawn per garment."""
@@ -150,7 +151,8 @@ def load_garments(root: str | Path, ids: list[str] | None = None, split: str = "
     total = bounds[-1][1]
     has_boundary = len(bounds) > len(BANDS)
     samples = json.loads((root / "dataset.json").read_text())["samples"]
-    parts = [(band, files) for band, files in (("boundary", BOUNDARY_FILES), ("rim", RIM_FILES))
+    parts = [(band, files) for band, files in ((BOUNDARY_BAND, BOUNDARY_FILES),
+                                               (RIM_BAND, RIM_FILES))
              if int(samples.get(band, 0)) > 0]
     paper_total = bounds[len(BANDS) - 1][1]
     points = torch.empty((len(ids), total, 3), dtype=torch.float16)
