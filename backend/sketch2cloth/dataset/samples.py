@@ -28,6 +28,7 @@ from sketch2cloth.geometry.topology import (
     InvalidMeshError,
     as_faces,
     as_vertices,
+    boundary_edge_frames,
     boundary_edges,
     face_areas,
 )
@@ -277,33 +278,15 @@ def rim_samples(vertices: np.ndarray, faces: np.ndarray, rng: np.random.Generato
     """
     vertices = as_vertices(vertices)
     faces = as_faces(faces, len(vertices))
-    edges, opposite = _rim_edges(faces)
-    if len(edges) == 0:
+    a, b, normal, out = boundary_edge_frames(vertices, faces)
+    if len(a) == 0:
         return boundary_samples(vertices, faces, rng, count, width)
-    a, b, c = vertices[edges[:, 0]], vertices[edges[:, 1]], vertices[opposite]
     pick = _pick_weighted(np.cumsum(np.linalg.norm(b - a, axis=1)), count, rng)
-    a, b, c = a[pick], b[pick], c[pick]
+    a, b, normal, out = a[pick], b[pick], normal[pick], out[pick]
     base = a + rng.random(count)[:, None] * (b - a)
-    normal = _unit(np.cross(b - a, c - a))
-    out = _unit(np.cross(normal, b - a))
-    out *= np.where(np.einsum("ij,ij->i", c - a, out) > 0, -1.0, 1.0)[:, None]
     steps = width * rng.random(count)
     points = base + out * steps[:, None] + normal * (jitter * rng.standard_normal(count))[:, None]
     points = np.clip(points, -1.0, 1.0).astype(np.float16)
     distances = unsigned_distance(points.astype(np.float64), vertices, faces)
     return points, distances.astype(np.float16)
 
-
-def _rim_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Boundary edges (B, 2), each with the third vertex (B,) of the one face that uses it."""
-    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    opposite = np.concatenate([faces[:, 2], faces[:, 0], faces[:, 1]])
-    _, inverse, counts = np.unique(np.sort(edges, axis=1), axis=0, return_inverse=True,
-                                   return_counts=True)
-    once = counts[inverse.ravel()] == 1
-    return edges[once], opposite[once]
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    norm = np.linalg.norm(v, axis=1, keepdims=True)
-    return v / np.where(norm > 0, norm, 1.0)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from sketch2cloth.geometry.topology import boundary_edge_frames
 from sketch2cloth.render.camera import Camera, RenderError
 from sketch2cloth.render.contours import contour_maps
 from sketch2cloth.render.raster import as_mesh_arrays, rasterize
@@ -97,28 +98,9 @@ def _boundary_samples(vertices: np.ndarray, faces: np.ndarray, per_edge: int = 2
     Returns:
         points (M, 3), normals (M, 3), tangents (M, 3), all float64.
     """
-    # Each directed face edge (a, b) with its face and the vertex opposite it; a boundary edge
-    # is one whose undirected key occurs once.
-    a_idx = faces.ravel()
-    b_idx = faces[:, [1, 2, 0]].ravel()
-    opposite = faces[:, [2, 0, 1]].ravel()
-    keys = np.sort(np.stack([a_idx, b_idx], axis=1), axis=1)
-    _, first, counts = np.unique(keys, axis=0, return_index=True, return_counts=True)
-    once = first[counts == 1]
-    if not len(once):
-        empty = np.zeros((0, 3))
-        return empty, empty, empty
-    edges = np.stack([a_idx[once], b_idx[once]], axis=1)
-    owner = np.stack([once // 3, opposite[once]], axis=1)
-    a, b = vertices[edges[:, 0]], vertices[edges[:, 1]]
-    c = vertices[owner[:, 1]]
-    normals = _face_normals(vertices, faces[owner[:, 0]])
-    along = b - a
-    along /= np.maximum(np.linalg.norm(along, axis=1, keepdims=True), 1e-20)
-    out = (a + b) / 2 - c
-    out -= (out * along).sum(axis=1, keepdims=True) * along
-    out -= (out * normals).sum(axis=1, keepdims=True) * normals
-    out /= np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-20)
+    a, b, normals, out = boundary_edge_frames(vertices, faces)
+    if not len(a):
+        return a, a, a
     t = (np.arange(per_edge) + 0.5) / per_edge
     points = a[:, None] + t[None, :, None] * (b - a)[:, None]
     rep = np.repeat

@@ -118,6 +118,41 @@ def boundary_edges(faces: np.ndarray) -> np.ndarray:
     return edges.unique[edges.counts == 1]
 
 
+def boundary_edge_frames(vertices: np.ndarray, faces: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each boundary edge with its face's frame: where the cloth stops, and which way is out.
+
+    Returns:
+        a (B, 3), b (B, 3): the edge's ends, in its face's winding order; normals (B, 3): the
+        unit normal of the one face that uses the edge; out (B, 3): the unit direction in that
+        face's plane, perpendicular to the edge, pointing away from the face (past the rim).
+        All float64; B = 0 for a closed mesh.
+    """
+    # Each directed face edge (a, b) with its face and the vertex opposite it; a boundary edge
+    # is one whose undirected key occurs once.
+    a_idx = faces.ravel()
+    b_idx = faces[:, [1, 2, 0]].ravel()
+    opposite = faces[:, [2, 0, 1]].ravel()
+    keys = np.sort(np.stack([a_idx, b_idx], axis=1), axis=1)
+    _, first, counts = np.unique(keys, axis=0, return_index=True, return_counts=True)
+    once = first[counts == 1]
+    if not len(once):
+        empty = np.zeros((0, 3))
+        return empty, empty, empty, empty
+    a, b = vertices[a_idx[once]], vertices[b_idx[once]]
+    c = vertices[opposite[once]]
+    tri = vertices[faces[once // 3]]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-20)
+    along = b - a
+    along /= np.maximum(np.linalg.norm(along, axis=1, keepdims=True), 1e-20)
+    out = (a + b) / 2 - c
+    out -= (out * along).sum(axis=1, keepdims=True) * along
+    out -= (out * normals).sum(axis=1, keepdims=True) * normals
+    out /= np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-20)
+    return a, b, normals, out
+
+
 def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
     """Ordered vertex loops along the boundary edges.
 
