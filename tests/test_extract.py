@@ -549,8 +549,38 @@ def test_long_tears_with_cloth_across_their_whole_fan_are_closed_and_long_openin
     # the tube lies on its side (x up, the slit's plane horizontal).
     hung = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0, 0.55, 0.9, tear_up=(0, 1, 0))
     assert len(boundary_loops(hung[1])) == 2
+    # A slit is a hole in one sheet: it lies near a plane, so a flatness limit keeps closing it.
+    flat = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0, 0.55, 0.9, tear_up=(0, 1, 0),
+                       tear_flatness=0.15)
+    assert len(boundary_loops(flat[1])) == 2
     lying = close_holes(probe, vertices, faces, 0.0, 0.5, 1.0, 0.55, 0.9, tear_up=(1, 0, 0))
     assert len(boundary_loops(lying[1])) == 3
+
+
+def test_a_jackets_opening_winds_round_the_body_and_is_not_taken_for_a_tear():
+    from sketch2cloth.extract.udf_to_mesh import close_holes, plane_spread
+    from sketch2cloth.garments.generate import generate_garment
+    from sketch2cloth.geometry.distance import unsigned_distance
+    from sketch2cloth.pipeline import TEAR_FIELD_RATIO, TEAR_FILL_RATIO, TEAR_FLATNESS
+
+    jacket = generate_garment("jacket", 2)
+    vertices, faces = jacket.vertices, jacket.faces
+    rings = repair.boundary_rings(faces)
+    assert len(rings) == 3  # the neckline, front edges and hem in one loop; two cuffs
+    opening = max(rings, key=lambda r: repair.ring_perimeter(vertices, r))
+    assert plane_spread(vertices[opening]) > 1.5 * TEAR_FLATNESS
+    assert all(plane_spread(vertices[r]) < 0.2 * TEAR_FLATNESS for r in rings
+               if r is not opening)  # cuffs are planar
+
+    def soft(points):  # the jacket's field read short across its openings, as a decoder's is
+        return 0.8 * unsigned_distance(points, vertices, faces)
+
+    tests = (0.0, 0.5, 1.0, TEAR_FIELD_RATIO, TEAR_FILL_RATIO)
+    closed = close_holes(FieldProbe(soft), vertices, faces, *tests, tear_up=(0, 1, 0))
+    assert len(boundary_loops(closed[1])) == 2  # without the limit: closed through the torso
+    kept_v, kept_f = close_holes(FieldProbe(soft), vertices, faces, *tests, tear_up=(0, 1, 0),
+                                 tear_flatness=TEAR_FLATNESS)
+    assert len(boundary_loops(kept_f)) == 3 and len(kept_v) == len(vertices)
 
 
 def test_short_loops_the_field_sees_open_stay_open_unless_tiny():

@@ -82,6 +82,15 @@ of 0.38 to 0.88, and real openings whose centroid ratio was below 0.55 had 0.94 
 loops (hems, waists: garment space is y-up) are left to the centroid test: the field of an
 edited flared hem can dip below it (fill ratios of 0.54 and 0.82 on the edit pairs)."""
 
+TEAR_FLATNESS = 0.15
+"""...and only loops that lie near one plane (``plane_spread`` at most this): a tear is a hole
+in one sheet. A jacket's opening is one loop (the neckline, both front edges and the hem) that
+winds round the torso; its centroid lies inside the body, near the cloth, and its fan through
+the torso passes near the front panels and the back, so the two tests above took it for a tear
+and closed it with a fan through the body (session 20). On the 116 test garments and 16
+training jackets' own codes (ens6), the torn skirt sides the tear test closes have a spread of
+0.04 to 0.10, the jackets' openings it closed 0.20 to 0.39."""
+
 HOLE_SMOOTHING_ITERATIONS = 10
 """Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
 
@@ -378,7 +387,7 @@ class Pipeline:
             udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio,
             tear_ratio=TEAR_FIELD_RATIO if field_tests else 0.0, tear_fill=TEAR_FILL_RATIO,
             tear_up=(0.0, 1.0, 0.0), opening_ratio=OPENING_RATIO if field_tests else 0.0,
-            min_perimeter=TINY_HOLE_PERIMETER)
+            min_perimeter=TINY_HOLE_PERIMETER, tear_flatness=TEAR_FLATNESS)
         if len(faces) > len(res.faces):
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
         return Garment3D(closed, faces, np.asarray(latent, dtype=np.float32),

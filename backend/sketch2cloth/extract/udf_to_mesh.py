@@ -221,6 +221,18 @@ def fill_ratio(probe: FieldProbe, vertices: np.ndarray, ring: np.ndarray,
     return float(np.median(d / np.maximum(near, 1e-6)))
 
 
+def plane_spread(points: np.ndarray) -> float:
+    """A loop's RMS distance from its best-fit plane over its mean distance from its centroid.
+
+    0 for a planar loop; a slit in a sheet stays near 0, a loop that winds around a body in
+    3D (a jacket's one rim from the neck down the front, round the hem and back) does not.
+    """
+    centred = points - points.mean(axis=0)
+    thinnest = np.linalg.svd(centred, compute_uv=False)[-1]
+    radius = float(np.linalg.norm(centred, axis=1).mean())
+    return float(thinnest / np.sqrt(len(points))) / max(radius, 1e-12)
+
+
 def _is_level(points: np.ndarray, up: tuple[float, float, float]) -> bool:
     """Whether a loop's best-fit plane is within 45 degrees of horizontal (normal near up)."""
     centred = points - points.mean(axis=0)
@@ -233,8 +245,8 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
                 max_perimeter: float, field_ratio: float = 0.0, max_field_perimeter: float = 1.0,
                 tear_ratio: float = 0.0, tear_fill: float = 0.0,
                 tear_up: tuple[float, float, float] | None = None,
-                opening_ratio: float = 0.0, min_perimeter: float = 0.0
-                ) -> tuple[np.ndarray, np.ndarray]:
+                opening_ratio: float = 0.0, min_perimeter: float = 0.0,
+                tear_flatness: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Close the boundary loops of a mesh that are holes, not openings.
 
     Args:
@@ -262,6 +274,11 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
             field sees no cloth across it, the mark of a small opening (a narrow cuff), not of
             a hole. 0: loops shorter than ``max_perimeter`` are all closed.
         min_perimeter: loops shorter than this are closed whatever the field says.
+        tear_flatness: the tear test only closes loops whose RMS distance from their best-fit
+            plane is at most this share of their mean radius (``plane_spread``): a tear is a
+            hole in one sheet, while an opening's rim may wind around the body (a jacket's
+            neckline, front edges and hem are one loop, whose fan runs through the torso near
+            the cloth). 0: no limit.
 
     Returns:
         vertices and faces with a fan around a new vertex in each closed loop (the centroid,
@@ -290,6 +307,8 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
         if tears:
             for i in np.flatnonzero(~across & ~close & (ratio < tear_ratio)):
                 if tear_up is not None and _is_level(vertices[rings[i]], tear_up):
+                    continue
+                if tear_flatness > 0 and plane_spread(vertices[rings[i]]) > tear_flatness:
                     continue
                 across[i] = fill_ratio(probe, vertices, rings[i], centres[i]) < tear_fill
         close |= across
