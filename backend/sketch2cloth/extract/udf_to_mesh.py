@@ -221,22 +221,28 @@ def fill_ratio(probe: FieldProbe, vertices: np.ndarray, ring: np.ndarray,
     return float(np.median(d / np.maximum(near, 1e-6)))
 
 
+def _best_fit_plane(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    """A loop's points about their centroid, its RMS distance from its best-fit plane, and the
+    plane's unit normal (the least singular direction of the centred points)."""
+    centred = points - points.mean(axis=0)
+    _, singular, directions = np.linalg.svd(centred, full_matrices=False)
+    return centred, float(singular[-1] / np.sqrt(len(points))), directions[-1]
+
+
 def plane_spread(points: np.ndarray) -> float:
     """A loop's RMS distance from its best-fit plane over its mean distance from its centroid.
 
     0 for a planar loop; a slit in a sheet stays near 0, a loop that winds around a body in
     3D (a jacket's one rim from the neck down the front, round the hem and back) does not.
     """
-    centred = points - points.mean(axis=0)
-    thinnest = np.linalg.svd(centred, compute_uv=False)[-1]
+    centred, off_plane, _ = _best_fit_plane(points)
     radius = float(np.linalg.norm(centred, axis=1).mean())
-    return float(thinnest / np.sqrt(len(points))) / max(radius, 1e-12)
+    return off_plane / max(radius, 1e-12)
 
 
 def _is_level(points: np.ndarray, up: tuple[float, float, float]) -> bool:
     """Whether a loop's best-fit plane is within 45 degrees of horizontal (normal near up)."""
-    centred = points - points.mean(axis=0)
-    normal = np.linalg.svd(centred, full_matrices=False)[2][-1]
+    normal = _best_fit_plane(points)[2]
     axis = np.asarray(up, dtype=np.float64)
     return abs(float(normal @ axis)) / float(np.linalg.norm(axis)) >= np.sqrt(0.5)
 
