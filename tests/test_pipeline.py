@@ -13,6 +13,7 @@ import trimesh
 from sketch2cloth.cli import main
 from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.garments.generate import generate_garment
+from sketch2cloth.geometry.topology import boundary_loops
 from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
@@ -291,6 +292,68 @@ def test_the_command_line_edits_the_stretched_mesh_it_exported(pipe, sketches, t
     (tmp_path / "bad.json").write_text('{"scale": [1, 1], "offset": [0, 0, 0]}')
     assert main([*edit, "-o", str(tmp_path / "x.obj"), "--box", str(tmp_path / "bad.json")]) == 2
     assert "box must be" in capsys.readouterr().err
+
+@pytest.fixture(scope="module")
+def open_jacket(pipe, tmp_path_factory):
+    """A fresh open jacket's front sketch (a file) and what ``generate`` made of it."""
+    truth = generate_garment("jacket", 424242, {"open_front": True})
+    path = tmp_path_factory.mktemp("jacket") / "jacket.png"
+    cv2.imwrite(str(path), render_sketch(truth.vertices, truth.faces, azimuth_camera(0)))
+    return path, pipe.generate(path)
+
+
+def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches, open_jacket):
+    """The decoder fills an open jacket's narrow front gap (its own mesh has the neckline and
+    the hem as two loops); generate reads the two front edges off the sketch and cuts the front
+    between them: one opening and two cuffs, one sheet. Edits and fits cut it again."""
+    from sketch2cloth.edit.optimize import EditSettings
+
+    path, g = open_jacket
+    assert g.opening is not None and g.opening.y[-1] < g.vertices[:, 1].min() + 0.04
+    own = pipe.mesh_from_latent(g.latent)
+    assert len(boundary_loops(own.faces)) == 4  # the filled front: what the cut is for
+    assert len(boundary_loops(g.faces)) == 3 and g.stats()["components"] == 1
+    assert g.stats()["non_manifold_edges"] == 0 and len(np.unique(g.faces)) == len(g.vertices)
+    assert "opening" in g.timings
+    # The person redraws the front view 10% longer: the front stays open down to the new hem.
+    front = azimuth_camera(0)
+    longer = render_sketch(g.vertices * [1.0, 1.1, 1.0], g.faces, front)
+    settings = EditSettings.for_steps(8)
+    box = (g.box_scale, g.box_offset)
+    kept = pipe.edit(g.latent, longer, front, mesh=(g.vertices, g.faces), settings=settings,
+                     box=box, opening=g.opening.to_json())
+    assert kept.opening is not None and kept.edit.changed  # it follows the longer drawing
+    assert kept.vertices[:, 1].min() < g.vertices[:, 1].min() - 0.02
+    assert len(boundary_loops(kept.faces)) == 3
+    assert len(boundary_loops(pipe.mesh_from_latent(kept.latent).faces)) == 4  # its own mesh
+    with pytest.raises(PipelineError, match="opening"):
+        pipe.edit(g.latent, longer, front, box=box, opening={"y": [0.1, 0.2]})
+    fitted = pipe.fit(g, path)
+    assert fitted.opening is not None and len(boundary_loops(fitted.faces)) == 3
+    # A t-shirt's sketch draws no front opening.
+    assert pipe.generate(sketches["tshirt"][0]).opening is None
+
+
+def test_the_command_line_keeps_a_jacket_s_opening_for_its_edits(open_jacket, tmp_path, capsys):
+    """generate --save-latent writes the opening into <stem>.box.json beside the stretch;
+    edit cuts it into the edited mesh and writes it on beside the edited latent."""
+    path, made = open_jacket
+    out = tmp_path / "j.obj"
+    assert main(["generate", str(path), "-o", str(out), "--save-latent"]) == 0
+    saved = json.loads((tmp_path / "j.box.json").read_text())
+    assert saved["opening"] == made.opening.to_json()
+    camera = tmp_path / "front.json"
+    camera.write_text(json.dumps(azimuth_camera(0).to_json()))
+    assert main(["capture", str(out), "--camera", str(camera), "-o",
+                 str(tmp_path / "view.png")]) == 0
+    capsys.readouterr()
+    assert main(["edit", "--latent", str(tmp_path / "j.latent.npy"), "--sketch",
+                 str(tmp_path / "view.png"), "--camera", str(camera), "--steps", "2",
+                 "-o", str(tmp_path / "e.obj")]) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["boundary_loops"] == 3
+    assert json.loads((tmp_path / "e.box.json").read_text())["opening"] == saved["opening"]
+
 
 def _folded(path: Path, out: Path) -> Path:
     """The sketch at ``path`` with fold lines drawn inside its outline, as a draped garment's

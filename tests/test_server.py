@@ -50,6 +50,7 @@ from sketch2cloth.server.openapi import openapi_document
 from sketch2cloth.server.serve import add_serve_arguments, serve_app
 from sketch2cloth.server.serve import main as serve_main
 from sketch2cloth.server.store import GarmentStore, is_valid_id
+from sketch2cloth.sketch.opening import FrontOpening
 from sketch2cloth.sketch.preprocess import prepare_sketch
 
 REPO = Path(__file__).resolve().parents[1]
@@ -79,9 +80,12 @@ class FakePipeline:
     """The stretch every generated garment reports (``Garment3D.box_scale``, ``box_offset``)."""
     reading = ("outline", 9.25)
     """What every generated garment says was read (``Garment3D.reading``, ``misfit_px``)."""
+    opening = {"y": [0.4, 0.0, -0.4], "left": [-0.02, -0.03, -0.03], "right": [0.02, 0.03, 0.04]}
+    """The front opening every generated garment says its sketch drew (``Garment3D.opening``)."""
 
     def __init__(self) -> None:
         self.edit_boxes: list = []  # the ``box`` each edit was given
+        self.edit_openings: list = []  # and the ``opening``
 
     def generate(self, sketch, resolution: int = 128, fit: bool = False) -> Garment3D:
         """The procedural t-shirt (fitted: the next one, latent 1, with an ``EditResult``)."""
@@ -97,13 +101,15 @@ class FakePipeline:
             garment.timings["fit"] = 0.0
         garment.box_scale, garment.box_offset = (np.array(x) for x in self.box)
         garment.reading, garment.misfit_px = self.reading
+        garment.opening = FrontOpening.from_json(self.opening)
         return garment
 
     def edit(self, latent, sketch, camera, *, mesh=None, settings=None,
-             resolution: int = 128, box=None) -> Garment3D:
+             resolution: int = 128, box=None, opening=None) -> Garment3D:
         """The checks of Pipeline.edit, then the next procedural t-shirt, latent + 1."""
         t = time.perf_counter()
         self.edit_boxes.append(box)
+        self.edit_openings.append(opening)
         sketch_ink(sketch, camera)  # SketchError / BlankSketchError
         contour_samples(*(mesh or (_tshirt().vertices, _tshirt().faces)), camera)
         g = _edited_tshirt()
@@ -446,9 +452,10 @@ def _lifecycle(api: ApiClient) -> None:
     assert gone.status == 404
 
 
-def test_edits_fit_the_stretched_garment_and_keep_its_stretch(tmp_path, doc):
+def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_path, doc):
     """generate stretches a garment to its sketch's box, and its code decodes the unstretched
-    mesh: every edit, of the garment or of an edit of it, is told the stretch to fit and keep."""
+    mesh: every edit, of the garment or of an edit of it, is told the stretch to fit and keep,
+    and the jacket's front opening to cut again; both survive a restart and show in the API."""
     fake = FakePipeline()
     app = _app(tmp_path, PIPELINE=fake)
     api = ApiClient(_flask_sender(app.test_client()), doc)
@@ -464,6 +471,10 @@ def test_edits_fit_the_stretched_garment_and_keep_its_stretch(tmp_path, doc):
     record = app.extensions["sketch2cloth"].store.get(gid)  # what a restart reads back
     assert [v.info["box"] for v in record.versions] == [
         {"scale": fake.box[0], "offset": fake.box[1]}] * 3
+    assert fake.edit_openings == [fake.opening] * 2
+    assert [v.info["opening"] for v in record.versions] == [fake.opening] * 3
+    versions = api("GET", f"/api/garments/{gid}").json["versions"]
+    assert [v["opening"] for v in versions] == [fake.opening] * 3
 
 
 def test_bad_edits_get_clear_errors_and_leave_the_garment_as_it_was(api):

@@ -146,28 +146,37 @@ def _box_path(latent: Path) -> Path:
 
 
 def _save_box(mesh: Path, garment) -> Path | None:
-    """Write the stretch from a garment's latent mesh to its exported mesh beside its latent.
+    """Write how a garment's exported mesh comes from its latent's mesh, beside its latent.
 
     A generated garment is stretched to its sketch's box while its latent decodes the
-    unstretched mesh; ``edit`` needs the stretch to fit the mesh that was exported (and
-    captured). A stale file from an earlier garment of the same name is removed when the
-    garment has no stretch.
+    unstretched mesh, and an open jacket has its front opening cut; ``edit`` needs both to fit
+    the mesh that was exported (and captured) and to keep the jacket open. The file holds
+    ``scale`` and ``offset`` (the stretch) and, for such a jacket, ``opening``. A stale file
+    from an earlier garment of the same name is removed when the garment has neither.
     """
     path = _box_path(_latent_path(mesh))
-    if garment.box_scale is None:
+    if garment.box_scale is None and garment.opening is None:
         path.unlink(missing_ok=True)
         return None
-    path.write_text(json.dumps({"scale": [float(v) for v in garment.box_scale],
-                                "offset": [float(v) for v in garment.box_offset]}))
+    data = {}
+    if garment.box_scale is not None:
+        data = {"scale": [float(v) for v in garment.box_scale],
+                "offset": [float(v) for v in garment.box_offset]}
+    if garment.opening is not None:
+        data["opening"] = garment.opening.to_json()
+    path.write_text(json.dumps(data))
     return path
 
 
-def _load_box(path: Path) -> tuple[list, list]:
-    """(scale, offset) from a box file (``_save_box``); the pipeline checks the numbers."""
+def _load_box(path: Path) -> tuple[tuple[list, list] | None, dict | None]:
+    """(scale, offset) or None, and the opening or None, from a box file (``_save_box``).
+
+    The pipeline checks the numbers."""
     try:
         data = json.loads(path.read_text())
-        return data["scale"], data["offset"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+        box = (data["scale"], data["offset"]) if "scale" in data or "offset" in data else None
+        return box, data.get("opening")
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise ValueError(f"cannot read the stretch from {path} (JSON with 'scale' and "
                          f"'offset', as generate --save-latent writes): {exc}") from None
 
@@ -235,21 +244,23 @@ def _edit(args: argparse.Namespace) -> int:
     box_in = None if args.no_box else Path(args.box) if args.box else _box_path(Path(args.latent))
     if args.box and not box_in.exists():
         raise ValueError(f"no stretch file {box_in}")
-    box = _load_box(box_in) if box_in is not None and box_in.exists() else None
+    box, opening = (_load_box(box_in) if box_in is not None and box_in.exists()
+                    else (None, None))
     camera = _read_camera(args.camera)
     settings = EditSettings.for_steps(args.steps)
     t = time.perf_counter()
     pipe = Pipeline.load(args.checkpoint)
     load_s = time.perf_counter() - t
     garment = pipe.edit(latent, Path(args.sketch), camera, settings=settings,
-                        resolution=args.resolution, box=box)
+                        resolution=args.resolution, box=box, opening=opening)
     out = Path(args.out)
     garment.export(out)
     latent_out = _save_latent(out, garment.latent)
     box_out = _save_box(out, garment)
     print(json.dumps({"sketch": str(args.sketch), "output": str(out), "latent": str(latent_out),
                       "box": str(box_out) if box_out else None,
-                      "box_from": str(box_in) if box is not None else None,
+                      "box_from": str(box_in) if box is not None or opening is not None
+                      else None,
                       **garment.stats(), "edit": garment.edit.to_json(),
                       "timings": {"load_model": round(load_s, 4),
                                   **{k: round(v, 4) for k, v in garment.timings.items()}}}))
@@ -376,8 +387,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="edited mesh (suffix = format: obj, glb, ply); its latent goes beside "
                          "it as <stem>.latent.npy, its stretch as <stem>.box.json")
     stretch = ed.add_mutually_exclusive_group()
-    stretch.add_argument("--box", help="the garment's stretch (generate --save-latent's "
-                         "<stem>.box.json; default: that file beside --latent, if there)")
+    stretch.add_argument("--box", help="the garment's stretch and front opening (generate "
+                         "--save-latent's <stem>.box.json; default: that file beside --latent, "
+                         "if there)")
     stretch.add_argument("--no-box", action="store_true",
                          help="edit the latent's own mesh, unstretched, even if a box file is "
                               "beside it")

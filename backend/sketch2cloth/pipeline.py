@@ -27,12 +27,14 @@ from sketch2cloth.edit.optimize import (
     edit_latent,
     ink_pixels,
 )
+from sketch2cloth.extract.repair import remove_unreferenced_vertices
 from sketch2cloth.extract.udf_to_mesh import close_holes, extract_open_surface
 from sketch2cloth.geometry.topology import mesh_stats
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.sketch.opening import FrontOpening, cut_front_opening, read_front_opening
 from sketch2cloth.sketch.preprocess import prepare_sketch
 from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
 
@@ -149,6 +151,20 @@ went 0.60 -> 1.31 s with nothing gained (on 59 doodle-style redraws of training 
 mean chamfer went 5.467 -> 5.462; clean renders with fold lines 3.216 -> 2.993). The real
 draped garments' fold lines give shares of 0.29-0.44 where the second reading changed them."""
 
+KIND_NEIGHBOURS = 5
+"""``Pipeline.kind`` reads a code's family from this many nearest training codes."""
+
+OPENING_KINDS = ("jacket",)
+"""A front opening is read off the sketch (``sketch.opening``) only for codes that read as one
+of these (``Pipeline.kind``): the line down a t-shirt's middle is a fold, not a front. The
+decoder fills most open jackets' narrow front gap (on the first 116 test garments 8 of the
+13 jackets had 4 loops where the garment has 3); reading the two drawn front edges and
+cutting the front between them gave the right loops on all 13 and lowered their chamfer from
+0.425 to 0.415 x1e-3 (one run). On 2,000 training garments' front sketches the reader found
+an opening on 164 of the 167 open jackets and on none of the 1,833 others (closed jackets
+included); all open jackets' codes read as jackets, the two closed ones of the 13 as long
+sleeves."""
+
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
 terraces without shrinking the garment. On 16 test garments it lowered EMD from 8.2 to 6.2
@@ -223,6 +239,17 @@ def box_fit(vertices: np.ndarray, prepared: np.ndarray,
     return out, scale
 
 
+def open_front(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """A mesh with a front opening cut into it (``cut_front_opening``), unused vertices dropped;
+    the mesh as it was when the cut would not open it (already open, or the cut would tear)."""
+    cut = cut_front_opening(vertices, faces, opening)
+    if cut is None:
+        return vertices, faces
+    kept_vertices, kept_faces, _ = remove_unreferenced_vertices(vertices, cut)
+    return kept_vertices, kept_faces
+
+
 def _box_map(box) -> tuple[np.ndarray, np.ndarray]:
     """(scale, offset) as (3,) float64 arrays, checked: finite, scale in (0.1, 10)."""
     try:
@@ -281,6 +308,9 @@ class Garment3D:
             outer contour alone, ``MISFIT_PX``); None for other garments.
         misfit_px: ``drawing_misfit`` of the chosen reading's stretched mesh (before a fit),
             for a garment made by ``generate``; None otherwise.
+        opening: the front opening read off the sketch (``OPENING_KINDS``), in the same space
+            as ``vertices``: cut into the mesh when the decoder had filled it, and cut again
+            into every edit of the garment. None when the sketch draws none.
     """
 
     vertices: np.ndarray
@@ -293,6 +323,7 @@ class Garment3D:
     box_offset: np.ndarray | None = None
     reading: str | None = None
     misfit_px: float | None = None
+    opening: FrontOpening | None = None
 
     def reading_json(self) -> dict | None:
         """``{"from": reading, "misfit_px": ...}`` for a garment ``generate`` made, else None."""
@@ -335,6 +366,9 @@ class Pipeline:
         codes = info.get("train_codes")
         self.prior = (LatentPrior.from_codes(codes) if codes is not None and len(codes) >= 2
                       else LatentPrior.isotropic(model.config.latent_dim, 0.1))
+        ids = info.get("train_ids") or []
+        self._code_families = (np.array([i.split("_", 1)[-1] for i in ids])
+                               if codes is not None and len(ids) == len(codes) else None)
         if threads:
             torch.set_num_threads(threads)
 
@@ -349,6 +383,19 @@ class Pipeline:
         """Latent code (L,) float32 of a sketch (path, bytes, PIL image or array)."""
         x = torch.from_numpy(prepare_sketch(sketch))[None, None]
         return self.model.encode(x)[0].numpy()
+
+    def kind(self, latent: np.ndarray, neighbours: int = KIND_NEIGHBOURS) -> str | None:
+        """The family a code reads as: the majority of the training codes nearest it.
+
+        None when the model holds no training codes with their garments' ids.
+        """
+        if self._code_families is None:
+            return None
+        codes = self.info["train_codes"]
+        near = np.argsort(((codes - np.asarray(latent, dtype=codes.dtype)) ** 2).sum(axis=1))
+        families, counts = np.unique(self._code_families[near[:neighbours]],
+                                     return_counts=True)
+        return str(families[np.argmax(counts)])
 
     def field(self, latent: np.ndarray):
         """The garment's UDF as the callable the extractor takes: points -> (d, grad d)."""
@@ -419,8 +466,24 @@ class Pipeline:
             garment = self._fit(garment, prepared, None, resolution)
         else:
             self._box_fit(garment, prepared)
+        self._open_front(garment, prepared)
         garment.timings["total"] = time.perf_counter() - t0
         return garment
+
+    def _open_front(self, garment: Garment3D, prepared: np.ndarray) -> None:
+        """Read the front opening off a front sketch and cut it into ``garment`` (in place).
+
+        ``garment`` is the final, stretched garment of ``prepared`` (``prepare_sketch``'s
+        array); nothing changes unless its code reads as a jacket (``OPENING_KINDS``) and the
+        sketch draws a front opening.
+        """
+        t = time.perf_counter()
+        if self.kind(garment.latent) in OPENING_KINDS:
+            garment.opening = read_front_opening(prepared)
+        if garment.opening is not None:
+            garment.vertices, garment.faces = open_front(garment.vertices, garment.faces,
+                                                         garment.opening)
+        garment.timings["opening"] = time.perf_counter() - t
 
     def _read_again(self, garment: Garment3D, prepared: np.ndarray,
                     resolution: int) -> Garment3D:
@@ -495,9 +558,12 @@ class Pipeline:
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
-        if garment.box_scale is not None:  # fit the code's own mesh, then stretch again
-            garment = self.mesh_from_latent(garment.latent, resolution)
-        return self._fit(garment, prepare_sketch(sketch), settings, resolution)
+        if garment.box_scale is not None or garment.opening is not None:
+            garment = self.mesh_from_latent(garment.latent, resolution)  # the code's own mesh
+        prepared = prepare_sketch(sketch)
+        fitted = self._fit(garment, prepared, settings, resolution)
+        self._open_front(fitted, prepared)
+        return fitted
 
     def _fit(self, garment: Garment3D, prepared: np.ndarray, settings: EditSettings | None,
              resolution: int) -> Garment3D:
@@ -526,7 +592,8 @@ class Pipeline:
     def edit(self, latent: np.ndarray, sketch, camera: Camera, *,
              mesh: tuple[np.ndarray, np.ndarray] | None = None,
              settings: EditSettings | None = None, resolution: int = 128,
-             box: tuple[np.ndarray, np.ndarray] | None = None) -> Garment3D:
+             box: tuple[np.ndarray, np.ndarray] | None = None,
+             opening: FrontOpening | dict | None = None) -> Garment3D:
         """Edit a garment by sketch: its contour from ``camera`` should follow ``sketch``.
 
         Args:
@@ -540,6 +607,9 @@ class Pipeline:
                 ``box_offset``): the garment the sketch was drawn on is scale * (the latent's
                 mesh) + offset, so the edit fits that, and the edited mesh is stretched alike.
                 ``mesh`` is then the stretched mesh.
+            opening: the garment's front opening (``Garment3D.opening`` or its ``to_json``),
+                in the space of the garment shown (stretched by ``box``): every mesh the edit
+                extracts has it cut (``open_front``), so the edited jacket stays open.
 
         Returns:
             the edited ``Garment3D`` (its ``edit`` says how the optimisation went).
@@ -557,19 +627,28 @@ class Pipeline:
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
-        decoder, extract = self.model.decoder, self._edited_mesh
+        if opening is not None and not isinstance(opening, FrontOpening):
+            try:
+                opening = FrontOpening.from_json(opening)
+            except ValueError as error:
+                raise PipelineError(str(error)) from None
+        decoder = self.model.decoder
+        scale, offset = _box_map(box) if box is not None else (np.ones(3), np.zeros(3))
         if box is not None:
-            scale, offset = _box_map(box)
             decoder = _StretchedDecoder(decoder, scale, offset)
 
-            def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
-                vertices, faces = self._edited_mesh(z, res)
-                return vertices * scale + offset, faces
+        def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
+            vertices, faces = self._edited_mesh(z, res)
+            if box is not None:
+                vertices = vertices * scale + offset
+            if opening is not None:
+                vertices, faces = open_front(vertices, faces, opening)
+            return vertices, faces
 
         ink = sketch_ink(sketch, camera)
         result = edit_latent(decoder, extract, latent, ink, camera, self.prior,
                              settings, mesh=mesh, resolution=int(resolution))
-        garment = Garment3D(*result.mesh, result.latent)
+        garment = Garment3D(*result.mesh, result.latent, opening=opening)
         if box is not None:
             garment.box_scale, garment.box_offset = scale, offset
         garment.edit = result

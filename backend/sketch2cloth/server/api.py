@@ -95,7 +95,7 @@ def _version_json(garment_id: str, version: VersionRecord) -> dict[str, Any]:
     return {"version": version.number, "created": version.created, "source": version.source,
             "resolution": info.get("resolution"), "stats": info["stats"],
             "timings": info.get("timings", {}), "files": _files(garment_id, version.number),
-            **{key: info[key] for key in ("reading", "fit") if key in info}}
+            **{key: info[key] for key in ("reading", "fit", "opening") if key in info}}
 
 
 def _garment_version_json(record: GarmentRecord, number: int | None = None) -> dict[str, Any]:
@@ -196,6 +196,8 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
     if garment.box_scale is not None:  # edits fit the stretched garment and keep the stretch
         info["box"] = {"scale": garment.box_scale.tolist(),
                        "offset": garment.box_offset.tolist()}
+    if garment.opening is not None:  # edits cut it again into every mesh they make
+        info["opening"] = garment.opening.to_json()
     record = services.store.create(garment.vertices, garment.faces, garment.latent,
                                    sketch=upload.data, sketch_format=upload.format, info=info)
     body = _garment_version_json(record)
@@ -292,18 +294,20 @@ def edit(garment_id: str) -> Response:
     settings = EditSettings.for_steps(steps)
     with _model_errors("the edited garment has no surface ({})"):
         version, mesh = services.store.mesh(garment_id)
-        box = version.info.get("box")
+        box, opening = version.info.get("box"), version.info.get("opening")
         with services.gate.turn() as waited:
             garment = services.pipeline.edit(
                 mesh.latent, upload.data, camera, mesh=(mesh.vertices, mesh.faces),
                 settings=settings, resolution=resolution,
-                box=None if box is None else (box["scale"], box["offset"]))
+                box=None if box is None else (box["scale"], box["offset"]), opening=opening)
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings,
             "parent": version.number, "camera": camera.to_json(), "edit": garment.edit.to_json()}
     if box is not None:
         info["box"] = box
+    if opening is not None:
+        info["opening"] = opening
     try:
         record = services.store.add_version(garment_id, garment.vertices, garment.faces,
                                             garment.latent, source="edit", sketch=upload.data,

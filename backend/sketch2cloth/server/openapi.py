@@ -75,7 +75,15 @@ _READING_PROPERTY = {"reading": {
                    "alone, and how far the kept garment's front contour lies from the strokes",
     "properties": {"from": {"enum": ["sketch", "outline"]},
                    "misfit_px": {"type": ["number", "null"], "minimum": 0}}}}
-_VERSION_ALL = {**_VERSION_PROPERTIES, **_READING_PROPERTY, **_FIT_PROPERTY}
+_NUMBERS = {"type": "array", "items": {"type": "number"}, "minItems": 2}
+_OPENING_PROPERTY = {"opening": {
+    "type": "object", "required": ["y", "left", "right"], "additionalProperties": False,
+    "description": "present for a jacket whose sketch draws an open front: the strip between "
+                   "its two front edges in garment units (heights y from the top down, the "
+                   "edges' x at each), cut into the mesh and into every edit of it",
+    "properties": {"y": _NUMBERS, "left": _NUMBERS, "right": _NUMBERS}}}
+_VERSION_ALL = {**_VERSION_PROPERTIES, **_READING_PROPERTY, **_FIT_PROPERTY,
+                **_OPENING_PROPERTY}
 
 _FIT_FLAG = ("then fit the garment to the sketch's lines: the latent is optimised, as an edit "
              "from the front view does, so the mesh follows the drawing more closely (a few "
@@ -119,8 +127,8 @@ SCHEMAS: dict[str, Any] = {
     },
     "Timings": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0},
                 "description": "seconds per stage: queue, then prepare, encode, extract, "
-                               "smooth, reading (generate; fit when fitted) or edit (edit), "
-                               "total, store, request"},
+                               "smooth, reading, box_fit and opening (generate; fit when "
+                               "fitted) or edit (edit), total, store, request"},
     "Version": {"type": "object", "required": list(_VERSION_PROPERTIES),
                 "additionalProperties": False, "properties": _VERSION_ALL},
     "GarmentVersion": {

@@ -1,0 +1,279 @@
+"""An open jacket's front opening, read off its front sketch, and cut into its mesh.
+
+The front sketch of an open jacket shows its two front edges as two lines running from the
+neckline down to the hem near the middle of the torso. The decoder often fills the narrow gap
+between them with cloth (the field there is as low as on the rest of the sheet, so extraction
+has nothing to cut), which joins the neckline and the hem into separate loops where the garment
+has one opening. ``read_front_opening`` finds the two lines (the strip between them, per
+height, in garment units) and ``cut_front_opening`` removes the mesh's front faces inside it.
+
+``Pipeline.generate`` reads an opening only from sketches whose code reads as a jacket (its
+nearest training codes), so the fold line down a t-shirt's middle is not taken for one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from sketch2cloth.geometry.topology import boundary_edges, boundary_loops, connected_components
+from sketch2cloth.render.camera import azimuth_camera
+from sketch2cloth.sketch.silhouette import fill_outer_contour, largest_part
+
+SEARCH_HALF_WIDTH = 0.1
+"""How far from the torso's middle (garment units, either side) the front edges are looked for."""
+
+MAX_GAP_ROWS = 3
+"""Rows in a row without a front edge (a break in the line) that still count as one line."""
+
+MAX_STEP_PX = 2.0
+"""How far (pixels at 256) the lines' middle may move from one row to the next."""
+
+MIN_SPAN = 0.5
+"""The lines must cover at least this share of the torso's height at its middle..."""
+
+HEM_REACH_PX = 4
+"""...and end at most this many pixels above the hem there (a jacket's front runs to its hem)."""
+
+MIN_CUT_WIDTH = 0.02
+"""The strip cut into the mesh is at least this wide (garment units, about 1.3 cells at 128)
+where the two lines touch (an opening narrower than a cell must still be cut through)."""
+
+TOP_MARGIN = 0.04
+"""The cut runs this far (garment units) above the lines' top, into the neckline."""
+
+SPECK_PERIMETER = 0.1
+"""Loops shorter than this that the cut pinches off beside its strip are filled again (about
+six cells round at 128, as ``pipeline.TINY_HOLE_PERIMETER``)."""
+
+FRONT_RADIUS = 0.04
+"""The front layer at a face is told from the back by the mesh's depth within this radius."""
+
+
+@dataclass(frozen=True)
+class FrontOpening:
+    """The strip between a jacket's drawn front edges, in garment units (front view, x and y).
+
+    ``y`` runs from the top of the lines down (decreasing); ``left`` and ``right`` are the
+    lines' x at each height. The opening runs on down past the garment's hem.
+    """
+
+    y: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+
+    def to_json(self) -> dict:
+        return {"y": [round(float(v), 5) for v in self.y],
+                "left": [round(float(v), 5) for v in self.left],
+                "right": [round(float(v), 5) for v in self.right]}
+
+    @classmethod
+    def from_json(cls, data) -> FrontOpening:
+        """The opening ``to_json`` wrote; ValueError if it is not one."""
+        try:
+            y, left, right = (np.asarray(data[k], dtype=np.float64) for k in ("y", "left", "right"))
+        except (TypeError, KeyError, ValueError):
+            raise ValueError("an opening must be {'y': [...], 'left': [...], 'right': [...]}, "
+                             "lists of numbers") from None
+        if not (y.ndim == 1 and len(y) >= 2 and y.shape == left.shape == right.shape
+                and np.isfinite(y).all() and np.isfinite(left).all()
+                and np.isfinite(right).all()):
+            raise ValueError("an opening's y, left and right must be equal lists of at least "
+                             "two finite numbers")
+        if (np.diff(y) >= 0).any() or (left > right).any() or np.abs(y).max() > 1.0:
+            raise ValueError("an opening's y must fall from top to bottom inside [-1, 1], "
+                             "with left <= right at each height")
+        return cls(y, left, right)
+
+
+def _to_garment(cols: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel centres of the front camera at 256 -> garment (x, y) (as ``stroke_box``)."""
+    front = azimuth_camera(0.0)
+    scale = front.pixel_scale()
+    return ((np.asarray(cols, np.float64) + 0.5 - front.width / 2) / scale,
+            (front.height / 2 - (np.asarray(rows, np.float64) + 0.5)) / scale)
+
+
+def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) of the runs of True in a 1D bool array."""
+    edges = np.diff(np.concatenate([[0], flags.view(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
+
+
+def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
+    """The front opening a front sketch draws, or None when it draws none.
+
+    ``prepared`` is ``prepare_sketch``'s (256, 256) array (1 = ink) of a front view. At each
+    row inside the silhouette, the ink within ``SEARCH_HALF_WIDTH`` of the strokes' middle must
+    be one line each side of it (or one line across it, edges that touch); the rows that have
+    such lines, with breaks of at most ``MAX_GAP_ROWS`` and a middle that moves smoothly, form
+    chains, and the longest must cover ``MIN_SPAN`` of the torso's height there and end at the
+    hem (``HEM_REACH_PX``).
+    """
+    ink = np.asarray(prepared) > 0.5
+    if not ink.any():
+        return None
+    region = largest_part(fill_outer_contour(ink))
+    cols = np.flatnonzero(ink.any(axis=0))
+    centre = (cols.min() + cols.max()) / 2.0
+    half = SEARCH_HALF_WIDTH * azimuth_camera(0.0).pixel_scale()
+    lo, hi = int(np.floor(centre - half)), int(np.ceil(centre + half)) + 1
+    mid = int(round(centre))
+    inside = np.flatnonzero(region[:, mid])
+    if len(inside) == 0 or lo < 0 or hi > ink.shape[1]:
+        return None
+    top, bottom = int(inside.min()), int(inside.max())
+    found: dict[int, tuple[float, float]] = {}
+    for row in range(top, bottom + 1):
+        # The window must lie inside the silhouette, or the outline itself is in it.
+        if not (region[row, lo] and region[row, hi - 1]):
+            continue
+        runs = [(a + lo, b + lo) for a, b in _runs(ink[row, lo:hi])]
+        left = [r for r in runs if r[1] - 1 < centre]
+        right = [r for r in runs if r[0] > centre]
+        across = [r for r in runs if r[0] <= centre <= r[1] - 1]
+        if across and len(runs) == 1:
+            x = (across[0][0] + across[0][1] - 1) / 2.0
+            found[row] = (x, x)
+        elif len(left) == 1 and len(right) == 1 and not across:
+            found[row] = ((left[0][0] + left[0][1] - 1) / 2.0,
+                          (right[0][0] + right[0][1] - 1) / 2.0)
+    chains: list[list[int]] = []
+    for row in sorted(found):
+        if chains:
+            last = chains[-1][-1]
+            step = abs(sum(found[row]) - sum(found[last])) / 2.0
+            if row - last <= MAX_GAP_ROWS + 1 and step <= MAX_STEP_PX * (row - last):
+                chains[-1].append(row)
+                continue
+        chains.append([row])
+    if not chains:
+        return None
+    chain = max(chains, key=lambda c: c[-1] - c[0])
+    if chain[-1] - chain[0] < MIN_SPAN * (bottom - top) or bottom - chain[-1] > HEM_REACH_PX:
+        return None
+    rows = np.array(chain)
+    xs = np.array([found[r] for r in chain])
+    left, y = _to_garment(xs[:, 0], rows)
+    right, _ = _to_garment(xs[:, 1], rows)
+    # Smooth the lines' wobble (a pixel either way) over five rows.
+    left = ndimage.uniform_filter1d(left, 5, mode="nearest")
+    right = ndimage.uniform_filter1d(right, 5, mode="nearest")
+    return FrontOpening(y, left, right)
+
+
+def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening) -> np.ndarray:
+    """(F,) bool: the faces of a mesh's front layer inside an opening's strip.
+
+    A face is inside when its centroid's height lies between ``TOP_MARGIN`` above the strip's
+    top and anywhere below it (the strip runs on past the hem at its last width), its x lies
+    between the lines (widened to ``MIN_CUT_WIDTH``), and its depth is above the middle of the
+    mesh's depth range within about ``FRONT_RADIUS`` of it in x and y (the front panel, not the
+    back).
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    centroids = v[faces].mean(axis=1)
+    y = centroids[:, 1]
+    # np.interp wants rising x: the strip's heights run top down.
+    left = np.interp(y, opening.y[::-1], opening.left[::-1])
+    right = np.interp(y, opening.y[::-1], opening.right[::-1])
+    pad = np.maximum(0.0, (MIN_CUT_WIDTH - (right - left)) / 2.0)
+    candidates = np.flatnonzero((y <= opening.y[0] + TOP_MARGIN)
+                                & (centroids[:, 0] >= left - pad)
+                                & (centroids[:, 0] <= right + pad))
+    inside = np.zeros(len(faces), dtype=bool)
+    if len(candidates) == 0:
+        return inside
+    # The depth range near each point, from a grid of half-radius cells: each cell's lowest
+    # and highest vertex, spread over the cells within a radius (5 x 5).
+    cell = FRONT_RADIUS / 2.0
+    low = v[:, :2].min(axis=0)
+    ij = np.floor((v[:, :2] - low) / cell).astype(np.int64) + 2
+    shape = tuple(ij.max(axis=0) + 3)
+    top = np.full(shape, -np.inf)
+    bottom = np.full(shape, np.inf)
+    np.maximum.at(top, (ij[:, 0], ij[:, 1]), v[:, 2])
+    np.minimum.at(bottom, (ij[:, 0], ij[:, 1]), v[:, 2])
+    top = ndimage.maximum_filter(top, size=5, mode="nearest")
+    bottom = ndimage.minimum_filter(bottom, size=5, mode="nearest")
+    c = np.clip(np.floor((centroids[candidates, :2] - low) / cell).astype(np.int64) + 2, 0,
+                np.array(shape) - 1)
+    middle = (top[c[:, 0], c[:, 1]] + bottom[c[:, 0], c[:, 1]]) / 2.0
+    inside[candidates] = centroids[candidates, 2] > middle
+    return inside
+
+
+def _restore_holes(faces: np.ndarray, cut: np.ndarray) -> np.ndarray:
+    """``cut`` without its pieces that only punch holes in the cloth.
+
+    A piece of the cut (cut faces joined by edges) that has no edge on the mesh's boundary
+    (its neckline, its hem) opens nothing: it would leave a hole beside the opening, where the
+    strip's edges caught a face or a few, or where a bridge of cloth the front test kept
+    splits the strip. Such pieces are put back.
+    """
+    index = np.flatnonzero(cut)
+    if len(index) == 0:
+        return cut
+    n = int(faces.max()) + 1
+    edges = np.sort(boundary_edges(faces), axis=1)
+    open_keys = edges[:, 0] * n + edges[:, 1]
+    corners = faces[index]
+    sides = np.sort(np.stack([corners, np.roll(corners, -1, axis=1)], axis=2), axis=2)
+    on_rim = np.isin(sides[..., 0] * n + sides[..., 1], open_keys).any(axis=1)
+    count, labels = connected_components(corners)
+    opens = np.zeros(count, dtype=bool)
+    np.logical_or.at(opens, labels, on_rim)
+    kept = cut.copy()
+    kept[index[~opens[labels]]] = False
+    return kept
+
+
+def _restore_specks(vertices: np.ndarray, faces: np.ndarray, cut: np.ndarray) -> np.ndarray:
+    """``cut`` without the faces that punch specks: loops shorter than ``SPECK_PERIMETER``.
+
+    A face cut beside the strip that meets the opening at a corner only leaves a triangle of a
+    hole pinched off the opening's loop; cut faces whose corners all lie on such a short loop
+    are put back, until none is left.
+    """
+    cut = cut.copy()
+    for _ in range(8):
+        specks = [loop for loop in boundary_loops(faces[~cut])
+                  if np.linalg.norm(vertices[loop] - vertices[np.roll(loop, 1)], axis=1).sum()
+                  < SPECK_PERIMETER]
+        if not specks:
+            break
+        on_speck = np.zeros(len(vertices), dtype=bool)
+        on_speck[np.concatenate(specks)] = True
+        back = cut & on_speck[faces].all(axis=1)
+        if not back.any():
+            break
+        cut &= ~back
+    return cut
+
+
+def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
+                      ) -> np.ndarray | None:
+    """The faces of a mesh with an opening cut into its front, or None if it should not be.
+
+    The cut is kept only when it joins loops (fewer boundary loops than before: the neckline and
+    the hem become one opening) and leaves the sheet in as many pieces as it was (bits cut off
+    the strip's edges are dropped first, holes beside it filled again: ``_restore_holes``); a
+    mesh already open there loses nothing.
+    """
+    cut = opening_faces(vertices, faces, opening)
+    if not cut.any():
+        return None
+    cut = _restore_specks(vertices, faces, _restore_holes(faces, cut))
+    kept = faces[~cut]
+    count, labels = connected_components(kept)
+    if count > 1:  # slivers the strip cut off its edges
+        sizes = np.bincount(labels, minlength=count)
+        kept = kept[sizes[labels] >= 0.01 * len(kept)]
+    before = connected_components(faces)[0]
+    if connected_components(kept)[0] > before:
+        return None
+    if len(boundary_loops(kept)) >= len(boundary_loops(faces)):
+        return None
+    return kept

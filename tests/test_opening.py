@@ -1,0 +1,129 @@
+"""The front opening of an open jacket: read off its front sketch, cut into its mesh."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sketch2cloth.garments.generate import generate_garment
+from sketch2cloth.geometry.topology import boundary_loops, connected_components
+from sketch2cloth.render.camera import azimuth_camera
+from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.sketch.opening import (
+    FrontOpening,
+    cut_front_opening,
+    opening_faces,
+    read_front_opening,
+)
+from sketch2cloth.sketch.preprocess import prepare_sketch
+
+
+def _front(garment) -> np.ndarray:
+    return prepare_sketch(render_sketch(garment.vertices, garment.faces, azimuth_camera(0)))
+
+
+@pytest.fixture(scope="module")
+def jackets():
+    """Fresh open jackets (seeds no data set uses), their sketches and the truth's front edges."""
+    out = []
+    for seed in (515151, 515152, 515153):
+        g = generate_garment("jacket", seed, {"open_front": True})
+        out.append((g, _front(g)))
+    return out
+
+
+def test_an_open_jacket_s_sketch_gives_its_front_edges(jackets):
+    for garment, sketch in jackets:
+        opening = read_front_opening(sketch)
+        assert opening is not None
+        v = garment.vertices
+        # The truth's opening is its longest loop; its front edges are that loop's vertices in
+        # front, near the middle, at the strip's heights.
+        rim = v[max(boundary_loops(garment.faces), key=len)]
+        front = rim[(rim[:, 2] > np.median(v[:, 2])) & (np.abs(rim[:, 0]) < 0.15)]
+        mid = (opening.y[0] + opening.y[-1]) / 2.0
+        band = front[np.abs(front[:, 1] - mid) < 0.03]
+        k = np.argmin(np.abs(opening.y - mid))
+        assert band[:, 0].min() == pytest.approx(opening.left[k], abs=0.015)
+        assert band[:, 0].max() == pytest.approx(opening.right[k], abs=0.015)
+        # It runs from near the neckline down to the hem.
+        assert opening.y[-1] < v[:, 1].min() + 0.04
+        assert opening.y[0] - opening.y[-1] > 0.5 * np.ptp(v[:, 1])
+
+
+@pytest.mark.parametrize("family,params", [("jacket", {"open_front": False}), ("tshirt", None),
+                                           ("longsleeve", None), ("dress", None),
+                                           ("trousers", None), ("skirt", None)])
+def test_garments_without_an_open_front_give_none(family, params):
+    for seed in (515151, 515152):
+        assert read_front_opening(_front(generate_garment(family, seed, params))) is None
+    assert read_front_opening(np.zeros((256, 256), np.float32)) is None
+
+
+def _cylinder(radius: float = 0.3, height: float = 0.8, n: int = 96, rows: int = 64):
+    """An open cylinder about y (a jacket's torso with its front closed): two loops."""
+    theta = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    y = np.linspace(height / 2, -height / 2, rows)
+    t, yy = np.meshgrid(theta, y)
+    vertices = np.stack([radius * np.sin(t), yy, radius * np.cos(t)], axis=-1).reshape(-1, 3)
+    faces = []
+    for r in range(rows - 1):
+        for c in range(n):
+            a, b = r * n + c, r * n + (c + 1) % n
+            faces += [[a, a + n, b], [b, a + n, b + n]]
+    return vertices, np.array(faces, dtype=np.int64)
+
+
+def _strip(top: float, half: float = 0.03) -> FrontOpening:
+    y = np.linspace(top, -0.5, 20)
+    return FrontOpening(y, np.full(20, -half), np.full(20, half))
+
+
+def test_the_cut_opens_the_front_from_the_neckline_to_the_hem_and_spares_the_back():
+    v, f = _cylinder()
+    assert len(boundary_loops(f)) == 2
+    opening = _strip(0.38)
+    cut = opening_faces(v, f, opening)
+    assert cut.any() and (v[f[cut]][..., 2] > 0).all()  # only the front layer
+    kept = cut_front_opening(v, f, opening)
+    assert kept is not None
+    assert len(boundary_loops(kept)) == 1  # the neckline, both front edges and the hem
+    assert connected_components(kept)[0] == 1
+    removed = v[f].mean(axis=1)[~np.isin(np.arange(len(f)), _rows(f, kept))]
+    assert (np.abs(removed[:, 0]) < 0.03 + 0.02).all()
+
+
+def _rows(faces: np.ndarray, kept: np.ndarray) -> np.ndarray:
+    """Indices into ``faces`` of the rows ``kept`` holds."""
+    index = {tuple(face): i for i, face in enumerate(faces.tolist())}
+    return np.array([index[tuple(face)] for face in kept.tolist()])
+
+
+def test_a_cut_that_would_not_join_the_loops_is_refused():
+    v, f = _cylinder()
+    # A strip that starts well below the neckline only notches the hem: no loop is joined.
+    assert cut_front_opening(v, f, _strip(0.0)) is None
+    # A strip beside the garment cuts nothing.
+    far = FrontOpening(np.array([0.3, -0.3]), np.array([0.5, 0.5]), np.array([0.6, 0.6]))
+    assert cut_front_opening(v, f, far) is None
+
+
+def test_a_mesh_already_open_there_is_left_as_it_is():
+    v, f = _cylinder()
+    opened = cut_front_opening(v, f, _strip(0.38))
+    assert cut_front_opening(v, opened, _strip(0.38)) is None
+
+
+def test_openings_round_trip_and_bad_ones_are_refused():
+    opening = _strip(0.38)
+    again = FrontOpening.from_json(opening.to_json())
+    np.testing.assert_allclose(again.y, opening.y, atol=1e-5)
+    np.testing.assert_allclose(again.right, opening.right, atol=1e-5)
+    for bad in (None, {}, {"y": [0.1], "left": [0], "right": [0]},
+                {"y": [0.1, 0.2], "left": [0, 0], "right": [0, 0]},  # rising
+                {"y": [0.2, 0.1], "left": [0.1, 0], "right": [0, 0]},  # left of right
+                {"y": [0.2, 0.1], "left": [0, 0], "right": [0, float("nan")]},
+                {"y": [0.2, 0.1], "left": [0, 0], "right": [0]},
+                {"y": ["a", "b"], "left": [0, 0], "right": [0, 0]}):
+        with pytest.raises(ValueError, match="opening"):
+            FrontOpening.from_json(bad)
