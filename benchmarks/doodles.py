@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-from collections import Counter
 from pathlib import Path
 
 import cv2
@@ -91,15 +90,9 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     pipe = Pipeline.load(args.checkpoint)
-    codes, ids = pipe.info["train_codes"], pipe.info["train_ids"]
-    if codes is None or not ids:
+    if pipe.kind(np.zeros(pipe.model.config.latent_dim, np.float32)) is None:
         raise SystemExit("the checkpoint holds no training codes to tell a garment's kind")
-    code_families = np.array([i.split("_", 1)[1] for i in ids])
-
-    def kind_of(latent: np.ndarray) -> str:
-        """The majority family of the 5 training codes nearest ``latent``."""
-        near = np.argsort(((codes - latent) ** 2).sum(axis=1))[:5]
-        return Counter(code_families[near]).most_common(1)[0][0]
+    kind_of = pipe.kind  # the majority family of the 5 training codes nearest a code
 
     retrieval = None
     if args.data:

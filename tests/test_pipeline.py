@@ -46,6 +46,15 @@ def test_the_shipped_model_is_the_default(pipe):
     assert pipe.info["architecture"] and pipe.info["name"] and pipe.info["version"]
 
 
+def test_a_code_reads_as_the_family_of_its_nearest_training_codes(pipe, sketches):
+    codes, ids = pipe.info["train_codes"], pipe.info["train_ids"]
+    alike = {"jacket": {"jacket", "longsleeve"}}  # a closed jacket is a long-sleeve top
+    for i in range(0, len(ids), 401):  # a training garment's own code: its own family
+        family = ids[i].split("_", 1)[1]
+        assert pipe.kind(codes[i]) in alike.get(family, {family})
+    assert pipe.kind(pipe.generate(sketches["trousers"][0]).latent) == "trousers"
+
+
 def test_generate_gives_an_open_garment_in_garment_space(pipe, sketches):
     path, truth = sketches["tshirt"]
     g = pipe.generate(path)

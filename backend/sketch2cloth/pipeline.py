@@ -13,6 +13,7 @@ once (the server serialises calls).
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -163,7 +164,12 @@ cutting the front between them gave the right loops on all 13 and lowered their 
 0.425 to 0.415 x1e-3 (one run). On 2,000 training garments' front sketches the reader found
 an opening on 164 of the 167 open jackets and on none of the 1,833 others (closed jackets
 included); all open jackets' codes read as jackets, the two closed ones of the 13 as long
-sleeves."""
+sleeves. A fit compares the code's own (uncut) meshes with the sketch, and the opening is cut
+into the fitted garment: cutting every mesh the fit compares instead gave the 13 fitted test
+jackets a chamfer of 0.409 against 0.406 (loops right on all 13 either way). Edits do cut
+every mesh (the garment they start from is cut, and an uncut mesh cannot draw the front edges
+a captured view shows: on a test jacket redrawn wider, no uncut candidate came nearer the
+drawing than the start, 7.1 px against 1.4)."""
 
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
@@ -385,17 +391,14 @@ class Pipeline:
         return self.model.encode(x)[0].numpy()
 
     def kind(self, latent: np.ndarray, neighbours: int = KIND_NEIGHBOURS) -> str | None:
-        """The family a code reads as: the majority of the training codes nearest it.
-
-        None when the model holds no training codes with their garments' ids.
-        """
+        """The family a code reads as: the majority of the training codes nearest it (a tie
+        goes to the family of the nearest). None when the model holds no training codes with
+        their garments' ids."""
         if self._code_families is None:
             return None
         codes = self.info["train_codes"]
         near = np.argsort(((codes - np.asarray(latent, dtype=codes.dtype)) ** 2).sum(axis=1))
-        families, counts = np.unique(self._code_families[near[:neighbours]],
-                                     return_counts=True)
-        return str(families[np.argmax(counts)])
+        return Counter(self._code_families[near[:neighbours]].tolist()).most_common(1)[0][0]
 
     def field(self, latent: np.ndarray):
         """The garment's UDF as the callable the extractor takes: points -> (d, grad d)."""
