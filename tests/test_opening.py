@@ -60,6 +60,17 @@ def test_garments_without_an_open_front_give_none(family, params):
     assert read_front_opening(np.zeros((256, 256), np.float32)) is None
 
 
+def test_front_lines_that_stop_short_of_the_neckline_give_none(jackets):
+    """Lines by the hem alone (a rough drawing's torso sides, a pocket) are no front opening."""
+    _, sketch = jackets[0]
+    rows = np.flatnonzero(sketch.any(axis=1))
+    cols = np.flatnonzero(sketch.any(axis=0))
+    middle = (cols.min() + cols.max()) // 2
+    short = sketch.copy()
+    short[: rows.max() - int(0.25 * np.ptp(rows)), middle - 14: middle + 15] = 0
+    assert read_front_opening(short) is None
+
+
 def _cylinder(radius: float = 0.3, height: float = 0.8, n: int = 96, rows: int = 64):
     """An open cylinder about y (a jacket's torso with its front closed): two loops."""
     theta = np.linspace(0, 2 * np.pi, n, endpoint=False)

@@ -34,6 +34,11 @@ MAX_STEP_PX = 2.0
 MIN_SPAN = 0.5
 """The lines must cover at least this share of the torso's height at its middle..."""
 
+MIN_HEIGHT_SHARE = 0.35
+"""...and of the strokes' height (the lines of the open training jackets cover 0.51 to 1.0
+of it, 0.97 in the median: a torso's middle can be short where a rough drawing's silhouette
+is not closed)..."""
+
 HEM_REACH_PX = 4
 """...and end at most this many pixels above the hem there (a jacket's front runs to its hem)."""
 
@@ -109,8 +114,8 @@ def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
     row inside the silhouette, the ink within ``SEARCH_HALF_WIDTH`` of the strokes' middle must
     be one line each side of it (or one line across it, edges that touch); the rows that have
     such lines, with breaks of at most ``MAX_GAP_ROWS`` and a middle that moves smoothly, form
-    chains, and the longest must cover ``MIN_SPAN`` of the torso's height there and end at the
-    hem (``HEM_REACH_PX``).
+    chains, and the longest must cover ``MIN_SPAN`` of the torso's height there (and
+    ``MIN_HEIGHT_SHARE`` of the strokes') and end at the hem (``HEM_REACH_PX``).
     """
     ink = np.asarray(prepared) > 0.5
     if not ink.any():
@@ -152,7 +157,10 @@ def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
     if not chains:
         return None
     chain = max(chains, key=lambda c: c[-1] - c[0])
-    if chain[-1] - chain[0] < MIN_SPAN * (bottom - top) or bottom - chain[-1] > HEM_REACH_PX:
+    ink_rows = np.flatnonzero(ink.any(axis=1))
+    span = chain[-1] - chain[0]
+    if (span < MIN_SPAN * (bottom - top) or span < MIN_HEIGHT_SHARE * np.ptp(ink_rows)
+            or bottom - chain[-1] > HEM_REACH_PX):
         return None
     rows = np.array(chain)
     xs = np.array([found[r] for r in chain])
