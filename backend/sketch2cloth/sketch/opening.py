@@ -42,16 +42,33 @@ is not closed)..."""
 HEM_REACH_PX = 4
 """...and end at most this many pixels above the hem there (a jacket's front runs to its hem)."""
 
-MIN_CUT_WIDTH = 0.02
-"""The strip cut into the mesh is at least this wide (garment units, about 1.3 cells at 128)
-where the two lines touch (an opening narrower than a cell must still be cut through)."""
+MIN_CUT_WIDTH = 0.03
+"""The strip cut into the mesh is at least this wide (garment units, about two cells at 128)
+where the two lines touch: an opening narrower than a cell must still be cut through, by a
+band of faces joined through their edges (at 0.02 the band came apart into faces meeting at
+corners on some jackets)."""
 
 TOP_MARGIN = 0.04
-"""The cut runs this far (garment units) above the lines' top, into the neckline."""
+"""The cut runs this far (garment units) above the lines' top, into the neckline (the first of
+``TOP_MARGINS``)."""
 
 SPECK_PERIMETER = 0.1
 """Loops shorter than this that the cut pinches off beside its strip are filled again (about
 six cells round at 128, as ``pipeline.TINY_HOLE_PERIMETER``)."""
+
+TWO_LAYERS = 0.04
+"""Only where the mesh is at least this deep near a face (garment units) is the face told as
+front or back (``opening_faces``).
+
+Chosen on the 434 open training jackets (of 439) whose sketches the reader found an opening
+in, decoded from their sketches (85 with their loops right): the cut gave 423 the right loops
+with a strip at least 0.02 wide, a top margin of 0.04 and no depth test; 426 at 0.03; 428 with
+this test and ``TOP_MARGINS`` too, cutting a median of 330 faces rather than 344 (the test
+spares single-layer cloth)."""
+
+TOP_MARGINS = (TOP_MARGIN, 0.08, 0.16)
+"""``cut_front_opening`` runs the cut this far above the lines' top, each in turn until one
+joins the loops: a deep V's front edges can start below the decoder's shallower neckline."""
 
 FRONT_RADIUS = 0.04
 """The front layer at a face is told from the back by the mesh's depth within this radius."""
@@ -172,14 +189,16 @@ def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
     return FrontOpening(y, left, right)
 
 
-def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening) -> np.ndarray:
+def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening,
+                  top_margin: float = TOP_MARGIN) -> np.ndarray:
     """(F,) bool: the faces of a mesh's front layer inside an opening's strip.
 
-    A face is inside when its centroid's height lies between ``TOP_MARGIN`` above the strip's
+    A face is inside when its centroid's height lies between ``top_margin`` above the strip's
     top and anywhere below it (the strip runs on past the hem at its last width), its x lies
     between the lines (widened to ``MIN_CUT_WIDTH``), and its depth is above the middle of the
     mesh's depth range within about ``FRONT_RADIUS`` of it in x and y (the front panel, not the
-    back).
+    back), where that range is at least ``TWO_LAYERS`` deep (both panels there: above a
+    neckline the back is the only cloth, and no half of it is the front).
     """
     v = np.asarray(vertices, dtype=np.float64)
     centroids = v[faces].mean(axis=1)
@@ -188,7 +207,7 @@ def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
     left = np.interp(y, opening.y[::-1], opening.left[::-1])
     right = np.interp(y, opening.y[::-1], opening.right[::-1])
     pad = np.maximum(0.0, (MIN_CUT_WIDTH - (right - left)) / 2.0)
-    candidates = np.flatnonzero((y <= opening.y[0] + TOP_MARGIN)
+    candidates = np.flatnonzero((y <= opening.y[0] + top_margin)
                                 & (centroids[:, 0] >= left - pad)
                                 & (centroids[:, 0] <= right + pad))
     inside = np.zeros(len(faces), dtype=bool)
@@ -208,8 +227,9 @@ def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
     bottom = ndimage.minimum_filter(bottom, size=5, mode="nearest")
     c = np.clip(np.floor((centroids[candidates, :2] - low) / cell).astype(np.int64) + 2, 0,
                 np.array(shape) - 1)
-    middle = (top[c[:, 0], c[:, 1]] + bottom[c[:, 0], c[:, 1]]) / 2.0
-    inside[candidates] = centroids[candidates, 2] > middle
+    high, deep = top[c[:, 0], c[:, 1]], bottom[c[:, 0], c[:, 1]]
+    inside[candidates] = ((centroids[candidates, 2] > (high + deep) / 2.0)
+                          & (high - deep >= TWO_LAYERS))
     return inside
 
 
@@ -267,21 +287,23 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
 
     The cut is kept only when it joins loops (fewer boundary loops than before: the neckline and
     the hem become one opening) and leaves the sheet in as many pieces as it was (bits cut off
-    the strip's edges are dropped first, holes beside it filled again: ``_restore_holes``); a
-    mesh already open there loses nothing.
+    the strip's edges are dropped first, holes beside it filled again: ``_restore_holes``); it
+    is tried from each of ``TOP_MARGINS`` above the lines in turn. A mesh already open there
+    loses nothing.
     """
-    cut = opening_faces(vertices, faces, opening)
-    if not cut.any():
-        return None
-    cut = _restore_specks(vertices, faces, _restore_holes(faces, cut))
-    kept = faces[~cut]
-    count, labels = connected_components(kept)
-    if count > 1:  # slivers the strip cut off its edges
-        sizes = np.bincount(labels, minlength=count)
-        kept = kept[sizes[labels] >= 0.01 * len(kept)]
     before = connected_components(faces)[0]
-    if connected_components(kept)[0] > before:
-        return None
-    if len(boundary_loops(kept)) >= len(boundary_loops(faces)):
-        return None
-    return kept
+    loops = len(boundary_loops(faces))
+    for margin in TOP_MARGINS:
+        cut = opening_faces(vertices, faces, opening, margin)
+        if not cut.any():
+            continue
+        cut = _restore_specks(vertices, faces, _restore_holes(faces, cut))
+        kept = faces[~cut]
+        count, labels = connected_components(kept)
+        if count > 1:  # slivers the strip cut off its edges
+            sizes = np.bincount(labels, minlength=count)
+            kept = kept[sizes[labels] >= 0.01 * len(kept)]
+        if (connected_components(kept)[0] <= before
+                and len(boundary_loops(kept)) < loops):
+            return kept
+    return None
