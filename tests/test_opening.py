@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_edit import tube_mesh
 
 from sketch2cloth.garments.generate import generate_garment
 from sketch2cloth.geometry.topology import boundary_loops, connected_components
@@ -71,18 +72,9 @@ def test_front_lines_that_stop_short_of_the_neckline_give_none(jackets):
     assert read_front_opening(short) is None
 
 
-def _cylinder(radius: float = 0.3, height: float = 0.8, n: int = 96, rows: int = 64):
+def _cylinder():
     """An open cylinder about y (a jacket's torso with its front closed): two loops."""
-    theta = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    y = np.linspace(height / 2, -height / 2, rows)
-    t, yy = np.meshgrid(theta, y)
-    vertices = np.stack([radius * np.sin(t), yy, radius * np.cos(t)], axis=-1).reshape(-1, 3)
-    faces = []
-    for r in range(rows - 1):
-        for c in range(n):
-            a, b = r * n + c, r * n + (c + 1) % n
-            faces += [[a, a + n, b], [b, a + n, b + n]]
-    return vertices, np.array(faces, dtype=np.int64)
+    return tube_mesh(0.3, 0.4, n_y=64)
 
 
 def _strip(top: float, half: float = 0.03) -> FrontOpening:
