@@ -111,6 +111,15 @@ def test_a_cut_that_would_not_join_the_loops_is_refused():
     assert cut_front_opening(v, f, far) is None
 
 
+def test_a_deep_v_s_edges_are_cut_on_up_to_the_neckline():
+    """A deep V's front edges start far below the shallower neckline the decoder draws: the
+    cut is tried from higher above the lines until it reaches the neck opening."""
+    v, f = _cylinder()  # its neckline at y = 0.4
+    kept = cut_front_opening(v, f, _strip(0.15))
+    assert kept is not None and len(boundary_loops(kept)) == 1
+    assert connected_components(kept)[0] == 1
+
+
 def test_a_mesh_already_open_there_is_left_as_it_is():
     v, f = _cylinder()
     opened = cut_front_opening(v, f, _strip(0.38))

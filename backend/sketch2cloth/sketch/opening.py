@@ -63,12 +63,13 @@ front or back (``opening_faces``).
 Chosen on the 434 open training jackets (of 439) whose sketches the reader found an opening
 in, decoded from their sketches (85 with their loops right): the cut gave 423 the right loops
 with a strip at least 0.02 wide, a top margin of 0.04 and no depth test; 426 at 0.03; 428 with
-this test and ``TOP_MARGINS`` too, cutting a median of 330 faces rather than 344 (the test
-spares single-layer cloth)."""
+this test and ``TOP_MARGINS`` up to 0.16, cutting a median of 330 faces rather than 344 (the
+test spares single-layer cloth), 430 with the margin of 0.32 as well."""
 
-TOP_MARGINS = (TOP_MARGIN, 0.08, 0.16)
+TOP_MARGINS = (TOP_MARGIN, 0.08, 0.16, 0.32)
 """``cut_front_opening`` runs the cut this far above the lines' top, each in turn until one
-joins the loops: a deep V's front edges can start below the decoder's shallower neckline."""
+joins the loops: a deep V's front edges can start far below the decoder's shallower neckline
+(which cannot draw deep V's), and no cloth lies between them in the truth."""
 
 FRONT_RADIUS = 0.04
 """The front layer at a face is told from the back by the mesh's depth within this radius."""
@@ -288,7 +289,8 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
     The cut is kept only when it joins loops (fewer boundary loops than before: the neckline and
     the hem become one opening) and leaves the sheet in as many pieces as it was (bits cut off
     the strip's edges are dropped first, holes beside it filled again: ``_restore_holes``); it
-    is tried from each of ``TOP_MARGINS`` above the lines in turn. A mesh already open there
+    is tried from each of ``TOP_MARGINS`` above the lines in turn (only front-layer faces where
+    the mesh has two layers, so never the back of a neckline). A mesh already open there
     loses nothing.
     """
     before = connected_components(faces)[0]
