@@ -295,8 +295,11 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
     """
     before = connected_components(faces)[0]
     loops = len(boundary_loops(faces))
+    # The strip from the highest top once; each try keeps the part below its own top.
+    strip = opening_faces(vertices, faces, opening, max(TOP_MARGINS))
+    heights = np.asarray(vertices, dtype=np.float64)[faces].mean(axis=1)[:, 1]
     for margin in TOP_MARGINS:
-        cut = opening_faces(vertices, faces, opening, margin)
+        cut = strip & (heights <= opening.y[0] + margin)
         if not cut.any():
             continue
         cut = _restore_specks(vertices, faces, _restore_holes(faces, cut))
