@@ -227,6 +227,16 @@ def test_pixel_centres_are_sampled():
     np.testing.assert_array_equal(face_id >= 0, expected)
 
 
+def test_pixels_map_back_to_the_points_they_show():
+    cam = azimuth_camera(0.0)
+    points = np.array([[0.3, -0.2, 0.1], [-0.75, 0.6, -0.4]])
+    pixels, _ = cam.project(points)
+    x, y = cam.pixels_to_camera(pixels[:, 0] - 0.5, pixels[:, 1] - 0.5)  # indices of centres
+    np.testing.assert_allclose(np.stack([x, y], axis=1), points[:, :2], atol=1e-12)
+    with pytest.raises(CameraError, match="orthographic"):
+        Camera(projection="perspective").pixels_to_camera(np.zeros(1), np.zeros(1))
+
+
 def test_azimuth_90_sees_the_front_on_the_left():
     cam = azimuth_camera(90)
     np.testing.assert_allclose(cam.position, [2.5, 0, 0], atol=1e-12)

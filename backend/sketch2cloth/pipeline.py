@@ -200,11 +200,8 @@ def stroke_box(prepared: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     rows, cols = np.nonzero(prepared > 0.5)
     if len(rows) == 0:
         raise PipelineError("the sketch has no strokes")
-    front = azimuth_camera(0.0)
-    # Camera.camera_to_pixels inverted: pixel i's centre i + 0.5 lies at (i + 0.5 - w / 2) / s.
-    scale = front.pixel_scale()
-    x = (np.array([cols.min(), cols.max()]) + 0.5 - front.width / 2) / scale
-    y = (front.height / 2 - (np.array([rows.max(), rows.min()]) + 0.5)) / scale
+    x, y = azimuth_camera(0.0).pixels_to_camera(np.array([cols.min(), cols.max()]),
+                                                np.array([rows.max(), rows.min()]))
     return np.array([x[0], y[0]]), np.array([x[1], y[1]])
 
 

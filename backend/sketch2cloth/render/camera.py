@@ -241,6 +241,20 @@ class Camera:
             x, y = x * s, y * s
         return np.stack([self.width / 2 + x, self.height / 2 - y], axis=1)
 
+    def pixels_to_camera(self, cols: np.ndarray, rows: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """``camera_to_pixels`` inverted for pixel centres: the (right, up) camera coordinates
+        of the pixels (column i, row j), whose centres lie at (i + 0.5, j + 0.5).
+
+        Orthographic cameras only (through a perspective camera a pixel sees a ray); for the
+        front camera (``azimuth_camera(0)``) these are garment space's x and y.
+        """
+        if self.is_perspective:
+            raise CameraError("pixels map back to the image plane only for orthographic cameras")
+        s = self.pixel_scale()
+        return ((np.asarray(cols, dtype=np.float64) + 0.5 - self.width / 2) / s,
+                (self.height / 2 - (np.asarray(rows, dtype=np.float64) + 0.5)) / s)
+
     def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project world points to the image.
 

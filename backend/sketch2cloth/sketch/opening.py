@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from sketch2cloth.extract.repair import ring_perimeter
 from sketch2cloth.geometry.topology import boundary_edges, boundary_loops, connected_components
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.sketch.silhouette import fill_outer_contour, largest_part
@@ -111,14 +112,6 @@ class FrontOpening:
         return cls(y, left, right)
 
 
-def _to_garment(cols: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pixel centres of the front camera at 256 -> garment (x, y) (as ``stroke_box``)."""
-    front = azimuth_camera(0.0)
-    scale = front.pixel_scale()
-    return ((np.asarray(cols, np.float64) + 0.5 - front.width / 2) / scale,
-            (front.height / 2 - (np.asarray(rows, np.float64) + 0.5)) / scale)
-
-
 def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
     """(start, stop) of the runs of True in a 1D bool array."""
     edges = np.diff(np.concatenate([[0], flags.view(np.int8), [0]]))
@@ -182,8 +175,9 @@ def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
         return None
     rows = np.array(chain)
     xs = np.array([found[r] for r in chain])
-    left, y = _to_garment(xs[:, 0], rows)
-    right, _ = _to_garment(xs[:, 1], rows)
+    front = azimuth_camera(0.0)  # its pixels are garment space's x and y
+    left, y = front.pixels_to_camera(xs[:, 0], rows)
+    right, _ = front.pixels_to_camera(xs[:, 1], rows)
     # Smooth the lines' wobble (a pixel either way) over five rows.
     left = ndimage.uniform_filter1d(left, 5, mode="nearest")
     right = ndimage.uniform_filter1d(right, 5, mode="nearest")
@@ -269,8 +263,7 @@ def _restore_specks(vertices: np.ndarray, faces: np.ndarray, cut: np.ndarray) ->
     cut = cut.copy()
     for _ in range(8):
         specks = [loop for loop in boundary_loops(faces[~cut])
-                  if np.linalg.norm(vertices[loop] - vertices[np.roll(loop, 1)], axis=1).sum()
-                  < SPECK_PERIMETER]
+                  if ring_perimeter(vertices, loop) < SPECK_PERIMETER]
         if not specks:
             break
         on_speck = np.zeros(len(vertices), dtype=bool)
