@@ -13,7 +13,7 @@ import trimesh
 from sketch2cloth.cli import main
 from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.garments.generate import generate_garment
-from sketch2cloth.geometry.topology import boundary_loops
+from sketch2cloth.geometry.topology import boundary_loops, connected_components
 from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
@@ -422,3 +422,47 @@ def test_a_garment_that_misdraws_its_sketch_is_read_again_from_the_outline(
     monkeypatch.undo()
     clean = pipe.generate(sketches["tshirt"][0])
     assert clean.reading == "sketch" and clean.misfit_px < module.MISFIT_PX
+
+
+@pytest.fixture(scope="module")
+def wide_pants(tmp_path_factory):
+    """The example pants doodle drawn twice as wide, as people draw pants: the encoder reads
+    it as a skirt."""
+    image = cv2.imread(str(Path(__file__).resolve().parents[1] / "examples"
+                           / "trousers_doodle.png"), cv2.IMREAD_GRAYSCALE)
+    path = tmp_path_factory.mktemp("legs") / "wide_pants.png"
+    cv2.imwrite(str(path), cv2.resize(image, (2 * image.shape[1], image.shape[0]),
+                                      interpolation=cv2.INTER_AREA))
+    return path
+
+
+def test_pants_drawn_wide_come_out_with_legs_at_the_drawing_s_proportions(pipe, wide_pants,
+                                                                          monkeypatch):
+    """A sketch that draws two legs but reads as a garment without them (``LEG_KINDS``) is
+    tried as the nearest training garments with legs; the one that draws the sketch best, at
+    its proportions, is kept, with its code, and stretched to the sketch's box."""
+    from sketch2cloth import pipeline as module
+    from sketch2cloth.pipeline import prepare_sketch, stroke_box
+
+    g = pipe.generate(wide_pants)
+    assert g.reading == "legs" and pipe.kind(g.latent) == "trousers"
+    codes = pipe.info["train_codes"]
+    assert np.min(np.abs(codes - g.latent).sum(axis=1)) == 0  # a training garment's code
+    lower, upper = stroke_box(prepare_sketch(wide_pants))
+    size = g.vertices[:, :2].max(axis=0) - g.vertices[:, :2].min(axis=0)
+    np.testing.assert_allclose(size, upper - lower, rtol=0.05)  # beyond BOX_FIT_LIMITS
+    assert max(g.box_scale[:2]) > module.BOX_FIT_LIMITS[1]
+    assert connected_components(g.faces)[0] == 1 and len(boundary_loops(g.faces)) == 3
+    assert g.reading_json()["from"] == "legs"
+    fitted = pipe.fit(g, wide_pants)
+    assert fitted.reading == "legs" and pipe.kind(fitted.latent) == "trousers"
+    monkeypatch.setattr(module, "LEG_KINDS", ())
+    plain = pipe.generate(wide_pants)
+    assert plain.reading == "sketch" and pipe.kind(plain.latent) == "skirt"
+
+
+def test_garments_read_right_are_not_tried_as_legs(pipe, sketches):
+    """Pants read as pants, and garments without legs, are read once."""
+    for family in ("trousers", "shorts", "skirt", "tshirt"):
+        g = pipe.generate(sketches[family][0])
+        assert g.reading == "sketch", family

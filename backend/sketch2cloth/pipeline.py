@@ -35,6 +35,7 @@ from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.sketch.legs import read_legs
 from sketch2cloth.sketch.opening import FrontOpening, cut_front_opening, read_front_opening
 from sketch2cloth.sketch.preprocess import prepare_sketch
 from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
@@ -170,6 +171,29 @@ jackets a chamfer of 0.409 against 0.406 (loops right on all 13 either way). Edi
 every mesh (the garment they start from is cut, and an uncut mesh cannot draw the front edges
 a captured view shows: on a test jacket redrawn wider, no uncut candidate came nearer the
 drawing than the start, 7.1 px against 1.4)."""
+
+LEG_KINDS = ("trousers", "shorts")
+"""Families of garments with two legs. A sketch that draws two legs (``sketch.legs``) but whose
+code reads as another family (``Pipeline.kind``: a pair of pants drawn wide read as a skirt)
+is tried as the training garments of these families nearest its code (``LEG_CANDIDATES``),
+and the one whose front contour draws the sketch best is kept if it draws it better than the
+encoder's garment (``drawing_misfit``). Empty: never."""
+
+SHAPE_ONLY = (1e-3, 1e3)
+"""``box_fit`` limits that stretch a garment to any box: its shape alone is compared."""
+
+LEG_BOX_FIT_LIMITS = (0.5, 2.0)
+"""``box_fit``'s bounds for a garment read as legs: its shape was chosen as the one that draws
+the sketch best at the sketch's proportions (``SHAPE_ONLY``), so it is stretched to them."""
+
+LEG_RANK_RESOLUTION = 64
+"""The candidates are ranked as meshes extracted at this resolution (0.16 s each rather than
+0.5 s at 128); the best of them is then extracted at the resolution asked for and compared
+with the encoder's garment."""
+
+LEG_CANDIDATES = 2
+"""How many training codes of each of ``LEG_KINDS`` ``Pipeline.generate`` tries on such a
+sketch (the nearest of each family: a skirt's code lies nearer shorts than trousers)."""
 
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
@@ -307,8 +331,10 @@ class Garment3D:
             one); None otherwise. The latent decodes the unstretched mesh.
         box_offset: with ``box_scale``, the (3,) shift of the stretch: ``vertices`` =
             ``box_scale`` * (the latent's own mesh) + ``box_offset``, per axis.
-        reading: what ``generate`` encoded: "sketch" (the sketch as drawn) or "outline" (its
-            outer contour alone, ``MISFIT_PX``); None for other garments.
+        reading: what ``generate`` encoded: "sketch" (the sketch as drawn), "outline" (its
+            outer contour alone, ``MISFIT_PX``) or "legs" (a training garment with legs, for a
+            sketch that draws legs read as a garment without them, ``LEG_KINDS``); None for
+            other garments.
         misfit_px: ``drawing_misfit`` of the chosen reading's stretched mesh (before a fit),
             for a garment made by ``generate``; None otherwise.
         opening: the front opening read off the sketch (``OPENING_KINDS``), in the same space
@@ -462,6 +488,7 @@ class Pipeline:
         garment = self.mesh_from_latent(z, resolution)
         garment.timings = {"prepare": t1 - t0, "encode": t2 - t1, **garment.timings}
         garment = self._read_again(garment, prepared, resolution)
+        garment = self._read_legs(garment, prepared, resolution)
         if fit:
             garment = self._fit(garment, prepared, None, resolution)
         else:
@@ -517,12 +544,55 @@ class Pipeline:
         garment.timings["reading"] = time.perf_counter() - t
         return garment
 
+    def _read_legs(self, garment: Garment3D, prepared: np.ndarray,
+                   resolution: int) -> Garment3D:
+        """The garment, or a training garment with legs if the sketch draws legs and that
+        draws it better (``LEG_KINDS``).
+
+        ``garment`` is ``_read_again``'s (unstretched, with its ``misfit_px``); so is the
+        result. The training codes of ``LEG_KINDS`` nearest its code are tried only when its
+        code reads as another family and ``read_legs`` finds two legs in the sketch.
+        """
+        t = time.perf_counter()
+        if (LEG_KINDS and self._code_families is not None
+                and self.kind(garment.latent) not in LEG_KINDS
+                and read_legs(prepared) is not None):
+            codes = self.info["train_codes"]
+            gaps = ((codes - garment.latent.astype(codes.dtype)) ** 2).sum(axis=1)
+            candidates = [index for kind in LEG_KINDS
+                          for index in np.flatnonzero(self._code_families == kind)[
+                              np.argsort(gaps[self._code_families == kind])[:LEG_CANDIDATES]]]
+
+            def shape_misfit(g: Garment3D) -> float:
+                return drawing_misfit(box_fit(g.vertices, prepared, SHAPE_ONLY)[0], g.faces,
+                                      prepared)
+
+            # The candidates are ranked on coarse meshes, the best of them then compared with
+            # the encoder's garment at the resolution asked for.
+            ranked = []
+            for index in candidates:
+                coarse = self.mesh_from_latent(codes[index], LEG_RANK_RESOLUTION)
+                garment.points_evaluated += coarse.points_evaluated
+                ranked.append((shape_misfit(coarse), index))
+            best = self.mesh_from_latent(codes[min(ranked)[1]], resolution)
+            garment.points_evaluated += best.points_evaluated
+            if shape_misfit(best) < shape_misfit(garment):
+                best.reading = "legs"
+                best.misfit_px = drawing_misfit(
+                    box_fit(best.vertices, prepared, LEG_BOX_FIT_LIMITS)[0], best.faces, prepared)
+                best.points_evaluated = garment.points_evaluated
+                best.timings = dict(garment.timings)
+                garment = best
+        garment.timings["legs"] = time.perf_counter() - t
+        return garment
+
     @staticmethod
     def _box_fit(garment: Garment3D, prepared: np.ndarray) -> None:
         """Stretch ``garment`` in place to the front sketch's box (``box_fit``)."""
         t = time.perf_counter()
         own = garment.vertices
-        garment.vertices, garment.box_scale = box_fit(own, prepared)
+        limits = LEG_BOX_FIT_LIMITS if garment.reading == "legs" else BOX_FIT_LIMITS
+        garment.vertices, garment.box_scale = box_fit(own, prepared, limits)
         # box_fit is a scale and a shift per axis; the shift, from the means, for edits.
         garment.box_offset = garment.vertices.mean(axis=0) - garment.box_scale * own.mean(axis=0)
         garment.timings["box_fit"] = time.perf_counter() - t
@@ -559,7 +629,9 @@ class Pipeline:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
         if garment.box_scale is not None or garment.opening is not None:
+            reading, misfit = garment.reading, garment.misfit_px
             garment = self.mesh_from_latent(garment.latent, resolution)  # the code's own mesh
+            garment.reading, garment.misfit_px = reading, misfit
         prepared = prepare_sketch(sketch)
         fitted = self._fit(garment, prepared, settings, resolution)
         self._open_front(fitted, prepared)
