@@ -1,5 +1,8 @@
 """Write the example sketches in examples/: front views of fresh procedural garments (seeds far
-from any training build) and doodle-style redraws of them, the kind a person draws.
+from any training build) and doodle-style redraws of them, the kind a person draws; and
+wide_pants.png, the trousers doodle drawn twice as wide, as people draw pants (the encoder
+reads it as a skirt; ``Pipeline.generate`` finds its legs, README "Pants drawn wide keep their
+legs").
 
     .venv/bin/python benchmarks/make_examples.py
 """
@@ -30,6 +33,10 @@ def main() -> None:
                                 np.random.default_rng(k), p_doodle=1.0)
         cv2.imwrite(str(OUT / f"{family}_doodle.png"), doodle)
         print(family)
+    doodle = cv2.imread(str(OUT / "trousers_doodle.png"), cv2.IMREAD_GRAYSCALE)
+    wide = cv2.resize(doodle, (2 * doodle.shape[1], doodle.shape[0]), interpolation=cv2.INTER_AREA)
+    cv2.imwrite(str(OUT / "wide_pants.png"), wide)
+    print("wide_pants")
 
 
 if __name__ == "__main__":

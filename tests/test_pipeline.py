@@ -425,15 +425,10 @@ def test_a_garment_that_misdraws_its_sketch_is_read_again_from_the_outline(
 
 
 @pytest.fixture(scope="module")
-def wide_pants(tmp_path_factory):
-    """The example pants doodle drawn twice as wide, as people draw pants: the encoder reads
-    it as a skirt."""
-    image = cv2.imread(str(Path(__file__).resolve().parents[1] / "examples"
-                           / "trousers_doodle.png"), cv2.IMREAD_GRAYSCALE)
-    path = tmp_path_factory.mktemp("legs") / "wide_pants.png"
-    cv2.imwrite(str(path), cv2.resize(image, (2 * image.shape[1], image.shape[0]),
-                                      interpolation=cv2.INTER_AREA))
-    return path
+def wide_pants():
+    """examples/wide_pants.png: the example pants doodle drawn twice as wide, as people draw
+    pants (``benchmarks/make_examples.py``); the encoder reads it as a skirt."""
+    return Path(__file__).resolve().parents[1] / "examples" / "wide_pants.png"
 
 
 def test_pants_drawn_wide_come_out_with_legs_at_the_drawing_s_proportions(pipe, wide_pants,
@@ -446,9 +441,12 @@ def test_pants_drawn_wide_come_out_with_legs_at_the_drawing_s_proportions(pipe, 
 
     g = pipe.generate(wide_pants)
     assert g.reading == "legs" and pipe.kind(g.latent) == "trousers"
-    codes = pipe.info["train_codes"]
-    assert np.min(np.abs(codes - g.latent).sum(axis=1)) == 0  # a training garment's code
-    lower, upper = stroke_box(prepare_sketch(wide_pants))
+    prepared = prepare_sketch(wide_pants)
+    # Its code is a training garment's, or the sketch's own read at the proportions of legs.
+    tried = [*pipe.info["train_codes"],
+             *(pipe.encode(module.at_aspect(prepared, a)) for a in module.LEG_ASPECTS)]
+    assert min(np.abs(z - g.latent).max() for z in tried) == 0
+    lower, upper = stroke_box(prepared)
     size = g.vertices[:, :2].max(axis=0) - g.vertices[:, :2].min(axis=0)
     np.testing.assert_allclose(size, upper - lower, rtol=0.05)  # beyond BOX_FIT_LIMITS
     assert max(g.box_scale[:2]) > module.BOX_FIT_LIMITS[1]
@@ -466,3 +464,13 @@ def test_garments_read_right_are_not_tried_as_legs(pipe, sketches):
     for family in ("trousers", "shorts", "skirt", "tshirt"):
         g = pipe.generate(sketches[family][0])
         assert g.reading == "sketch", family
+
+
+def test_a_sketch_redrawn_at_an_aspect_keeps_its_lines_in_a_box_of_that_shape(sketches):
+    from sketch2cloth.pipeline import at_aspect, prepare_sketch, stroke_box
+
+    prepared = prepare_sketch(sketches["skirt"][0])
+    for aspect in (0.5, 1.0, 2.0):
+        lower, upper = stroke_box(at_aspect(prepared, aspect))
+        width, height = upper - lower
+        assert width / height == pytest.approx(aspect, rel=0.04)

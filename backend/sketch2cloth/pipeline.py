@@ -17,6 +17,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import cv2
 import numpy as np
 import torch
 
@@ -175,9 +176,13 @@ drawing than the start, 7.1 px against 1.4)."""
 LEG_KINDS = ("trousers", "shorts")
 """Families of garments with two legs. A sketch that draws two legs (``sketch.legs``) but whose
 code reads as another family (``Pipeline.kind``: a pair of pants drawn wide read as a skirt)
-is tried as the training garments of these families nearest its code (``LEG_CANDIDATES``),
-and the one whose front contour draws the sketch best is kept if it draws it better than the
-encoder's garment (``drawing_misfit``). Empty: never."""
+is tried as the training garments of these families nearest its code (``LEG_CANDIDATES``)
+and as itself at their proportions (``LEG_ASPECTS``); the one whose front contour draws the
+sketch best at the sketch's proportions is kept if it draws it better than the encoder's
+garment (``drawing_misfit`` after ``SHAPE_ONLY``'s stretch). On the 25 dev doodles 16 -> 18
+came out of the drawn kind (two pants doodles read as skirts, both trousers now); no garment
+of the first 116 test garments or of real-dev changed. About 1.6 s when tried. Empty:
+never."""
 
 SHAPE_ONLY = (1e-3, 1e3)
 """``box_fit`` limits that stretch a garment to any box: its shape alone is compared."""
@@ -189,11 +194,21 @@ the sketch best at the sketch's proportions (``SHAPE_ONLY``), so it is stretched
 LEG_RANK_RESOLUTION = 64
 """The candidates are ranked as meshes extracted at this resolution (0.16 s each rather than
 0.5 s at 128); the best of them is then extracted at the resolution asked for and compared
-with the encoder's garment."""
+with the encoder's garment. With the training candidates alone, five of the first 80 redraws
+of ``LEG_ASPECTS`` changed family, as with every mesh at 128; with the encoder's garment
+compared coarse too, three."""
 
 LEG_CANDIDATES = 2
 """How many training codes of each of ``LEG_KINDS`` ``Pipeline.generate`` tries on such a
-sketch (the nearest of each family: a skirt's code lies nearer shorts than trousers)."""
+sketch (the nearest of each family: a skirt's code lies nearer shorts than trousers)..."""
+
+LEG_ASPECTS = (0.55, 1.0)
+"""...and the sketch itself, read again with its strokes' box redrawn at these widths over
+heights (``at_aspect``: the medians of the training trousers' and shorts' front sketches),
+when that reading is of ``LEG_KINDS``. On doodle-style redraws of 160 test trousers and
+shorts widened 1-2x, the right family for 137 rather than 135 without these readings (128
+with no legs reading at all), and the dev pants doodles' silhouettes followed closer (IoU
+0.64 -> 0.71, 0.68 -> 0.75)."""
 
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
@@ -242,6 +257,19 @@ def drawing_misfit(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarray
     if not drawn.any():
         return float("inf")
     return image_chamfer(prepared > 0.5, drawn)
+
+
+def at_aspect(prepared: np.ndarray, aspect: float) -> np.ndarray:
+    """A prepared sketch redrawn with its strokes' box at ``aspect`` (width over height)."""
+    rows, cols = np.nonzero(prepared > 0.5)
+    crop = prepared[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
+    height = crop.shape[0]
+    width = max(2, int(round(aspect * height)))
+    paper = (255 - 255 * cv2.resize(crop.astype(np.float32), (width, height),
+                                    interpolation=cv2.INTER_AREA)).astype(np.uint8)
+    page = np.full((height + 16, width + 16), 255, np.uint8)
+    page[8:8 + height, 8:8 + width] = paper
+    return prepare_sketch(page)
 
 
 def box_fit(vertices: np.ndarray, prepared: np.ndarray,
@@ -559,9 +587,13 @@ class Pipeline:
                 and read_legs(prepared) is not None):
             codes = self.info["train_codes"]
             gaps = ((codes - garment.latent.astype(codes.dtype)) ** 2).sum(axis=1)
-            candidates = [index for kind in LEG_KINDS
+            candidates = [codes[index] for kind in LEG_KINDS
                           for index in np.flatnonzero(self._code_families == kind)[
                               np.argsort(gaps[self._code_families == kind])[:LEG_CANDIDATES]]]
+            for aspect in LEG_ASPECTS:  # the sketch read again at the proportions of legs
+                z = self.encode(at_aspect(prepared, aspect))
+                if self.kind(z) in LEG_KINDS:
+                    candidates.append(z)
 
             def shape_misfit(g: Garment3D) -> float:
                 return drawing_misfit(box_fit(g.vertices, prepared, SHAPE_ONLY)[0], g.faces,
@@ -570,11 +602,11 @@ class Pipeline:
             # The candidates are ranked on coarse meshes, the best of them then compared with
             # the encoder's garment at the resolution asked for.
             ranked = []
-            for index in candidates:
-                coarse = self.mesh_from_latent(codes[index], LEG_RANK_RESOLUTION)
+            for index, z in enumerate(candidates):
+                coarse = self.mesh_from_latent(z, LEG_RANK_RESOLUTION)
                 garment.points_evaluated += coarse.points_evaluated
                 ranked.append((shape_misfit(coarse), index))
-            best = self.mesh_from_latent(codes[min(ranked)[1]], resolution)
+            best = self.mesh_from_latent(candidates[min(ranked)[1]], resolution)
             garment.points_evaluated += best.points_evaluated
             if shape_misfit(best) < shape_misfit(garment):
                 best.reading = "legs"

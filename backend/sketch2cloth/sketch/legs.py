@@ -53,7 +53,7 @@ def read_legs(prepared: np.ndarray) -> float | None:
 
     On the front sketches of the first 1,500 training garments this read legs in all 372
     trousers and shorts and in 10 of the 1,128 others (long sleeves hanging below the hem);
-    on doodle-style redraws of them (``augment_sketch``) in 277 of 372 and 24 of 1,128.
+    on doodle-style redraws of them (``augment_sketch``) in 271 of 372 and 22 of 1,128.
     """
     strokes = np.asarray(prepared) > 0.5
     rows, cols = np.nonzero(strokes)
