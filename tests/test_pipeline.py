@@ -459,6 +459,15 @@ def test_pants_drawn_wide_come_out_with_legs_at_the_drawing_s_proportions(pipe, 
     assert plain.reading == "sketch" and pipe.kind(plain.latent) == "skirt"
 
 
+def test_a_model_without_garments_with_legs_reads_drawn_legs_as_it_can(pipe, wide_pants):
+    """A model trained on other families (its training ids name no trousers or shorts) has
+    nothing with legs to try: the sketch is read as the encoder reads it."""
+    info = {**pipe.info, "train_ids": [f"{i.split('_')[0]}_top" for i in pipe.info["train_ids"]]}
+    other = Pipeline(pipe.model, info)
+    g = other.generate(wide_pants)
+    assert g.reading == "sketch" and other.kind(g.latent) == "top"
+
+
 def test_garments_read_right_are_not_tried_as_legs(pipe, sketches):
     """Pants read as pants, and garments without legs, are read once."""
     for family in ("trousers", "shorts", "skirt", "tshirt"):

@@ -595,6 +595,10 @@ class Pipeline:
                 if self.kind(z) in LEG_KINDS:
                     candidates.append(z)
 
+            if not candidates:  # a model trained on garments of other families
+                garment.timings["legs"] = time.perf_counter() - t
+                return garment
+
             def shape_misfit(g: Garment3D) -> float:
                 return drawing_misfit(box_fit(g.vertices, prepared, SHAPE_ONLY)[0], g.faces,
                                       prepared)
