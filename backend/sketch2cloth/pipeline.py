@@ -574,30 +574,19 @@ class Pipeline:
 
     def _read_legs(self, garment: Garment3D, prepared: np.ndarray,
                    resolution: int) -> Garment3D:
-        """The garment, or a training garment with legs if the sketch draws legs and that
-        draws it better (``LEG_KINDS``).
+        """The garment, or a garment with legs if the sketch draws legs and that draws it
+        better (``LEG_KINDS``).
 
         ``garment`` is ``_read_again``'s (unstretched, with its ``misfit_px``); so is the
-        result. The training codes of ``LEG_KINDS`` nearest its code are tried only when its
-        code reads as another family and ``read_legs`` finds two legs in the sketch.
+        result. Garments with legs are tried only when its code reads as another family and
+        ``read_legs`` finds two legs in the sketch.
         """
         t = time.perf_counter()
-        if (LEG_KINDS and self._code_families is not None
-                and self.kind(garment.latent) not in LEG_KINDS
-                and read_legs(prepared) is not None):
-            codes = self.info["train_codes"]
-            gaps = ((codes - garment.latent.astype(codes.dtype)) ** 2).sum(axis=1)
-            candidates = [codes[index] for kind in LEG_KINDS
-                          for index in np.flatnonzero(self._code_families == kind)[
-                              np.argsort(gaps[self._code_families == kind])[:LEG_CANDIDATES]]]
-            for aspect in LEG_ASPECTS:  # the sketch read again at the proportions of legs
-                z = self.encode(at_aspect(prepared, aspect))
-                if self.kind(z) in LEG_KINDS:
-                    candidates.append(z)
-
-            if not candidates:  # a model trained on garments of other families
-                garment.timings["legs"] = time.perf_counter() - t
-                return garment
+        candidates = (self._leg_candidates(garment.latent, prepared)
+                      if (LEG_KINDS and self._code_families is not None
+                          and self.kind(garment.latent) not in LEG_KINDS
+                          and read_legs(prepared) is not None) else [])
+        if candidates:  # none for a model trained on garments of other families
 
             def shape_misfit(g: Garment3D) -> float:
                 return drawing_misfit(box_fit(g.vertices, prepared, SHAPE_ONLY)[0], g.faces,
@@ -621,6 +610,22 @@ class Pipeline:
                 garment = best
         garment.timings["legs"] = time.perf_counter() - t
         return garment
+
+    def _leg_candidates(self, latent: np.ndarray, prepared: np.ndarray) -> list[np.ndarray]:
+        """Codes with legs to try for a sketch that draws legs: the ``LEG_CANDIDATES`` training
+        codes of each of ``LEG_KINDS`` nearest ``latent``, and the sketch's own codes at
+        ``LEG_ASPECTS`` that read as legs."""
+        codes = self.info["train_codes"]
+        gaps = ((codes - latent.astype(codes.dtype)) ** 2).sum(axis=1)
+        out = []
+        for kind in LEG_KINDS:
+            members = np.flatnonzero(self._code_families == kind)
+            out.extend(codes[members[np.argsort(gaps[members])[:LEG_CANDIDATES]]])
+        for aspect in LEG_ASPECTS:  # the sketch read again at the proportions of legs
+            z = self.encode(at_aspect(prepared, aspect))
+            if self.kind(z) in LEG_KINDS:
+                out.append(z)
+        return out
 
     @staticmethod
     def _box_fit(garment: Garment3D, prepared: np.ndarray) -> None:
