@@ -468,6 +468,25 @@ def test_a_model_without_garments_with_legs_reads_drawn_legs_as_it_can(pipe, wid
     assert g.reading == "sketch" and other.kind(g.latent) == "top"
 
 
+def test_candidates_with_legs_that_decode_to_no_surface_are_passed_over(pipe, wide_pants,
+                                                                         monkeypatch):
+    """A candidate whose field has no surface is skipped, not raised to the caller; with none
+    left the encoder's garment stays."""
+    from sketch2cloth import pipeline as module
+    from sketch2cloth.extract.field import EmptySurfaceError
+
+    extract = Pipeline.mesh_from_latent
+
+    def no_coarse_surface(self, latent, resolution=128, *args, **kwargs):
+        if resolution == module.LEG_RANK_RESOLUTION:
+            raise EmptySurfaceError("every face was removed")
+        return extract(self, latent, resolution, *args, **kwargs)
+
+    monkeypatch.setattr(Pipeline, "mesh_from_latent", no_coarse_surface)
+    g = pipe.generate(wide_pants)
+    assert g.reading == "sketch" and pipe.kind(g.latent) == "skirt"
+
+
 def test_garments_read_right_are_not_tried_as_legs(pipe, sketches):
     """Pants read as pants, and garments without legs, are read once."""
     for family in ("trousers", "shorts", "skirt", "tshirt"):

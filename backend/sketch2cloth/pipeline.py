@@ -596,12 +596,20 @@ class Pipeline:
             # the encoder's garment at the resolution asked for.
             ranked = []
             for index, z in enumerate(candidates):
-                coarse = self.mesh_from_latent(z, LEG_RANK_RESOLUTION)
+                try:
+                    coarse = self.mesh_from_latent(z, LEG_RANK_RESOLUTION)
+                except ValueError:  # an empty field (EmptySurfaceError): nothing to try
+                    continue
                 garment.points_evaluated += coarse.points_evaluated
                 ranked.append((shape_misfit(coarse), index))
-            best = self.mesh_from_latent(candidates[min(ranked)[1]], resolution)
-            garment.points_evaluated += best.points_evaluated
-            if shape_misfit(best) < shape_misfit(garment):
+            best = None
+            if ranked:
+                try:
+                    best = self.mesh_from_latent(candidates[min(ranked)[1]], resolution)
+                    garment.points_evaluated += best.points_evaluated
+                except ValueError:  # no surface at full resolution
+                    pass
+            if best is not None and shape_misfit(best) < shape_misfit(garment):
                 best.reading = "legs"
                 best.misfit_px = drawing_misfit(
                     box_fit(best.vertices, prepared, LEG_BOX_FIT_LIMITS)[0], best.faces, prepared)
@@ -622,7 +630,10 @@ class Pipeline:
             members = np.flatnonzero(self._code_families == kind)
             out.extend(codes[members[np.argsort(gaps[members])[:LEG_CANDIDATES]]])
         for aspect in LEG_ASPECTS:  # the sketch read again at the proportions of legs
-            z = self.encode(at_aspect(prepared, aspect))
+            try:
+                z = self.encode(at_aspect(prepared, aspect))
+            except ValueError:  # squeezed, faint strokes can fall below the ink threshold
+                continue
             if self.kind(z) in LEG_KINDS:
                 out.append(z)
         return out
