@@ -2,19 +2,24 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from test_edit import tube_mesh
 
+from sketch2cloth.edit.contour import sketch_ink
 from sketch2cloth.garments.generate import generate_garment
 from sketch2cloth.geometry.topology import boundary_loops, connected_components
-from sketch2cloth.render.camera import azimuth_camera
+from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 from sketch2cloth.sketch.opening import (
     FrontOpening,
     cut_front_opening,
+    moved_opening,
     opening_faces,
     read_front_opening,
+    read_front_opening_in_view,
 )
 from sketch2cloth.sketch.preprocess import prepare_sketch
 
@@ -139,3 +144,52 @@ def test_openings_round_trip_and_bad_ones_are_refused():
                 {"y": ["a", "b"], "left": [0, 0], "right": [0, 0]}):
         with pytest.raises(ValueError, match="opening"):
             FrontOpening.from_json(bad)
+
+
+@pytest.mark.parametrize("camera", [
+    Camera(), Camera(ortho_height=3.0), Camera(ortho_height=1.6, image_size=(400, 400)),
+    Camera(position=(0.1, 0.2, 2.5), target=(0.1, 0.2, 0.0)),
+    Camera(projection="perspective", fov_deg=40.0, position=(0.0, 0.0, 3.0),
+           ortho_height=2 * 3.0 * math.tan(math.radians(20.0))),
+], ids=["front", "zoomed out", "zoomed in, 400 px", "shifted", "perspective"])
+def test_an_edit_s_front_view_gives_the_front_edges_in_garment_space(jackets, camera):
+    """However the person framed the front view, the front edges it shows are read where
+    they lie on the garment: within two pixels of the training framing's reading, and down to
+    its hem (a perspective view, read as its orthographic twin, sees the back hem through the
+    gap a little higher; the strip runs on past the hem either way)."""
+    garment, sketch = jackets[0]
+    expected = read_front_opening(sketch)
+    view = render_sketch(garment.vertices, garment.faces, camera)
+    opening = read_front_opening_in_view(sketch_ink(view, camera), camera)
+    assert opening is not None
+    middle = (opening.y < 0.3) & (opening.y > -0.3)
+    for side in ("left", "right"):
+        at = np.interp(opening.y[middle], expected.y[::-1], getattr(expected, side)[::-1])
+        np.testing.assert_allclose(getattr(opening, side)[middle], at, atol=0.016)
+    hem = 0.05 if camera.is_perspective else 0.015
+    assert opening.y[-1] == pytest.approx(expected.y[-1], abs=hem)
+
+
+def test_views_that_do_not_face_the_front_give_no_opening(jackets):
+    garment, _ = jackets[0]
+    for camera in (azimuth_camera(30.0), Camera(up=(0.5, 0.866, 0.0)), azimuth_camera(180.0)):
+        view = render_sketch(garment.vertices, garment.faces, camera)
+        assert read_front_opening_in_view(sketch_ink(view, camera), camera) is None
+    assert read_front_opening_in_view(np.zeros((0, 2)), Camera()) is None
+
+
+def test_an_opening_moves_as_far_as_its_drawn_edges_moved():
+    y = np.array([0.4, 0.0, -0.4])
+    opening = FrontOpening(y, np.full(3, -0.03), np.full(3, 0.03))
+    shown = FrontOpening(y, np.full(3, -0.04), np.full(3, 0.04))  # the cut's edges, as drawn
+    drawn = FrontOpening(np.array([0.3, -0.5]), np.array([-0.06, -0.04]), np.array([0.05, 0.04]))
+    moved = moved_opening(opening, drawn, shown)
+    np.testing.assert_allclose(moved.y, drawn.y)
+    np.testing.assert_allclose(moved.left, [-0.05, -0.03])
+    np.testing.assert_allclose(moved.right, [0.04, 0.03])
+    # Nothing shown (a closed jacket drawn open), or no opening yet: the drawn edges.
+    assert moved_opening(None, drawn, shown) is drawn
+    assert moved_opening(opening, drawn, None) is drawn
+    # Edges drawn across each other close the strip to its middle, never past it.
+    crossed = moved_opening(opening, FrontOpening(y, np.full(3, 0.02), np.full(3, -0.02)), shown)
+    assert (crossed.left <= crossed.right).all()

@@ -277,7 +277,7 @@ def test_the_command_line_edits_the_stretched_mesh_it_exported(pipe, sketches, t
     exported = trimesh.Trimesh(own.vertices * scale + offset, own.faces, process=False)
     exported.export(out)
     camera = tmp_path / "front.json"
-    camera.write_text(json.dumps(azimuth_camera(0).to_json()))
+    camera.write_text(json.dumps(azimuth_camera(30).to_json()))
     assert main(["capture", str(out), "--camera", str(camera), "-o",
                  str(tmp_path / "view.png")]) == 0  # the view, redrawn as it is
     edit = ["edit", "--latent", str(tmp_path / "g.latent.npy"), "--sketch",
@@ -343,16 +343,54 @@ def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches
     assert pipe.generate(sketches["tshirt"][0]).opening is None
 
 
+def test_a_front_view_redrawn_with_the_front_edges_apart_moves_the_opening(pipe, open_jacket):
+    """An edit from a camera facing the front (here zoomed out, not the training framing)
+    reads the front edges the sketch draws: drawn 0.04 further apart, the edited jacket's
+    opening follows them; from the side the stored opening is kept."""
+    from sketch2cloth.edit.optimize import EditSettings
+    from sketch2cloth.pipeline import open_front
+    from sketch2cloth.render.camera import Camera
+    from sketch2cloth.sketch.opening import FrontOpening
+
+    _, g = open_jacket
+    box = (g.box_scale, g.box_offset)
+    own = pipe.mesh_from_latent(g.latent)  # uncut: the wider strip is cut into it
+    wider = FrontOpening(g.opening.y, g.opening.left - 0.04, g.opening.right + 0.04)
+    camera = Camera(ortho_height=2.4)
+    drawn = render_sketch(*open_front(own.vertices * box[0] + box[1], own.faces, wider), camera)
+    settings = EditSettings.for_steps(4)
+    edited = pipe.edit(g.latent, drawn, camera, mesh=(g.vertices, g.faces), settings=settings,
+                       box=box, opening=g.opening)
+    middle = slice(len(edited.opening.y) // 4, 3 * len(edited.opening.y) // 4)
+    at = np.interp(edited.opening.y[middle], g.opening.y[::-1], g.opening.left[::-1])
+    np.testing.assert_allclose(edited.opening.left[middle], at - 0.04, atol=0.015)
+    at = np.interp(edited.opening.y[middle], g.opening.y[::-1], g.opening.right[::-1])
+    np.testing.assert_allclose(edited.opening.right[middle], at + 0.04, atol=0.015)
+    assert len(boundary_loops(edited.faces)) == 3
+    # The front view as it is, redrawn unchanged, leaves the opening where it was (its cut's
+    # rendered edges lie a little outside the strip: read back as is, it would widen).
+    same = pipe.edit(g.latent, render_sketch(g.vertices, g.faces, camera), camera,
+                     mesh=(g.vertices, g.faces), settings=settings, box=box, opening=g.opening)
+    for side in ("left", "right"):
+        at = np.interp(same.opening.y, g.opening.y[::-1], getattr(g.opening, side)[::-1])
+        np.testing.assert_allclose(getattr(same.opening, side), at, atol=1e-9)
+    side = azimuth_camera(90)
+    kept = pipe.edit(g.latent, render_sketch(g.vertices, g.faces, side), side,
+                     mesh=(g.vertices, g.faces), settings=settings, box=box, opening=g.opening)
+    assert kept.opening is g.opening
+
+
 def test_the_command_line_keeps_a_jacket_s_opening_for_its_edits(open_jacket, tmp_path, capsys):
     """generate --save-latent writes the opening into <stem>.box.json beside the stretch;
-    edit cuts it into the edited mesh and writes it on beside the edited latent."""
+    edit cuts it into the edited mesh and writes it on beside the edited latent (a view that
+    does not face the front: a front view's edges would be read again)."""
     path, made = open_jacket
     out = tmp_path / "j.obj"
     assert main(["generate", str(path), "-o", str(out), "--save-latent"]) == 0
     saved = json.loads((tmp_path / "j.box.json").read_text())
     assert saved["opening"] == made.opening.to_json()
-    camera = tmp_path / "front.json"
-    camera.write_text(json.dumps(azimuth_camera(0).to_json()))
+    camera = tmp_path / "view.json"
+    camera.write_text(json.dumps(azimuth_camera(30).to_json()))
     assert main(["capture", str(out), "--camera", str(camera), "-o",
                  str(tmp_path / "view.png")]) == 0
     capsys.readouterr()

@@ -118,7 +118,8 @@ class FakePipeline:
                             fit=1.0, seconds=time.perf_counter() - t, radius=1.0)
         return Garment3D(g.vertices, g.faces, z, {"edit": result.seconds,
                                                   "total": time.perf_counter() - t},
-                         edit=result)
+                         edit=result,
+                         opening=None if opening is None else FrontOpening.from_json(opening))
 
 
 def _serve_fake(argv: list[str]) -> None:

@@ -37,7 +37,13 @@ from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 from sketch2cloth.sketch.legs import read_legs
-from sketch2cloth.sketch.opening import FrontOpening, cut_front_opening, read_front_opening
+from sketch2cloth.sketch.opening import (
+    FrontOpening,
+    cut_front_opening,
+    moved_opening,
+    read_front_opening,
+    read_front_opening_in_view,
+)
 from sketch2cloth.sketch.preprocess import prepare_sketch
 from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
 
@@ -733,7 +739,12 @@ class Pipeline:
                 ``mesh`` is then the stretched mesh.
             opening: the garment's front opening (``Garment3D.opening`` or its ``to_json``),
                 in the space of the garment shown (stretched by ``box``): every mesh the edit
-                extracts has it cut (``open_front``), so the edited jacket stays open.
+                extracts has it cut (``open_front``), so the edited jacket stays open. When
+                the camera faces the front and the sketch draws front edges (for a garment
+                with an opening, or one whose code reads as a jacket), the opening moves as
+                far as the drawn edges lie from those the view of ``mesh`` shows
+                (``read_front_opening_in_view``, ``moved_opening``), and a closed jacket
+                drawn open is opened.
 
         Returns:
             the edited ``Garment3D`` (its ``edit`` says how the optimisation went).
@@ -761,18 +772,28 @@ class Pipeline:
         if box is not None:
             decoder = _StretchedDecoder(decoder, scale, offset)
 
+        ink = sketch_ink(sketch, camera)
+        cut = opening
+
         def extract(z: np.ndarray, res: int) -> tuple[np.ndarray, np.ndarray]:
             vertices, faces = self._edited_mesh(z, res)
             if box is not None:
                 vertices = vertices * scale + offset
-            if opening is not None:
-                vertices, faces = open_front(vertices, faces, opening)
+            if cut is not None:
+                vertices, faces = open_front(vertices, faces, cut)
             return vertices, faces
 
-        ink = sketch_ink(sketch, camera)
+        drawn = (read_front_opening_in_view(ink, camera)
+                 if opening is not None or self.kind(latent) in OPENING_KINDS else None)
+        if drawn is not None:  # a front view: the opening moves as its drawn edges moved
+            if mesh is None:
+                mesh = extract(latent, int(resolution))
+            shown = read_front_opening_in_view(
+                sketch_ink(render_sketch(*mesh, camera), camera), camera)
+            cut = moved_opening(opening, drawn, shown)
         result = edit_latent(decoder, extract, latent, ink, camera, self.prior,
                              settings, mesh=mesh, resolution=int(resolution))
-        garment = Garment3D(*result.mesh, result.latent, opening=opening)
+        garment = Garment3D(*result.mesh, result.latent, opening=cut)
         if box is not None:
             garment.box_scale, garment.box_offset = scale, offset
         garment.edit = result

@@ -306,8 +306,8 @@ def edit(garment_id: str) -> Response:
             "parent": version.number, "camera": camera.to_json(), "edit": garment.edit.to_json()}
     if box is not None:
         info["box"] = box
-    if opening is not None:
-        info["opening"] = opening
+    if garment.opening is not None:  # the stored one, or the one the front view redrew
+        info["opening"] = garment.opening.to_json()
     try:
         record = services.store.add_version(garment_id, garment.vertices, garment.faces,
                                             garment.latent, source="edit", sketch=upload.data,

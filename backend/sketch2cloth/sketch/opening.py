@@ -13,6 +13,7 @@ nearest training codes), so the fold line down a t-shirt's middle is not taken f
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,7 +21,8 @@ from scipy import ndimage
 
 from sketch2cloth.extract.repair import ring_perimeter
 from sketch2cloth.geometry.topology import boundary_edges, boundary_loops, connected_components
-from sketch2cloth.render.camera import azimuth_camera
+from sketch2cloth.render.camera import Camera, azimuth_camera
+from sketch2cloth.sketch.preprocess import redraw_in_view
 from sketch2cloth.sketch.silhouette import fill_outer_contour, largest_part
 
 SEARCH_HALF_WIDTH = 0.1
@@ -71,6 +73,10 @@ TOP_MARGINS = (TOP_MARGIN, 0.08, 0.16, 0.32)
 """``cut_front_opening`` runs the cut this far above the lines' top, each in turn until one
 joins the loops: a deep V's front edges can start far below the decoder's shallower neckline
 (which cannot draw deep V's), and no cloth lies between them in the truth."""
+
+FRONT_VIEW_DEG = 10.0
+"""An edit's sketch is read for front edges (``read_front_opening_in_view``) only when its
+camera looks at the garment's front, and holds it upright, within this many degrees."""
 
 FRONT_RADIUS = 0.04
 """The front layer at a face is told from the back by the mesh's depth within this radius."""
@@ -182,6 +188,77 @@ def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
     left = ndimage.uniform_filter1d(left, 5, mode="nearest")
     right = ndimage.uniform_filter1d(right, 5, mode="nearest")
     return FrontOpening(y, left, right)
+
+
+def read_front_opening_in_view(ink: np.ndarray, camera: Camera) -> FrontOpening | None:
+    """The front opening an edit's sketch draws, in garment space, or None.
+
+    Args:
+        ink: (M, 2) pixel centres (x, y) of the sketch's strokes in ``camera``'s image
+            (``edit.contour.sketch_ink``).
+        camera: the camera the sketch was drawn in. A perspective camera is read as its
+            orthographic twin (``ortho_height`` shows the target's plane at the same size).
+
+    Returns:
+        what ``read_front_opening`` reads of the strokes redrawn in the front camera's view,
+        whose pixels are garment space's x and y (so a garment shown stretched is read as
+        shown); None when the camera does not face the front (``FRONT_VIEW_DEG``) or the
+        sketch draws no opening.
+    """
+    right, up, forward = camera.basis()
+    near = math.cos(math.radians(FRONT_VIEW_DEG))
+    if -forward[2] < near or up[1] < near or len(ink) == 0:
+        return None
+    front = azimuth_camera(0.0)
+    # An edit pixel (x, y) lies on the target's plane at target + a right + b up, with
+    # a = (x - w/2) / s and b = (h/2 - y) / s; the front camera sees that point at its own
+    # pixel (w'/2 + X s', h'/2 - Y s'). Both are affine in (x, y).
+    s, s_front = camera.height / camera.ortho_height, front.pixel_scale()
+    axes = np.stack([right[:2], up[:2]], axis=1)  # garment (X, Y) per unit (a, b)
+    to_plane = np.array([[1.0 / s, 0.0, -camera.width / (2 * s)],
+                         [0.0, -1.0 / s, camera.height / (2 * s)]])
+    plane = axes @ to_plane
+    plane[:, 2] += np.asarray(camera.target, dtype=np.float64)[:2]
+    to_front = np.array([[s_front, 0.0], [0.0, -s_front]])
+    forward_map = to_front @ plane
+    forward_map[:, 2] += [front.width / 2.0, front.height / 2.0]
+    strokes = np.zeros((camera.height, camera.width), bool)
+    cols = np.clip(np.floor(ink[:, 0]).astype(int), 0, camera.width - 1)
+    rows = np.clip(np.floor(ink[:, 1]).astype(int), 0, camera.height - 1)
+    strokes[rows, cols] = True
+    # The map takes pixel centres (i + 0.5) to pixel centres; the warp indexes pixels by i.
+    shift = forward_map[:, :2] @ [0.5, 0.5] + forward_map[:, 2] - 0.5
+    forward_map[:, 2] = shift
+    return read_front_opening(redraw_in_view(strokes, forward_map, front.image_size))
+
+
+def moved_opening(opening: FrontOpening | None, drawn: FrontOpening,
+                  shown: FrontOpening | None) -> FrontOpening:
+    """A garment's opening moved as far as a redrawn view moved its front edges.
+
+    Args:
+        opening: the garment's opening (None: it has none).
+        drawn: the front edges the redrawn view draws (``read_front_opening_in_view``).
+        shown: the front edges the same view of the garment as it is shows, or None.
+
+    Returns:
+        ``drawn`` itself when the garment has no opening or its view shows none (a closed
+        jacket drawn open); else ``opening`` shifted at each of ``drawn``'s heights by how far
+        the drawn edges lie from the shown ones. A cut's rendered edges lie a little outside
+        its strip, so reading them back as the opening would widen it with every edit; only
+        the person's change is applied.
+    """
+    if opening is None or shown is None:
+        return drawn
+    y = drawn.y
+
+    def at(strip: FrontOpening, side: str) -> np.ndarray:
+        return np.interp(y, strip.y[::-1], getattr(strip, side)[::-1])
+
+    left = at(opening, "left") + drawn.left - at(shown, "left")
+    right = at(opening, "right") + drawn.right - at(shown, "right")
+    middle = (left + right) / 2.0
+    return FrontOpening(y, np.minimum(left, middle), np.maximum(right, middle))
 
 
 def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening,

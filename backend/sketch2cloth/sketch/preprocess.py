@@ -344,11 +344,40 @@ def _redraw(strokes: np.ndarray, size: int, span: float, stroke_px: float) -> np
     # Map canvas pixel -> skeleton pixel: p_skel = (p_canvas - size/2 + 0.5) / scale + centre.
     inverse = np.array([[1.0 / scale, 0.0, centre[0] - (size / 2.0 - 0.5) / scale],
                         [0.0, 1.0 / scale, centre[1] - (size / 2.0 - 0.5) / scale]])
+    return _draw_centre_lines(skeleton, inverse, scale, (size, size), stroke_px)
+
+
+def _draw_centre_lines(skeleton: np.ndarray, inverse: np.ndarray, scale: float,
+                       size: tuple[int, int], stroke_px: float) -> np.ndarray:
+    """Centre lines (uint8, nonzero on the lines) drawn on a (width, height) ``size`` canvas
+    at ``stroke_px``, anti-aliased: ``inverse`` (2, 3) maps a canvas pixel to a line pixel,
+    ``scale`` canvas pixels per line pixel. The lines' distance field is warped, so they stay
+    connected whatever the scale."""
     distance = cv2.distanceTransform(np.uint8(skeleton == 0), cv2.DIST_L2, 5)
-    warped = cv2.warpAffine(distance, inverse, (size, size),
+    warped = cv2.warpAffine(distance, inverse, size,
                             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                            borderMode=cv2.BORDER_CONSTANT, borderValue=float(size))
+                            borderMode=cv2.BORDER_CONSTANT, borderValue=float(max(size)))
     return np.clip(stroke_px / 2.0 + 0.5 - warped * scale, 0.0, 1.0).astype(np.float32)
+
+
+def redraw_in_view(strokes: np.ndarray, forward: np.ndarray, size: tuple[int, int],
+                   stroke_px: float = 2.0) -> np.ndarray:
+    """(H, W) bool strokes thinned and drawn in another view, as ``prepare_sketch`` draws.
+
+    Args:
+        strokes: (H, W) bool ink.
+        forward: (2, 3) affine map from a strokes pixel (x, y) to a pixel of the new view, a
+            similarity (a uniform scale, a rotation and a shift).
+        size: (width, height) of the new view.
+        stroke_px: the width the lines are drawn at.
+
+    Returns:
+        (height, width) float32, 1 = ink.
+    """
+    skeleton = cv2.ximgproc.thinning(strokes.view(np.uint8) * np.uint8(255))
+    scale = float(np.sqrt(abs(np.linalg.det(np.asarray(forward, dtype=np.float64)[:, :2]))))
+    inverse = cv2.invertAffineTransform(np.asarray(forward, dtype=np.float64))
+    return _draw_centre_lines(skeleton, inverse, scale, size, stroke_px)
 
 
 def prepare_sketch(source: bytes | str | Path | Image.Image | np.ndarray) -> np.ndarray:
