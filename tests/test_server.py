@@ -82,6 +82,8 @@ class FakePipeline:
     """What every generated garment says was read (``Garment3D.reading``, ``misfit_px``)."""
     opening = {"y": [0.4, 0.0, -0.4], "left": [-0.02, -0.03, -0.03], "right": [0.02, 0.03, 0.04]}
     """The front opening every generated garment says its sketch drew (``Garment3D.opening``)."""
+    widen = 0.01
+    """How far each edit moves the opening's front edges apart, as a redrawn front view can."""
 
     def __init__(self) -> None:
         self.edit_boxes: list = []  # the ``box`` each edit was given
@@ -116,10 +118,13 @@ class FakePipeline:
         z = np.asarray(latent, np.float32) + 1
         result = EditResult(z, (g.vertices, g.faces), steps=1, fits=[1.0], start_fit=2.0,
                             fit=1.0, seconds=time.perf_counter() - t, radius=1.0)
+        moved = None  # a front view redrawn with the front edges apart moves the opening
+        if opening is not None:
+            o = FrontOpening.from_json(opening)
+            moved = FrontOpening(o.y, o.left - self.widen, o.right + self.widen)
         return Garment3D(g.vertices, g.faces, z, {"edit": result.seconds,
                                                   "total": time.perf_counter() - t},
-                         edit=result,
-                         opening=None if opening is None else FrontOpening.from_json(opening))
+                         edit=result, opening=moved)
 
 
 def _serve_fake(argv: list[str]) -> None:
@@ -456,7 +461,8 @@ def _lifecycle(api: ApiClient) -> None:
 def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_path, doc):
     """generate stretches a garment to its sketch's box, and its code decodes the unstretched
     mesh: every edit, of the garment or of an edit of it, is told the stretch to fit and keep,
-    and the jacket's front opening to cut again; both survive a restart and show in the API."""
+    and the jacket's front opening to cut again (and stores the opening the edit made, which a
+    front view can move); both survive a restart and show in the API."""
     fake = FakePipeline()
     app = _app(tmp_path, PIPELINE=fake)
     api = ApiClient(_flask_sender(app.test_client()), doc)
@@ -472,10 +478,14 @@ def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_pa
     record = app.extensions["sketch2cloth"].store.get(gid)  # what a restart reads back
     assert [v.info["box"] for v in record.versions] == [
         {"scale": fake.box[0], "offset": fake.box[1]}] * 3
-    assert fake.edit_openings == [fake.opening] * 2
-    assert [v.info["opening"] for v in record.versions] == [fake.opening] * 3
+    # Each edit is given its version's opening and the edited garment's is stored.
+    o = FrontOpening.from_json(fake.opening)
+    openings = [FrontOpening(o.y, o.left - k * fake.widen, o.right + k * fake.widen).to_json()
+                for k in range(3)]
+    assert fake.edit_openings == openings[:2]
+    assert [v.info["opening"] for v in record.versions] == openings
     versions = api("GET", f"/api/garments/{gid}").json["versions"]
-    assert [v["opening"] for v in versions] == [fake.opening] * 3
+    assert [v["opening"] for v in versions] == openings
 
 
 def test_bad_edits_get_clear_errors_and_leave_the_garment_as_it_was(api):
