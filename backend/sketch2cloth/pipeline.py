@@ -187,7 +187,7 @@ and as itself at their proportions (``LEG_ASPECTS``); the one whose front contou
 sketch best at the sketch's proportions is kept if it draws it better than the encoder's
 garment (``drawing_misfit`` after ``SHAPE_ONLY``'s stretch). On the 25 dev doodles 16 -> 18
 came out of the drawn kind (two pants doodles read as skirts, both trousers now); no garment
-of the first 116 test garments or of real-dev changed. About 1.6 s when tried. Empty:
+of the first 116 test garments or of real-dev changed. About 1.4-1.8 s more when tried. Empty:
 never."""
 
 SHAPE_ONLY = (1e-3, 1e3)
