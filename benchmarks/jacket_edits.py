@@ -48,10 +48,8 @@ def edge_px(drawn: FrontOpening | None, got: FrontOpening | None) -> float | Non
     y = drawn.y[(drawn.y < got.y[0]) & (drawn.y > got.y[-1])]
     if len(y) == 0:
         return None
-    gaps = [np.abs(np.interp(y, o.y[::-1], getattr(o, side)[::-1])
-                   - np.interp(y, drawn.y[::-1], getattr(drawn, side)[::-1]))
-            for o in (got,) for side in ("left", "right")]
-    return float(np.mean(np.concatenate(gaps))) * PIXELS_PER_UNIT
+    gaps = np.abs(np.subtract(got.at(y), drawn.at(y)))  # (2, heights): left and right
+    return float(gaps.mean()) * PIXELS_PER_UNIT
 
 
 def _summary(mode: str, row: dict) -> str:

@@ -94,6 +94,11 @@ class FrontOpening:
     left: np.ndarray
     right: np.ndarray
 
+    def at(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The (left, right) edges at heights ``y``, interpolated (held at the ends)."""
+        return (np.interp(y, self.y[::-1], self.left[::-1]),
+                np.interp(y, self.y[::-1], self.right[::-1]))
+
     def to_json(self) -> dict:
         return {"y": [round(float(v), 5) for v in self.y],
                 "left": [round(float(v), 5) for v in self.left],
@@ -250,15 +255,11 @@ def moved_opening(opening: FrontOpening | None, drawn: FrontOpening,
     """
     if opening is None or shown is None:
         return drawn
-    y = drawn.y
-
-    def at(strip: FrontOpening, side: str) -> np.ndarray:
-        return np.interp(y, strip.y[::-1], getattr(strip, side)[::-1])
-
-    left = at(opening, "left") + drawn.left - at(shown, "left")
-    right = at(opening, "right") + drawn.right - at(shown, "right")
+    (left, right), (shown_left, shown_right) = opening.at(drawn.y), shown.at(drawn.y)
+    left = left + drawn.left - shown_left
+    right = right + drawn.right - shown_right
     middle = (left + right) / 2.0
-    return FrontOpening(y, np.minimum(left, middle), np.maximum(right, middle))
+    return FrontOpening(drawn.y, np.minimum(left, middle), np.maximum(right, middle))
 
 
 def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening,
