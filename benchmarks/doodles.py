@@ -12,6 +12,11 @@ shorts) is rasterised as a person's front-view sketch and turned into a garment.
 - Silhouette: intersection over union of the drawing's filled outline (gaps closed) and the
   garment's front silhouette, both cropped to their bounding box and scaled into one 128 x 128
   frame (the drawing's size and position are the person's, so only its shape is compared).
+- Parts: whether the garment's own front sketch shows the parts of the drawn kind, read as the
+  pipeline reads a drawing: sleeves at both sides for a t-shirt, sweater or jacket
+  (``read_arms``), two legs for pants and shorts (``read_legs``). The kind above is the code's
+  neighbours'; this one is the mesh's (a fit can move a code among a skirt's neighbours while
+  its mesh keeps its sleeves).
 - Baseline in the same run, with ``--data`` (the training data set): retrieval of the nearest
   training garment by the sketch's HOG descriptor (its family is its kind).
 - ``--fit``: the garment is also fitted to the drawing's lines (``generate(fit=True)``, as the
@@ -30,8 +35,10 @@ import torch
 
 from sketch2cloth.pipeline import Pipeline
 from sketch2cloth.render.camera import azimuth_camera
-from sketch2cloth.render.contours import render_contours
+from sketch2cloth.render.contours import render_contours, render_sketch
+from sketch2cloth.sketch.arms import read_arms
 from sketch2cloth.sketch.doodles import load_quickdraw, rasterize_strokes
+from sketch2cloth.sketch.legs import read_legs
 
 REPO = Path(__file__).resolve().parents[1]
 WORD_FAMILIES = {"t-shirt": {"tshirt"}, "sweater": {"longsleeve", "jacket"},
@@ -72,6 +79,16 @@ def drawing_silhouette(image: np.ndarray) -> np.ndarray:
     return mask.astype(bool)
 
 
+WORD_PARTS = {"t-shirt": read_arms, "sweater": read_arms, "jacket": read_arms,
+              "pants": read_legs, "shorts": read_legs}
+"""The reader of the parts each word's garment has (sleeves, legs)."""
+
+
+def shows_parts(word: str, vertices: np.ndarray, faces: np.ndarray) -> bool:
+    """Whether the mesh's own front sketch shows the parts of ``word``'s garments."""
+    return WORD_PARTS[word](render_sketch(vertices, faces, azimuth_camera(0.0)) < 128) is not None
+
+
 def iou(a: np.ndarray, b: np.ndarray) -> float:
     return float((a & b).sum() / max((a | b).sum(), 1))
 
@@ -108,10 +125,12 @@ def main() -> None:
             g = pipe.generate(image)
             kind = kind_of(g.latent)
             row = {"word": doodle.word, "k": k, "kind": kind,
-                   "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces)))}
+                   "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces))),
+                   "parts": shows_parts(doodle.word, g.vertices, g.faces)}
             if args.fit:
                 fitted = pipe.fit(g, image)
                 row["fit_kind"] = kind_of(fitted.latent)
+                row["fit_parts"] = shows_parts(doodle.word, fitted.vertices, fitted.faces)
                 row["fit_iou"] = iou(drawn, framed(front_silhouette(fitted.vertices,
                                                                     fitted.faces)))
             if retrieval is not None:
@@ -123,19 +142,22 @@ def main() -> None:
             extra = (f"  retrieval {row['retrieval_kind']:10s} IoU {row['retrieval_iou']:.2f}"
                      if retrieval is not None else "")
             if args.fit:
-                extra += f"  fitted {row['fit_kind']:10s} IoU {row['fit_iou']:.2f}"
-            print(f"{doodle.word:8s} #{k}  ours {kind:10s} IoU {row['iou']:.2f}{extra}",
-                  flush=True)
+                extra += (f"  fitted {row['fit_kind']:10s} IoU {row['fit_iou']:.2f} parts "
+                          f"{'yes' if row['fit_parts'] else 'no '}")
+            print(f"{doodle.word:8s} #{k}  ours {kind:10s} IoU {row['iou']:.2f} parts "
+                  f"{'yes' if row['parts'] else 'no '}{extra}", flush=True)
 
     def right(key: str) -> int:
         return sum(r[key] in WORD_FAMILIES.get(r["word"], {r["word"]}) for r in rows)
 
     print(f"\n{len(rows)} doodles from {args.doodles}")
     print(f"ours: the drawn kind {right('kind')}/{len(rows)}, silhouette IoU median "
-          f"{statistics.median(r['iou'] for r in rows):.2f}")
+          f"{statistics.median(r['iou'] for r in rows):.2f}, the kind's parts shown "
+          f"{sum(r['parts'] for r in rows)}/{len(rows)}")
     if args.fit:
         print(f"ours fitted: the drawn kind {right('fit_kind')}/{len(rows)}, silhouette IoU "
-              f"median {statistics.median(r['fit_iou'] for r in rows):.2f}")
+              f"median {statistics.median(r['fit_iou'] for r in rows):.2f}, the kind's parts "
+              f"shown {sum(r['fit_parts'] for r in rows)}/{len(rows)}")
     if retrieval is not None:
         print(f"retrieval: the drawn kind {right('retrieval_kind')}/{len(rows)}, silhouette IoU "
               f"median {statistics.median(r['retrieval_iou'] for r in rows):.2f}")

@@ -2,7 +2,9 @@
 from any training build) and doodle-style redraws of them, the kind a person draws; and
 wide_pants.png, the trousers doodle drawn twice as wide, as people draw pants (the encoder
 reads it as a skirt; ``Pipeline.generate`` finds its legs, README "Pants drawn wide keep their
-legs").
+legs"); and coat_doodle.png, a coat drawn as people draw one, its sleeves hanging beside the
+body (the encoder reads it as a tank top; ``Pipeline.generate`` finds its sleeves, README "Coats
+drawn with their sleeves hanging keep them").
 
     .venv/bin/python benchmarks/make_examples.py
 """
@@ -22,6 +24,28 @@ from sketch2cloth.sketch.augment import augment_sketch
 
 OUT = Path(__file__).resolve().parents[1] / "examples"
 
+COAT_STROKES = [
+    [(96, 40), (66, 52), (44, 120), (28, 196)],  # the left sleeve's outer line, down to the cuff
+    [(28, 196), (50, 202), (62, 140), (76, 110)],  # the cuff, the inner line up to the armpit
+    [(76, 110), (80, 218), (124, 222)],  # the body's left side and hem
+    [(160, 40), (190, 52), (212, 120), (228, 196)],
+    [(228, 196), (206, 202), (194, 140), (180, 110)],
+    [(180, 110), (176, 218), (132, 222)],
+    [(96, 40), (128, 48), (160, 40)],  # the neckline
+    [(96, 40), (108, 80), (100, 92), (126, 140)],  # the lapels
+    [(160, 40), (148, 80), (156, 92), (130, 140)],
+    [(128, 140), (128, 222)],  # the front edge
+]
+"""coat_doodle.png's strokes, (x, y) on a 256 x 256 page, drawn 3 px wide."""
+
+
+def coat_doodle() -> np.ndarray:
+    """The coat of ``COAT_STROKES``, (256, 256) uint8 dark on white."""
+    image = np.full((256, 256), 255, np.uint8)
+    for points in COAT_STROKES:
+        cv2.polylines(image, [np.array(points, np.int32)], False, 0, 3)
+    return image
+
 
 def main() -> None:
     OUT.mkdir(exist_ok=True)
@@ -37,6 +61,8 @@ def main() -> None:
     wide = cv2.resize(doodle, (2 * doodle.shape[1], doodle.shape[0]), interpolation=cv2.INTER_AREA)
     cv2.imwrite(str(OUT / "wide_pants.png"), wide)
     print("wide_pants")
+    cv2.imwrite(str(OUT / "coat_doodle.png"), coat_doodle())
+    print("coat_doodle")
 
 
 if __name__ == "__main__":

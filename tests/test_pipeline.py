@@ -532,6 +532,83 @@ def test_garments_read_right_are_not_tried_as_legs(pipe, sketches):
         assert g.reading == "sketch", family
 
 
+def test_garments_read_right_are_not_tried_as_sleeves(pipe, sketches):
+    """Tops read as tops, and bottoms whose sketch draws no sleeves, are read once."""
+    for family in ("tshirt", "longsleeve", "jacket", "dress", "skirt", "tank"):
+        g = pipe.generate(sketches[family][0])
+        assert g.reading == "sketch", family
+        assert g.timings["arms"] < 0.05, family  # no candidates were extracted
+
+
+@pytest.fixture(scope="module")
+def coat_doodle():
+    """examples/coat_doodle.png: a coat drawn as a trapezoid with its sleeves hanging beside
+    it (``benchmarks/make_examples.py``); the encoder reads it as a tank top."""
+    return Path(__file__).resolve().parents[1] / "examples" / "coat_doodle.png"
+
+
+def _draws_sleeves(g) -> bool:
+    from sketch2cloth.pipeline import draws
+    from sketch2cloth.sketch.arms import read_arms
+
+    return draws(read_arms, g)
+
+
+def test_a_coat_drawn_with_its_sleeves_hanging_comes_out_with_sleeves(pipe, coat_doodle,
+                                                                     monkeypatch):
+    """A sketch that draws sleeves at both sides but reads as a garment without them
+    (``ARM_KINDS``) is tried as the nearest training garments with sleeves whose own front
+    sketch shows them; the one that draws the sketch best at its proportions is kept."""
+    from sketch2cloth import pipeline as module
+
+    g = pipe.generate(coat_doodle)
+    assert g.reading == "arms" and pipe.kind(g.latent) in ("jacket", "longsleeve", "tshirt")
+    assert _draws_sleeves(g)
+    assert min(np.abs(z - g.latent).max() for z in pipe.info["train_codes"]) == 0
+    assert connected_components(g.faces)[0] == 1 and len(boundary_loops(g.faces)) == 4
+    assert g.reading_json()["from"] == "arms"
+    fitted = pipe.fit(g, coat_doodle)
+    assert fitted.reading == "arms" and _draws_sleeves(fitted)
+    monkeypatch.setattr(module, "ARM_KINDS", ())
+    plain = pipe.generate(coat_doodle)
+    assert plain.reading == "sketch" and not _draws_sleeves(plain)
+
+
+def test_sleeved_candidates_whose_own_sketch_shows_none_are_passed_over(pipe, coat_doodle,
+                                                                        monkeypatch):
+    """A candidate is tried only if its own front sketch shows sleeves: with a reader that
+    finds them on the drawing alone, the encoder's garment stays."""
+    from sketch2cloth import pipeline as module
+    from sketch2cloth.sketch.arms import read_arms
+
+    drawing = module.prepare_sketch(coat_doodle)
+    monkeypatch.setattr(module, "read_arms",
+                        lambda image: read_arms(image) if np.array_equal(image, drawing)
+                        else None)
+    g = pipe.generate(coat_doodle)
+    assert g.reading == "sketch" and not _draws_sleeves(g)
+
+
+def test_a_second_reading_may_not_drop_the_parts_the_sketch_draws(pipe, coat_doodle,
+                                                                  wide_pants):
+    """``_read_again`` keeps the outline's reading only if its garment keeps the sleeves or
+    legs that the sketch draws and the first reading's garment shows."""
+    from sketch2cloth.pipeline import prepare_sketch
+
+    first_of = {}
+    for code in pipe.info["train_codes"][:400]:
+        first_of.setdefault(pipe.kind(code), code)
+    mesh = {kind: pipe.mesh_from_latent(first_of[kind])
+            for kind in ("jacket", "tshirt", "skirt", "trousers")}
+    coat, pants = prepare_sketch(coat_doodle), prepare_sketch(wide_pants)
+    loses = Pipeline._loses_drawn_parts
+    assert loses(mesh["jacket"], mesh["skirt"], coat)
+    assert not loses(mesh["skirt"], mesh["jacket"], coat)  # gaining them is allowed
+    assert not loses(mesh["jacket"], mesh["tshirt"], coat)
+    assert loses(mesh["trousers"], mesh["skirt"], pants)
+    assert not loses(mesh["jacket"], mesh["skirt"], pants)  # the pants draw no sleeves
+
+
 def test_a_sketch_redrawn_at_an_aspect_keeps_its_lines_in_a_box_of_that_shape(sketches):
     from sketch2cloth.pipeline import at_aspect, prepare_sketch, stroke_box
 

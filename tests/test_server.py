@@ -564,12 +564,14 @@ def test_a_generated_garment_says_what_the_encoder_read(api, doc):
     assert versions[0]["reading"] == made.json["reading"] and "reading" not in versions[1]
 
 
-def test_a_garment_read_as_legs_says_so(api, monkeypatch):
-    """A sketch that draws legs the encoder missed reads as "legs" (``Pipeline._read_legs``);
-    every response is checked against the OpenAPI document, whose enum must allow it."""
-    monkeypatch.setattr(FakePipeline, "reading", ("legs", 3.5))
+@pytest.mark.parametrize("reading", ["legs", "arms"])
+def test_a_garment_read_as_legs_or_arms_says_so(api, monkeypatch, reading):
+    """A sketch that draws legs or sleeves the encoder missed reads as "legs" or "arms"
+    (``Pipeline._read_legs``, ``Pipeline._read_arms``); every response is checked against the
+    OpenAPI document, whose enum must allow it."""
+    monkeypatch.setattr(FakePipeline, "reading", (reading, 3.5))
     made = api.upload(sketch_png())
-    assert made.status == 201 and made.json["reading"] == {"from": "legs", "misfit_px": 3.5}
+    assert made.status == 201 and made.json["reading"] == {"from": reading, "misfit_px": 3.5}
     stored = api("GET", f"/api/garments/{made.json['id']}").json["versions"][0]
     assert stored["reading"] == made.json["reading"]
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,6 +37,7 @@ from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.sketch.arms import read_arms
 from sketch2cloth.sketch.legs import read_legs
 from sketch2cloth.sketch.opening import (
     FrontOpening,
@@ -193,9 +195,14 @@ never."""
 SHAPE_ONLY = (1e-3, 1e3)
 """``box_fit`` limits that stretch a garment to any box: its shape alone is compared."""
 
-LEG_BOX_FIT_LIMITS = (0.5, 2.0)
-"""``box_fit``'s bounds for a garment read as legs: its shape was chosen as the one that draws
-the sketch best at the sketch's proportions (``SHAPE_ONLY``), so it is stretched to them."""
+FAMILY_BOX_FIT_LIMITS = (0.5, 2.0)
+"""``box_fit``'s bounds for a garment read as legs or arms (``FAMILY_READINGS``): its shape was
+chosen as the one that draws the sketch best at the sketch's proportions (``SHAPE_ONLY``), so
+it is stretched to them."""
+
+FAMILY_READINGS = ("legs", "arms")
+"""The readings that replace the encoder's garment by one of another family
+(``LEG_KINDS``, ``ARM_KINDS``)."""
 
 LEG_RANK_RESOLUTION = 64
 """The candidates are ranked as meshes extracted at this resolution (0.16 s each rather than
@@ -215,6 +222,16 @@ when that reading is of ``LEG_KINDS``. On doodle-style redraws of 160 test trous
 shorts widened 1-2x, the right family for 137 rather than 135 without these readings (128
 with no legs reading at all), and the dev pants doodles' silhouettes followed closer (IoU
 0.64 -> 0.71, 0.68 -> 0.75)."""
+
+ARM_KINDS = ("tshirt", "longsleeve", "jacket", "dress")
+"""Families of garments with sleeves (half the dresses have them). A sketch that draws sleeves
+at both sides (``sketch.arms``) but no legs, and whose code reads as another family (a coat
+drawn as a trapezoid with its sleeves hanging beside it read as a skirt), is tried as the
+``ARM_CANDIDATES`` training garments of each of these families nearest its code, kept as the
+legs' candidates are (``LEG_KINDS``). Empty: never."""
+
+ARM_CANDIDATES = 2
+"""How many training codes of each of ``ARM_KINDS`` are tried on such a sketch."""
 
 SMOOTHING_ITERATIONS = 30
 """Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
@@ -263,6 +280,19 @@ def drawing_misfit(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarray
     if not drawn.any():
         return float("inf")
     return image_chamfer(prepared > 0.5, drawn)
+
+
+Reader = Callable[[np.ndarray], object]
+"""A sketch reader (``read_legs``, ``read_arms``): a front sketch (1 = ink) -> what it finds,
+or None."""
+
+
+def draws(reader: Reader, garment: Garment3D) -> bool:
+    """Whether ``reader`` finds its parts in the contour sketch ``garment`` draws from the
+    front (``reader`` reads shares of the strokes' box, so a garment need not be stretched to
+    its sketch first). 17 ms at 128."""
+    return reader(render_sketch(garment.vertices, garment.faces, azimuth_camera(0.0)) < 128
+                  ) is not None
 
 
 def at_aspect(prepared: np.ndarray, aspect: float) -> np.ndarray:
@@ -366,9 +396,9 @@ class Garment3D:
         box_offset: with ``box_scale``, the (3,) shift of the stretch: ``vertices`` =
             ``box_scale`` * (the latent's own mesh) + ``box_offset``, per axis.
         reading: what ``generate`` encoded: "sketch" (the sketch as drawn), "outline" (its
-            outer contour alone, ``MISFIT_PX``) or "legs" (a training garment with legs, for a
-            sketch that draws legs read as a garment without them, ``LEG_KINDS``); None for
-            other garments.
+            outer contour alone, ``MISFIT_PX``), "legs" (a training garment with legs, for a
+            sketch that draws legs read as a garment without them, ``LEG_KINDS``) or "arms"
+            (the same for sleeves, ``ARM_KINDS``); None for other garments.
         misfit_px: ``drawing_misfit`` of the chosen reading's stretched mesh (before a fit),
             for a garment made by ``generate``; None otherwise.
         opening: the front opening read off the sketch (``OPENING_KINDS``), in the same space
@@ -510,7 +540,9 @@ class Pipeline:
         sketch better, ``FIT_STRETCH_ONLY_IF_CLOSER``); its ``latent`` decodes the
         unstretched mesh. A garment that draws the sketch badly is read again from the
         sketch's outline (``MISFIT_PX``; ``reading`` and ``misfit_px`` say which reading was
-        kept).
+        kept), unless that drops legs or sleeves the sketch draws; a sketch that draws legs or
+        sleeves its reading lacks is tried as training garments that have them (``LEG_KINDS``,
+        ``ARM_KINDS``).
         """
         t0 = time.perf_counter()
         prepared = prepare_sketch(sketch)
@@ -523,6 +555,7 @@ class Pipeline:
         garment.timings = {"prepare": t1 - t0, "encode": t2 - t1, **garment.timings}
         garment = self._read_again(garment, prepared, resolution)
         garment = self._read_legs(garment, prepared, resolution)
+        garment = self._read_arms(garment, prepared, resolution)
         if fit:
             garment = self._fit(garment, prepared, None, resolution)
         else:
@@ -570,13 +603,26 @@ class Pipeline:
             if other is not None:
                 other_misfit = drawing_misfit(box_fit(other.vertices, prepared)[0],
                                               other.faces, prepared)
-                if other_misfit < misfit:
+                if other_misfit < misfit and not self._loses_drawn_parts(
+                        garment, other, prepared):
                     other.timings = dict(garment.timings)  # its extraction counts in "reading"
                     other.points_evaluated += garment.points_evaluated
                     other.reading, other.misfit_px = "outline", other_misfit
                     garment = other
         garment.timings["reading"] = time.perf_counter() - t
         return garment
+
+    @staticmethod
+    def _loses_drawn_parts(first: Garment3D, second: Garment3D, prepared: np.ndarray) -> bool:
+        """Whether ``second``'s own front sketch lacks the legs or sleeves that ``prepared``
+        draws and ``first``'s shows (``read_legs``, ``read_arms``; ``LEG_KINDS`` or
+        ``ARM_KINDS`` empty: not looked for). A second reading that draws the sketch's
+        outline better but drops parts the sketch draws is not kept."""
+        for kinds, reader in ((LEG_KINDS, read_legs), (ARM_KINDS, read_arms)):
+            if (kinds and reader(prepared) is not None and draws(reader, first)
+                    and not draws(reader, second)):
+                return True
+        return False
 
     def _read_legs(self, garment: Garment3D, prepared: np.ndarray,
                    resolution: int) -> Garment3D:
@@ -588,53 +634,95 @@ class Pipeline:
         ``read_legs`` finds two legs in the sketch.
         """
         t = time.perf_counter()
-        candidates = (self._leg_candidates(garment.latent, prepared)
-                      if (LEG_KINDS and self._code_families is not None
-                          and self.kind(garment.latent) not in LEG_KINDS
-                          and read_legs(prepared) is not None) else [])
-        if candidates:  # none for a model trained on garments of other families
-
-            def shape_misfit(g: Garment3D) -> float:
-                return drawing_misfit(box_fit(g.vertices, prepared, SHAPE_ONLY)[0], g.faces,
-                                      prepared)
-
-            # The candidates are ranked on coarse meshes, the best of them then compared with
-            # the encoder's garment at the resolution asked for.
-            ranked = []
-            for index, z in enumerate(candidates):
-                try:
-                    coarse = self.mesh_from_latent(z, LEG_RANK_RESOLUTION)
-                except ValueError:  # an empty field (EmptySurfaceError): nothing to try
-                    continue
-                garment.points_evaluated += coarse.points_evaluated
-                ranked.append((shape_misfit(coarse), index))
-            best = None
-            if ranked:
-                try:
-                    best = self.mesh_from_latent(candidates[min(ranked)[1]], resolution)
-                    garment.points_evaluated += best.points_evaluated
-                except ValueError:  # no surface at full resolution
-                    pass
-            if best is not None and shape_misfit(best) < shape_misfit(garment):
-                best.reading = "legs"
-                best.misfit_px = drawing_misfit(
-                    box_fit(best.vertices, prepared, LEG_BOX_FIT_LIMITS)[0], best.faces, prepared)
-                best.points_evaluated = garment.points_evaluated
-                best.timings = dict(garment.timings)
-                garment = best
+        if (LEG_KINDS and self._code_families is not None
+                and self.kind(garment.latent) not in LEG_KINDS
+                and read_legs(prepared) is not None):
+            garment = self._try_instead(garment, prepared, resolution, "legs",
+                                        self._leg_candidates(garment.latent, prepared))
         garment.timings["legs"] = time.perf_counter() - t
         return garment
+
+    def _read_arms(self, garment: Garment3D, prepared: np.ndarray,
+                   resolution: int) -> Garment3D:
+        """The garment, or a garment with sleeves if the sketch draws sleeves and that draws
+        it better (``ARM_KINDS``).
+
+        Like ``_read_legs``, whose result ``garment`` is: garments with sleeves are tried only
+        when ``read_arms`` finds sleeves at both sides of the sketch but not of the garment's
+        own front sketch (a sleeveless dress, a skirt), and the sketch draws no legs
+        (``read_legs``: tapering legs show hips standing out like sleeves).
+        """
+        t = time.perf_counter()
+        if (ARM_KINDS and self._code_families is not None and garment.reading != "legs"
+                and read_legs(prepared) is None and read_arms(prepared) is not None
+                and not draws(read_arms, garment)):
+            garment = self._try_instead(garment, prepared, resolution, "arms",
+                                        self._nearest_codes(garment.latent, ARM_KINDS,
+                                                            ARM_CANDIDATES),
+                                        shows=read_arms)
+        garment.timings["arms"] = time.perf_counter() - t
+        return garment
+
+    def _try_instead(self, garment: Garment3D, prepared: np.ndarray, resolution: int,
+                     reading: str, candidates: list[np.ndarray],
+                     shows: Reader | None = None) -> Garment3D:
+        """``garment``, or the candidate code's garment whose front contour draws the sketch
+        best by shape alone (``SHAPE_ONLY``) if it draws it better than ``garment`` does; it
+        is then marked with ``reading`` and stretched by ``FAMILY_BOX_FIT_LIMITS``.
+
+        ``shows``: a reader (``read_arms``) that a candidate's own front sketch must satisfy
+        to be tried (``draws``): a sleeveless dress is no answer to drawn sleeves."""
+        if not candidates:  # none for a model trained on garments of other families
+            return garment
+
+        def shape_misfit(g: Garment3D) -> float:
+            return drawing_misfit(box_fit(g.vertices, prepared, SHAPE_ONLY)[0], g.faces,
+                                  prepared)
+
+        # The candidates are ranked on coarse meshes, the best of them then compared with
+        # the encoder's garment at the resolution asked for.
+        ranked = []
+        for index, z in enumerate(candidates):
+            try:
+                coarse = self.mesh_from_latent(z, LEG_RANK_RESOLUTION)
+            except ValueError:  # an empty field (EmptySurfaceError): nothing to try
+                continue
+            garment.points_evaluated += coarse.points_evaluated
+            if shows is not None and not draws(shows, coarse):
+                continue
+            ranked.append((shape_misfit(coarse), index))
+        best = None
+        if ranked:
+            try:
+                best = self.mesh_from_latent(candidates[min(ranked)[1]], resolution)
+                garment.points_evaluated += best.points_evaluated
+            except ValueError:  # no surface at full resolution
+                pass
+        if best is None or shape_misfit(best) >= shape_misfit(garment):
+            return garment
+        best.reading = reading
+        best.misfit_px = drawing_misfit(
+            box_fit(best.vertices, prepared, FAMILY_BOX_FIT_LIMITS)[0], best.faces, prepared)
+        best.points_evaluated = garment.points_evaluated
+        best.timings = dict(garment.timings)
+        return best
+
+    def _nearest_codes(self, latent: np.ndarray, kinds: tuple[str, ...],
+                       count: int) -> list[np.ndarray]:
+        """The ``count`` training codes of each of ``kinds`` nearest ``latent``."""
+        codes = self.info["train_codes"]
+        gaps = ((codes - latent.astype(codes.dtype)) ** 2).sum(axis=1)
+        out = []
+        for kind in kinds:
+            members = np.flatnonzero(self._code_families == kind)
+            out.extend(codes[members[np.argsort(gaps[members])[:count]]])
+        return out
 
     def _leg_candidates(self, latent: np.ndarray, prepared: np.ndarray) -> list[np.ndarray]:
         """Codes with legs to try for a sketch that draws legs: the ``LEG_CANDIDATES`` training
         codes of each of ``LEG_KINDS`` nearest ``latent``, and the sketch's own codes at
         ``LEG_ASPECTS`` that read as legs."""
-        codes = self.info["train_codes"]
-        gaps = ((codes - latent.astype(codes.dtype)) ** 2).sum(axis=1)
-        out = []
-        for kind in LEG_KINDS:
-            members = np.flatnonzero(self._code_families == kind)
-            out.extend(codes[members[np.argsort(gaps[members])[:LEG_CANDIDATES]]])
+        out = self._nearest_codes(latent, LEG_KINDS, LEG_CANDIDATES)
         for aspect in LEG_ASPECTS:  # the sketch read again at the proportions of legs
             try:
                 z = self.encode(at_aspect(prepared, aspect))
@@ -649,7 +737,7 @@ class Pipeline:
         """Stretch ``garment`` in place to the front sketch's box (``box_fit``)."""
         t = time.perf_counter()
         own = garment.vertices
-        limits = LEG_BOX_FIT_LIMITS if garment.reading == "legs" else BOX_FIT_LIMITS
+        limits = FAMILY_BOX_FIT_LIMITS if garment.reading in FAMILY_READINGS else BOX_FIT_LIMITS
         garment.vertices, garment.box_scale = box_fit(own, prepared, limits)
         # box_fit is a scale and a shift per axis; the shift, from the means, for edits.
         garment.box_offset = garment.vertices.mean(axis=0) - garment.box_scale * own.mean(axis=0)

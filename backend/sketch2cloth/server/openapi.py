@@ -72,10 +72,10 @@ _READING_PROPERTY = {"reading": {
     "type": "object", "required": ["from", "misfit_px"], "additionalProperties": False,
     "description": "present for a garment generated from a sketch: what the encoder read, the "
                    "sketch as drawn, (when that garment drew the sketch badly) its outline "
-                   "alone, or (when the sketch draws two legs that the encoder missed) a "
-                   "training garment with legs; and how far the kept garment's front contour "
-                   "lies from the strokes",
-    "properties": {"from": {"enum": ["sketch", "outline", "legs"]},
+                   "alone, or (when the sketch draws two legs, or two sleeves, that the "
+                   "encoder missed) a training garment with legs or with sleeves; and how far "
+                   "the kept garment's front contour lies from the strokes",
+    "properties": {"from": {"enum": ["sketch", "outline", "legs", "arms"]},
                    "misfit_px": {"type": ["number", "null"], "minimum": 0}}}}
 _NUMBERS = {"type": "array", "items": {"type": "number"}, "minItems": 2}
 _OPENING_PROPERTY = {"opening": {
