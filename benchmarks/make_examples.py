@@ -1,5 +1,6 @@
 """Write the example sketches in examples/: front views of fresh procedural garments (seeds far
-from any training build) and doodle-style redraws of them, the kind a person draws; and
+from any training build) and doodle-style redraws of them, the kind a person draws;
+open_jacket.png, a fresh jacket with its front open (README "Open jackets stay open");
 wide_pants.png, the trousers doodle drawn twice as wide, as people draw pants (the encoder
 reads it as a skirt; ``Pipeline.generate`` finds its legs, README "Pants drawn wide keep their
 legs"); and coat_doodle.png, a coat drawn as people draw one, its sleeves hanging beside the
@@ -57,6 +58,10 @@ def main() -> None:
                                 np.random.default_rng(k), p_doodle=1.0)
         cv2.imwrite(str(OUT / f"{family}_doodle.png"), doodle)
         print(family)
+    jacket = generate_garment("jacket", 424242, {"open_front": True})
+    cv2.imwrite(str(OUT / "open_jacket.png"),
+                sketch_image(render_contours(jacket.vertices, jacket.faces, azimuth_camera(0))))
+    print("open_jacket")
     doodle = cv2.imread(str(OUT / "trousers_doodle.png"), cv2.IMREAD_GRAYSCALE)
     wide = cv2.resize(doodle, (2 * doodle.shape[1], doodle.shape[0]), interpolation=cv2.INTER_AREA)
     cv2.imwrite(str(OUT / "wide_pants.png"), wide)

@@ -516,7 +516,7 @@ def test_candidates_with_legs_that_decode_to_no_surface_are_passed_over(pipe, wi
     extract = Pipeline.mesh_from_latent
 
     def no_coarse_surface(self, latent, resolution=128, *args, **kwargs):
-        if resolution == module.LEG_RANK_RESOLUTION:
+        if resolution == module.FAMILY_RANK_RESOLUTION:
             raise EmptySurfaceError("every face was removed")
         return extract(self, latent, resolution, *args, **kwargs)
 

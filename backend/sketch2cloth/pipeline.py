@@ -204,12 +204,12 @@ FAMILY_READINGS = ("legs", "arms")
 """The readings that replace the encoder's garment by one of another family
 (``LEG_KINDS``, ``ARM_KINDS``)."""
 
-LEG_RANK_RESOLUTION = 64
-"""The candidates are ranked as meshes extracted at this resolution (0.16 s each rather than
-0.5 s at 128); the best of them is then extracted at the resolution asked for and compared
-with the encoder's garment. With the training candidates alone, five of the first 80 redraws
-of ``LEG_ASPECTS`` changed family, as with every mesh at 128; with the encoder's garment
-compared coarse too, three."""
+FAMILY_RANK_RESOLUTION = 64
+"""The candidates of the legs and arms readings (``FAMILY_READINGS``) are ranked as meshes
+extracted at this resolution (0.16 s each rather than 0.5 s at 128); the best of them is then
+extracted at the resolution asked for and compared with the encoder's garment. With the
+training candidates alone, five of the first 80 redraws of ``LEG_ASPECTS`` changed family, as
+with every mesh at 128; with the encoder's garment compared coarse too, three."""
 
 LEG_CANDIDATES = 2
 """How many training codes of each of ``LEG_KINDS`` ``Pipeline.generate`` tries on such a
@@ -225,10 +225,14 @@ with no legs reading at all), and the dev pants doodles' silhouettes followed cl
 
 ARM_KINDS = ("tshirt", "longsleeve", "jacket", "dress")
 """Families of garments with sleeves (half the dresses have them). A sketch that draws sleeves
-at both sides (``sketch.arms``) but no legs, and whose code reads as another family (a coat
-drawn as a trapezoid with its sleeves hanging beside it read as a skirt), is tried as the
-``ARM_CANDIDATES`` training garments of each of these families nearest its code, kept as the
-legs' candidates are (``LEG_KINDS``). Empty: never."""
+at both sides (``sketch.arms``) but no legs, and whose garment's own front sketch shows none
+(``draws``: a coat drawn as a trapezoid with its sleeves hanging beside it read as a tank top),
+is tried as the ``ARM_CANDIDATES`` training garments of each of these families nearest its
+code whose own front sketches show sleeves, kept as the legs' candidates are
+(``LEG_KINDS``). On doodle-style redraws of fresh tops with their arms 55-70 degrees low the
+garment shows sleeves for 54 -> 55 of 60 and, held out, 52 -> 54 of 60; no garment of the
+test split, real-dev or the fresh garments changed. Empty: never (nor is a second reading
+checked for sleeves, ``Pipeline._loses_drawn_parts``)."""
 
 ARM_CANDIDATES = 2
 """How many training codes of each of ``ARM_KINDS`` are tried on such a sketch."""
@@ -684,7 +688,7 @@ class Pipeline:
         ranked = []
         for index, z in enumerate(candidates):
             try:
-                coarse = self.mesh_from_latent(z, LEG_RANK_RESOLUTION)
+                coarse = self.mesh_from_latent(z, FAMILY_RANK_RESOLUTION)
             except ValueError:  # an empty field (EmptySurfaceError): nothing to try
                 continue
             garment.points_evaluated += coarse.points_evaluated
