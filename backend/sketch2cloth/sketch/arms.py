@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from sketch2cloth.sketch.preprocess import strokes_box
+
 ARM_RISE = 0.2
 """A column is under a sleeve (or in the gap beside one) when its lowest ink lies at least this
 share of the box's height above the bottom; columns inked lower reach down to a hem or a
@@ -101,11 +103,10 @@ def read_arms(prepared: np.ndarray) -> DrawnArms | None:
     first 1,000, on 356 of 378 t-shirts, long sleeves and jackets, and on 3 of 119 shorts, 6 of
     130 skirts, 4 of 126 tanks and 22 of 126 trousers (tapering legs).
     """
-    strokes = np.asarray(prepared) > 0.5
-    rows, cols = np.nonzero(strokes)
-    if len(rows) == 0:
+    found = strokes_box(prepared)
+    if found is None:
         return None
-    top, bottom, left, right = rows.min(), rows.max(), cols.min(), cols.max()
+    strokes, top, bottom, left, right = found
     height, width = bottom - top + 1, right - left + 1
     ink = cv2.dilate(strokes.view(np.uint8), np.ones((3, 3), np.uint8)) > 0
     box = ink[top:bottom + 1, left:right + 1]

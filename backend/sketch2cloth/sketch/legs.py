@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from sketch2cloth.sketch.opening import read_front_opening
+from sketch2cloth.sketch.preprocess import strokes_box
 
 MIDDLE_BAND = 0.1
 """The crotch is looked for in the columns within this share of the box's width either side
@@ -55,11 +56,10 @@ def read_legs(prepared: np.ndarray) -> float | None:
     trousers and shorts and in 10 of the 1,128 others (long sleeves hanging below the hem);
     on doodle-style redraws of them (``augment_sketch``) in 271 of 372 and 22 of 1,128.
     """
-    strokes = np.asarray(prepared) > 0.5
-    rows, cols = np.nonzero(strokes)
-    if len(rows) == 0:
+    found = strokes_box(prepared)
+    if found is None:
         return None
-    top, bottom, left, right = rows.min(), rows.max(), cols.min(), cols.max()
+    strokes, top, bottom, left, right = found
     height, width = bottom - top + 1, right - left + 1
     ink = cv2.dilate(strokes.view(np.uint8), np.ones((2 * BRIDGE_PX + 1,) * 2, np.uint8)) > 0
     middle = (left + right) / 2.0

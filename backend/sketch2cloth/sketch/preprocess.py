@@ -394,3 +394,14 @@ def prepare_sketch(source: bytes | str | Path | Image.Image | np.ndarray) -> np.
         BlankSketchError: the sketch has no ink.
     """
     return normalize_sketch(load_image(source))
+
+
+def strokes_box(prepared: np.ndarray) -> tuple[np.ndarray, int, int, int, int] | None:
+    """``prepare_sketch``'s strokes (a bool (256, 256) mask) and their box (top, bottom, left,
+    right, inclusive pixel rows and columns), or None when there are none: where the sketch
+    readers (``read_legs``, ``read_arms``) measure shares of the box from."""
+    strokes = np.asarray(prepared) > 0.5
+    rows, cols = np.nonzero(strokes)
+    if len(rows) == 0:
+        return None
+    return strokes, int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max())
