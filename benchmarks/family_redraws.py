@@ -16,7 +16,8 @@ a coat as a trapezoid. Each sketch is generated twice: without the reading (``LE
 family (``Pipeline.kind``), how many garments' own front sketches show the reading's parts
 (``pipeline.draws``: legs, or sleeves), the mean silhouette IoU against the drawing (as
 ``benchmarks/doodles.py`` frames it), the median time, and which garments the reading
-changed. With ``--arm-angle``, fresh garments of the families are drawn instead (seeds 960000
+changed; for drawings neither widened nor flared (``--wide 1``), also the chamfer against the
+garment drawn. With ``--arm-angle``, fresh garments of the families are drawn instead (seeds 960000
 upward, none in any data set), their arms lowered to a random angle in [LO, HI] degrees below
 horizontal: the generator makes 0-50, and people draw coats and sweaters with their sleeves
 hanging.
@@ -41,7 +42,8 @@ import torch
 from doodles import drawing_silhouette, framed, front_silhouette, iou
 
 import sketch2cloth.pipeline as pipeline
-from sketch2cloth.dataset.build import unpack_views
+from sketch2cloth.dataset.build import load_stored_mesh, unpack_views
+from sketch2cloth.evaluation.metrics import evaluate_pair
 from sketch2cloth.garments.generate import generate_garment
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_contours
@@ -50,9 +52,10 @@ from sketch2cloth.sketch.augment import augment_sketch
 from sketch2cloth.sketch.legs import read_legs
 from sketch2cloth.sketch.preprocess import prepare_sketch
 
-READINGS = {"legs": ("LEG_KINDS", read_legs), "arms": ("ARM_KINDS", read_arms)}
-"""The reading each ``--reading`` switches off for the baseline (the pipeline's constant), and
-the reader of its parts, to tell whether a garment's own front sketch shows them."""
+READINGS = {"legs": ("LEG_KINDS", (), read_legs), "arms": ("ARM_KINDS", (), read_arms)}
+"""What each ``--reading`` switches off for the baseline (the pipeline's constant, and its
+value then), and the reader of its parts, to tell whether a garment's own front sketch shows
+them."""
 
 
 def widened(image: np.ndarray, factor: float) -> np.ndarray:
@@ -114,7 +117,7 @@ def main() -> None:
         ids = [g for g in json.loads((args.data / "split.json").read_text())["test"]
                if g.split("_", 1)[1] in families][args.offset:args.offset + args.limit]
     pipe = pipeline.Pipeline.load()
-    constant, reader = READINGS[args.reading]
+    constant, off, reader = READINGS[args.reading]
     shipped = getattr(pipeline, constant)
     rng = np.random.default_rng(args.seed)
     rows = []
@@ -136,14 +139,19 @@ def main() -> None:
         drawn = framed(drawing_silhouette(((1 - prepared) * 255).astype(np.uint8)))
         row = {"id": gid, "family": family, "factor": factor, "flare": flare,
                "drawn": reader(prepared) is not None}
-        for mode, kinds in (("base", ()), ("read", shipped)):
-            setattr(pipeline, constant, kinds)
+        truth = (load_stored_mesh(args.data / "garments" / gid)
+                 if not args.arm_angle and factor == 1.0 and flare == 1.0 else None)
+        for mode, value in (("base", off), ("read", shipped)):
+            setattr(pipeline, constant, value)
             try:
                 t = time.perf_counter()
                 g = pipe.generate(image)
                 row[mode] = {"kind": pipe.kind(g.latent), "seconds": time.perf_counter() - t,
                              "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces))),
                              "reading": g.reading, "parts": pipeline.draws(reader, g)}
+                if truth is not None:  # the drawing has the garment's own proportions
+                    row[mode]["chamfer"] = evaluate_pair((g.vertices, g.faces), truth,
+                                                         np.random.default_rng(0))["chamfer"]
             finally:
                 setattr(pipeline, constant, shipped)
         rows.append(row)
@@ -161,9 +169,13 @@ def main() -> None:
         right = sum(r[mode]["kind"] == r["family"] for r in rows)
         parts = sum(r[mode]["parts"] for r in rows)
         drawn = sum(r[mode]["parts"] for r in rows if r["drawn"])
-        print(f"  {what:25s} own family {right}/{len(rows)}, its front sketch shows "
-              f"{args.reading} {parts}/{len(rows)} ({drawn}/{sum(r['drawn'] for r in rows)} "
-              f"where the drawing shows them), silhouette IoU mean "
+        shown = (f"its front sketch shows {args.reading} {parts}/{len(rows)} ({drawn}/"
+                 f"{sum(r['drawn'] for r in rows)} where the drawing shows them), ")
+        chamfers = [r[mode]["chamfer"] for r in rows if "chamfer" in r[mode]]
+        if chamfers:
+            shown += (f"chamfer x1e-3 {statistics.mean(chamfers) * 1e3:.3f} (median "
+                      f"{statistics.median(chamfers) * 1e3:.3f}), ")
+        print(f"  {what:25s} own family {right}/{len(rows)}, {shown}silhouette IoU mean "
               f"{statistics.mean(r[mode]['iou'] for r in rows):.3f}, time median "
               f"{statistics.median(r[mode]['seconds'] for r in rows):.2f} s")
     if args.json:
