@@ -658,7 +658,7 @@ class Pipeline:
         """
         t = time.perf_counter()
         if (ARM_KINDS and self._code_families is not None and garment.reading != "legs"
-                and read_legs(prepared) is None and read_arms(prepared) is not None
+                and read_arms(prepared) is not None and read_legs(prepared) is None
                 and not draws(read_arms, garment)):
             garment = self._try_instead(garment, prepared, resolution, "arms",
                                         self._nearest_codes(garment.latent, ARM_KINDS,

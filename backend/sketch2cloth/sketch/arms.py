@@ -38,8 +38,8 @@ STANDS_OUT = 0.08
 above ``ARM_RISE`` must be at least this share of the width."""
 
 HANGS_APART = 0.02
-"""A sleeve hanging beside the body: a run of such columns with a column inked down to the
-bottom outside it (the cuff), at least this share of the width..."""
+"""A sleeve hanging beside the body: a run of such columns, at least this share of the width,
+with a column inked lower outside it (the cuff)..."""
 
 OPEN_ABOVE = 0.95
 """...whose ink lies below this share of the height (a column with no ink at all is a drawing
@@ -116,7 +116,7 @@ def read_arms(prepared: np.ndarray) -> DrawnArms | None:
     side = int(round(width * (0.5 - MIDDLE)))
     if side < 2:
         return None
-    found = _side(rise[:side], width), _side(rise[width - side:][::-1], width)
-    if None in found:
+    sides = _side(rise[:side], width), _side(rise[width - side:][::-1], width)
+    if None in sides:
         return None
-    return DrawnArms(*found)
+    return DrawnArms(*sides)
