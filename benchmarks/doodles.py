@@ -33,9 +33,9 @@ import cv2
 import numpy as np
 import torch
 
-from sketch2cloth.pipeline import Pipeline
+from sketch2cloth.pipeline import Pipeline, draws
 from sketch2cloth.render.camera import azimuth_camera
-from sketch2cloth.render.contours import render_contours, render_sketch
+from sketch2cloth.render.contours import render_contours
 from sketch2cloth.sketch.arms import read_arms
 from sketch2cloth.sketch.doodles import load_quickdraw, rasterize_strokes
 from sketch2cloth.sketch.legs import read_legs
@@ -81,12 +81,7 @@ def drawing_silhouette(image: np.ndarray) -> np.ndarray:
 
 WORD_PARTS = {"t-shirt": read_arms, "sweater": read_arms, "jacket": read_arms,
               "pants": read_legs, "shorts": read_legs}
-"""The reader of the parts each word's garment has (sleeves, legs)."""
-
-
-def shows_parts(word: str, vertices: np.ndarray, faces: np.ndarray) -> bool:
-    """Whether the mesh's own front sketch shows the parts of ``word``'s garments."""
-    return WORD_PARTS[word](render_sketch(vertices, faces, azimuth_camera(0.0)) < 128) is not None
+"""The reader of the parts each word's garment has (sleeves, legs), for ``pipeline.draws``."""
 
 
 def iou(a: np.ndarray, b: np.ndarray) -> float:
@@ -126,11 +121,11 @@ def main() -> None:
             kind = kind_of(g.latent)
             row = {"word": doodle.word, "k": k, "kind": kind,
                    "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces))),
-                   "parts": shows_parts(doodle.word, g.vertices, g.faces)}
+                   "parts": draws(WORD_PARTS[doodle.word], g)}
             if args.fit:
                 fitted = pipe.fit(g, image)
                 row["fit_kind"] = kind_of(fitted.latent)
-                row["fit_parts"] = shows_parts(doodle.word, fitted.vertices, fitted.faces)
+                row["fit_parts"] = draws(WORD_PARTS[doodle.word], fitted)
                 row["fit_iou"] = iou(drawn, framed(front_silhouette(fitted.vertices,
                                                                     fitted.faces)))
             if retrieval is not None:
