@@ -54,6 +54,7 @@ def _seed_and_one_thread():
 
 def small_decoders():
     return [GridDecoder(LATENT, (32, 16, 8), mlp_hidden=32),
+            GridDecoder(LATENT, (32, 16, 8), mlp_hidden=32, plane_resolution=32),
             PaperDecoder(LATENT, hidden=128, layers=9)]
 
 
@@ -65,7 +66,7 @@ def random_points(b: int, n: int) -> torch.Tensor:
 # Decoders
 
 
-@pytest.mark.parametrize("decoder", small_decoders(), ids=["grid", "paper"])
+@pytest.mark.parametrize("decoder", small_decoders(), ids=["grid", "planes", "paper"])
 def test_decoder_shapes_non_negative_and_prepare_query_is_forward(decoder):
     z = torch.randn(3, LATENT)
     points = random_points(3, 500)
@@ -84,7 +85,7 @@ def test_decoder_shapes_non_negative_and_prepare_query_is_forward(decoder):
     torch.testing.assert_close(decoder.query(state, points), d, rtol=1e-5, atol=1e-6)
 
 
-@pytest.mark.parametrize("decoder", small_decoders(), ids=["grid", "paper"])
+@pytest.mark.parametrize("decoder", small_decoders(), ids=["grid", "planes", "paper"])
 def test_gradients_reach_codes_and_points(decoder):
     z = torch.randn(2, LATENT, requires_grad=True)
     points = random_points(2, 200).requires_grad_(True)
@@ -137,6 +138,25 @@ def test_grid_decoder_grid_size_and_fourier_values():
     torch.testing.assert_close(f[0, 9:12], torch.cos(math.pi * p[0]), atol=1e-6, rtol=0)
 
 
+def test_fine_planes_add_nothing_until_trained_and_then_detail():
+    plain = GridDecoder(LATENT, (32, 16, 8), mlp_hidden=32)
+    fine = GridDecoder(LATENT, (32, 16, 8), mlp_hidden=32, plane_resolution=64,
+                       plane_channels=4)
+    fine.load_state_dict(plain.state_dict(), strict=False)
+    z, p = torch.randn(2, LATENT), random_points(2, 300)
+    grid, planes = fine.prepare(z)
+    assert planes.shape == (2, 3, 4, 64, 64) and grid.shape == (2, 8, 16, 16, 16)
+    with torch.no_grad():
+        assert torch.equal(fine(z, p), plain(z, p))  # the planes' map into the MLP is zero
+        fine.planes.to_hidden.weight.normal_()
+        changed = fine(z, p) - plain(z, p)
+    assert changed.abs().max() > 0
+    assert len(fine.plane_parameters()) == 9 and plain.plane_parameters() == []
+    for bad in (12, 8, 0.5):
+        with pytest.raises(DecoderError, match="planes need"):
+            GridDecoder(LATENT, (32, 16, 8), plane_resolution=bad)
+
+
 def test_decoders_reject_bad_shapes():
     dec = GridDecoder(LATENT, (32, 16, 8))
     with pytest.raises(DecoderError, match="codes must be"):
@@ -182,6 +202,11 @@ def test_model_config_round_trip_and_errors():
     assert ModelConfig.from_dict(cfg.to_dict()) == cfg
     assert "paper decoder" in cfg.architecture()
     assert "16x16^3" in ModelConfig(grid_channels=(64, 32, 16)).architecture()
+    fine = ModelConfig(plane_resolution=64, plane_channels=4)
+    assert ModelConfig.from_dict(fine.to_dict()) == fine
+    assert "4x64^2 planes" in fine.architecture()
+    # A decoder without planes writes no plane keys: its file reads as before they existed.
+    assert "plane_resolution" not in ModelConfig().to_dict()
     with pytest.raises(ModelConfigError, match="unknown"):
         ModelConfig.from_dict({"latent_dim": 8, "colour": "red"})
     with pytest.raises(ModelConfigError, match="decoder"):

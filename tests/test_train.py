@@ -18,7 +18,7 @@ import torch
 from sketch2cloth.dataset.build import build_dataset, write_split
 from sketch2cloth.dataset.samples import SampleSpec
 from sketch2cloth.model import ModelConfig
-from sketch2cloth.model.checkpoint import load_checkpoint, load_model
+from sketch2cloth.model.checkpoint import combine_encoders, load_checkpoint, load_model
 from sketch2cloth.model.decoders import GridDecoder
 from sketch2cloth.model.losses import udf_objective
 from sketch2cloth.train.data import (
@@ -414,6 +414,55 @@ def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, trained, 
     with pytest.raises(TrainError, match="freeze_codes.*needs init_from"):
         tiny_config(dataset, tmp_path / "y", freeze_codes=True)
     assert cli_config("--init-from", "m.pt", "--freeze-codes").freeze_codes
+
+
+def test_planes_only_adds_fine_planes_and_trains_them_alone(dataset, trained, tmp_path):
+    before = load_checkpoint(trained)
+    base, _ = load_model(trained)
+    grown = tmp_path / "grown"
+    result = train(tiny_config(dataset, grown, stages=("decoder",), init_from=trained,
+                               planes=32, planes_only=True, epochs={"decoder": 3}))
+    assert result.finished
+    after = load_checkpoint(grown / "model.pt")
+    model, _ = load_model(grown / "model.pt")
+    assert model.config.plane_resolution == 32 and model.decoder.planes is not None
+    # Codes, encoder and every weight the decoder had are exactly the base model's ...
+    assert torch.equal(before["extra"]["codes"], after["extra"]["codes"])
+    assert all(torch.equal(value, after["model"][name]) for name, value in before["model"].items())
+    # ... and the planes learned something: the field differs from the base model's.
+    new = [name for name in after["model"] if name not in before["model"]]
+    assert new and all(name.startswith("decoder.planes.") for name in new)
+    assert after["model"]["decoder.planes.to_hidden.weight"].abs().sum() > 0
+    z = before["extra"]["codes"][:2]
+    points = torch.rand(2, 500, 3) * 1.6 - 0.8
+    with torch.no_grad():
+        assert not torch.allclose(model.decoder(z, points), base.decoder(z, points))
+    log = [json.loads(x) for x in (grown / "log.jsonl").read_text().splitlines()]
+    assert all(set(r["lr"]) == {"decoder"} for r in log if r["event"] == "step")
+    assert log[0]["settings"]["planes_only"] is True
+    # The encoders of the lineage take the grown decoder, planes and all.
+    combined, _ = load_model(combine_encoders([trained], tmp_path / "c.pt",
+                                              decoder_from=grown / "model.pt"))
+    assert combined.config.plane_resolution == 32
+    with torch.no_grad():
+        assert torch.equal(combined.decoder(z, points), model.decoder(z, points))
+    with pytest.raises(TrainError, match="fine planes already"):
+        train(tiny_config(dataset, tmp_path / "again", stages=("decoder",),
+                          init_from=grown / "model.pt", planes=32))
+    with pytest.raises(TrainError, match="no fine planes"):
+        train(tiny_config(dataset, tmp_path / "none", stages=("decoder",), init_from=trained,
+                          planes_only=True))
+    with pytest.raises(TrainError, match="planes 24"):
+        train(tiny_config(dataset, tmp_path / "odd", stages=("decoder",), init_from=trained,
+                          planes=24))
+    with pytest.raises(TrainError, match="planes_only.*needs init_from"):
+        tiny_config(dataset, tmp_path / "y", planes_only=True)
+    flags = cli_config("--init-from", "m.pt", "--planes", "64", "--planes-only")
+    assert (flags.planes, flags.planes_only, flags.freeze_codes) == (64, True, True)
+    # A new run builds its decoder with planes from the start, trained with everything else.
+    fresh = tmp_path / "fresh"
+    train(tiny_config(dataset, fresh, stages=("decoder",), planes=16, epochs={"decoder": 1}))
+    assert load_model(fresh / "model.pt")[0].config.plane_resolution == 16
 
 
 def test_anchor_encoder_moves_the_codes_toward_the_encoder_s(dataset, trained, tmp_path):

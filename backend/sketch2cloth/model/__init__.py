@@ -32,6 +32,8 @@ class ModelConfig:
     decoder: "grid" (CPU-first default) or "paper".
     grid_channels: the grid decoder's 4^3 volume channels, then each upsampling's output.
     grid_mlp_hidden, grid_mlp_layers: the grid decoder's point MLP.
+    plane_resolution, plane_channels: the grid decoder's fine planes (``FinePlanes``; a
+        resolution of 0, the default, is none: every model before session 25 has none).
     paper_hidden, paper_layers: the paper decoder's MLP.
     frequencies: octaves of both decoders' Fourier encoding of the coordinates.
     encoder_widths, encoder_blocks, encoder_strides, encoder_norm: the encoder's stages (see
@@ -46,6 +48,8 @@ class ModelConfig:
     grid_channels: tuple[int, ...] = (128, 64, 32, 16)
     grid_mlp_hidden: int = 64
     grid_mlp_layers: int = 2
+    plane_resolution: int = 0
+    plane_channels: int = 8
     paper_hidden: int = 512
     paper_layers: int = 9
     frequencies: int = 6
@@ -71,6 +75,8 @@ class ModelConfig:
         data = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
         if data["encoders"] == 1:
             del data["encoders"]
+        if data["plane_resolution"] == 0:  # likewise for a decoder without fine planes
+            del data["plane_resolution"], data["plane_channels"]
         return data
 
     @classmethod
@@ -94,6 +100,9 @@ class ModelConfig:
             res = 4 * 2 ** (len(c) - 1)
             dec = (f"grid decoder {c[0]}x4^3 -> {c[-1]}x{res}^3, trilinear + Fourier("
                    f"{self.frequencies}) -> MLP {self.grid_mlp_layers}x{self.grid_mlp_hidden}")
+            if self.plane_resolution:
+                dec += (f", + {self.plane_channels}x{self.plane_resolution}^2 planes (xy, xz, "
+                        f"yz)")
         else:
             dec = (f"paper decoder MLP {self.paper_layers}x{self.paper_hidden}, skip, "
                    f"Fourier({self.frequencies})")
@@ -104,7 +113,8 @@ def build_decoder(config: ModelConfig) -> UDFDecoder:
     """The decoder a config describes, freshly initialised."""
     if config.decoder == "grid":
         return GridDecoder(config.latent_dim, config.grid_channels, config.grid_mlp_hidden,
-                           config.grid_mlp_layers, config.frequencies)
+                           config.grid_mlp_layers, config.frequencies, config.plane_resolution,
+                           config.plane_channels)
     return PaperDecoder(config.latent_dim, config.paper_hidden, config.paper_layers,
                         config.frequencies)
 

@@ -154,6 +154,11 @@ def lineage_done(training: dict | None) -> set[str]:
     return done
 
 
+PLANE_KEYS = ("plane_resolution", "plane_channels")
+"""The config keys of a grid decoder's fine planes, which ``combine_encoders`` takes from the
+model given as ``decoder_from``."""
+
+
 def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | None = None,
                      version: str | None = None, float16: bool = True,
                      decoder_from: str | Path | None = None) -> Path:
@@ -175,7 +180,8 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
     ``decoder_from`` takes the decoder of another model of the lineage whose decoder was
     trained further with every code kept (``train --stage decoder --init-from M
     --freeze-codes``): it reads the same codes, so the members' encoders stay valid. Its codes
-    and garment ids must equal the members'.
+    and garment ids must equal the members'. It may have fine planes the members' decoder
+    lacks (``train --add-planes R --planes-only``); the result has them too.
 
     Args:
         paths: two or more model files (one is enough with ``decoder_from``).
@@ -203,11 +209,15 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
                               f"unknown")
     decoder = first.decoder.state_dict()
 
-    def same_lineage(path, payload: dict, model: Sketch2ClothModel, codes_hint: str = "") -> None:
+    def same_lineage(path, payload: dict, model: Sketch2ClothModel, codes_hint: str = "",
+                     ignore: tuple[str, ...] = ()) -> None:
         """Refuse a model with another architecture or other training codes than the first."""
-        theirs = {k: v for k, v in model.config.to_dict().items() if k != "encoders"}
-        if theirs != shared:
-            diff = sorted(k for k in shared if shared[k] != theirs.get(k))
+        mine = {k: v for k, v in shared.items() if k not in ignore}
+        theirs = {k: v for k, v in model.config.to_dict().items()
+                  if k != "encoders" and k not in ignore}
+        if theirs != mine:
+            diff = sorted(k for k in mine.keys() | theirs.keys()
+                          if mine.get(k) != theirs.get(k))
             raise CheckpointError(f"{path} has another architecture than {paths[0]} ({diff})")
         extra = payload.get("extra") or {}
         their_codes = extra.get("codes")
@@ -222,19 +232,23 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
             raise CheckpointError(f"{path} has another decoder than {paths[0]}: its encoder "
                                   f"regressed codes that decoder does not read")
     source = None
+    config = first.config
     if decoder_from is not None:
         source = load_checkpoint(decoder_from)
         donor = model_from_payload(source)
         same_lineage(decoder_from, source, donor, ": its decoder reads codes the encoders did "
-                                                  "not regress (train it with --freeze-codes)")
+                                                  "not regress (train it with --freeze-codes)",
+                     ignore=PLANE_KEYS)
         decoder = donor.decoder.state_dict()
+        config = replace(config, **{k: getattr(donor.config, k) for k in PLANE_KEYS})
     members = []
     for model in models:
         enc = model.encoder
         members.extend(enc.members if isinstance(enc, EncoderEnsemble) else [enc])
-    combined = Sketch2ClothModel(replace(first.config, encoders=len(members)))
+    combined = Sketch2ClothModel(replace(config, encoders=len(members)))
     combined.decoder.load_state_dict(decoder)
-    for slot, member in zip(combined.encoder.members, members, strict=True):
+    slots = combined.encoder.members if len(members) > 1 else [combined.encoder]
+    for slot, member in zip(slots, members, strict=True):
         slot.load_state_dict(member.state_dict())
     done = set().union(*(lineage_done(p.get("training")) for p in payloads))
     training = {

@@ -131,7 +131,8 @@ class GridDecoder(UDFDecoder):
     """Code -> C x R^3 feature grid (once per shape); trilinear features + Fourier -> MLP."""
 
     def __init__(self, latent_dim: int = 256, channels: tuple[int, ...] = (128, 64, 32, 16),
-                 mlp_hidden: int = 64, mlp_layers: int = 2, frequencies: int = 6) -> None:
+                 mlp_hidden: int = 64, mlp_layers: int = 2, frequencies: int = 6,
+                 plane_resolution: int = 0, plane_channels: int = 8) -> None:
         """Build the decoder.
 
         Args:
@@ -142,6 +143,10 @@ class GridDecoder(UDFDecoder):
             mlp_hidden: width of the point MLP's hidden layers.
             mlp_layers: number of hidden layers of the point MLP (>= 1).
             frequencies: octaves of the coordinates' Fourier encoding.
+            plane_resolution: 0 for none, else the side of three feature planes (xy, xz, yz;
+                ``PLANE_BASE`` times a power of two) that add detail finer than the grid's
+                cells (``FinePlanes``).
+            plane_channels: the planes' channels.
         """
         super().__init__()
         if len(channels) < 1 or min(channels) < 1 or mlp_hidden < 1 or mlp_layers < 1:
@@ -164,22 +169,95 @@ class GridDecoder(UDFDecoder):
             mlp += [nn.Linear(d_in, d_out), nn.ReLU(inplace=True)]
         mlp.append(nn.Linear(dims[-1], 1))
         self.mlp = nn.Sequential(*mlp)
+        self.planes = (FinePlanes(latent_dim, plane_resolution, plane_channels, mlp_hidden)
+                       if plane_resolution else None)
 
     def prepare(self, z: torch.Tensor) -> DecoderState:
-        """(B, L) codes -> ((B, C, R, R, R) feature grid,), axes (z, y, x) as grid_sample reads."""
+        """(B, L) codes -> ((B, C, R, R, R) feature grid,), axes (z, y, x) as grid_sample reads;
+        with planes, also their (B, 3, C', R', R') features."""
         self._check_codes(z)
         volume = F.leaky_relu(self.to_volume(z), 0.2).view(-1, self.channels[0], 4, 4, 4)
-        return (self.upsample(volume),)
+        grid = self.upsample(volume)
+        return (grid,) if self.planes is None else (grid, self.planes(z))
 
     def _query(self, state: DecoderState, points: torch.Tensor) -> torch.Tensor:
-        """(B, C, R, R, R) grids and (B, N, 3) points -> (B, N) distances."""
+        """(B, C, R, R, R) grids (and planes) and (B, N, 3) points -> (B, N) distances."""
         grid = state[0]
         b, n = points.shape[:2]
         features = F.grid_sample(grid, points.view(b, 1, 1, n, 3), mode="bilinear",
                                  padding_mode="border", align_corners=True)
         features = features.view(b, grid.shape[1], n).transpose(1, 2)
         x = torch.cat([features, fourier_features(points, self.frequencies)], dim=-1)
-        return self.mlp(x).squeeze(-1).abs()
+        if self.planes is None:
+            return self.mlp(x).squeeze(-1).abs()
+        h = self.mlp[0](x) + self.planes.read(state[1], points)
+        for layer in list(self.mlp)[1:]:
+            h = layer(h)
+        return h.squeeze(-1).abs()
+
+    def plane_parameters(self) -> list[nn.Parameter]:
+        """The fine planes' weights (none without planes): what ``train --planes-only``
+        trains while the rest of the decoder is kept."""
+        return [] if self.planes is None else list(self.planes.parameters())
+
+
+PLANE_BASE = 8
+"""Side of the planes the code is first mapped to; each transposed convolution doubles it."""
+
+PLANE_BASE_CHANNELS = 16
+"""Channels of those first planes (the linear map from the code is most of the planes' weights:
+latent x 3 x 16 x 8^2, 0.8 M for a 256-d code)."""
+
+
+class FinePlanes(nn.Module):
+    """Three axis-aligned feature planes (xy, xz, yz) decoded from the code, added into the
+    point MLP's first layer of a ``GridDecoder``.
+
+    The grid decoder's 32^3 grid has cells of 0.065 garment units; a circle skirt's flutes
+    repeat every 0.15-0.4 around its hem, and with its own fitted code the grid decoder draws
+    such a skirt as a smooth cone (session 25). Planes of side R cost R^2 per axis where a grid
+    costs R^3, so at R = 128 (cells of 0.016) they are built in a few milliseconds (the planes'
+    transposed 2D convolutions share their weights across the three planes).
+
+    The map into the MLP starts at zero (``to_hidden``), so a decoder given planes draws exactly
+    what it drew without them until they are trained (``train --add-planes R --planes-only``).
+    """
+
+    def __init__(self, latent_dim: int, resolution: int, channels: int, hidden: int) -> None:
+        super().__init__()
+        steps = int(round(math.log2(resolution / PLANE_BASE))) if resolution > 0 else -1
+        if steps < 1 or PLANE_BASE * 2 ** steps != resolution or channels < 1:
+            raise DecoderError(f"planes need a side of {PLANE_BASE} x 2^k (k >= 1) and at least "
+                               f"one channel, got {resolution} and {channels}")
+        self.resolution = resolution
+        self.to_planes = nn.Linear(latent_dim, 3 * PLANE_BASE_CHANNELS * PLANE_BASE ** 2)
+        base = PLANE_BASE_CHANNELS
+        widths = ([base, 2 * base] + [base] * (steps - 2))[:steps] + [channels]
+        ups: list[nn.Module] = []
+        for k, (c_in, c_out) in enumerate(zip(widths[:-1], widths[1:], strict=True)):
+            ups.append(nn.ConvTranspose2d(c_in, c_out, 4, 2, 1))
+            if k < steps - 1:
+                ups.append(nn.LeakyReLU(0.2, inplace=True))
+        self.upsample = nn.Sequential(*ups)
+        self.to_hidden = nn.Linear(channels, hidden, bias=False)
+        nn.init.zeros_(self.to_hidden.weight)
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        """(B, L) codes -> (B, 3, C, R, R) planes: xy, xz, yz (rows the second axis)."""
+        base = F.leaky_relu(self.to_planes(z), 0.2)
+        planes = self.upsample(base.view(-1, PLANE_BASE_CHANNELS, PLANE_BASE, PLANE_BASE))
+        return planes.view(z.shape[0], 3, *planes.shape[1:])
+
+    def read(self, planes: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
+        """(B, 3, C, R, R) planes, (B, N, 3) points -> (B, N, hidden): the planes' share of
+        the MLP's first layer (the three planes' bilinear features summed)."""
+        b, n = points.shape[:2]
+        total = 0
+        for k, axes in enumerate(((0, 1), (0, 2), (1, 2))):
+            at = points[..., list(axes)].reshape(b, 1, n, 2)
+            total = total + F.grid_sample(planes[:, k], at, mode="bilinear",
+                                          padding_mode="border", align_corners=True)
+        return self.to_hidden(total.view(b, -1, n).transpose(1, 2))
 
 
 class PaperDecoder(UDFDecoder):

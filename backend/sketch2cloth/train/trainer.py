@@ -60,7 +60,7 @@ import platform
 import sys
 import time
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import torch
@@ -69,14 +69,14 @@ import torch.nn.functional as F
 from torch import nn
 from torch.nn.parallel import DistributedDataParallel
 
-from sketch2cloth.model import ModelConfig, Sketch2ClothModel
+from sketch2cloth.model import ModelConfig, ModelConfigError, Sketch2ClothModel
 from sketch2cloth.model.checkpoint import (
     lineage_done,
     load_checkpoint,
     model_from_payload,
     save_checkpoint,
 )
-from sketch2cloth.model.decoders import DECODERS, UDFDecoder
+from sketch2cloth.model.decoders import DECODERS, DecoderError, UDFDecoder
 from sketch2cloth.model.losses import LossConfig, clamped_l1, udf_objective
 from sketch2cloth.train.data import (
     BOUNDARY_SHARE,
@@ -191,6 +191,13 @@ class TrainConfig:
         the new garments alone. Each new code starts at the model's encoder code for its
         garment's clean front sketches (``ANCHOR_VIEWS``; the mean code if the model has no
         trained encoder), which lies nearer its garment than the mean does.
+    planes: the side of the grid decoder's fine planes (``FinePlanes``; 0: none). A new run
+        builds its decoder with them; with ``init_from`` they are added to the model's
+        decoder, where they start out adding nothing, so it draws what it drew until they are
+        trained (``planes_only`` trains them alone).
+    planes_only: the decoder stage trains only the decoder's fine planes: codes and the rest of
+        the decoder are kept exactly (``freeze_codes`` is implied), so the encoders stay valid
+        and the decoder can only add detail to what it drew.
     progress: show tqdm bars (rank 0 only).
     boundary_share, boundary_weight: on data sets with a boundary band, the share of each
         garment's points drawn from it and their weight in the L1 term (``LossConfig``).
@@ -227,6 +234,8 @@ class TrainConfig:
     fresh_encoder: bool = False
     anchor_encoder: bool = False
     new_codes_only: bool = False
+    planes: int = 0
+    planes_only: bool = False
     boundary_share: float = BOUNDARY_SHARE
     boundary_weight: float = LossConfig.boundary_weight
     oversample: dict[str, int] = field(default_factory=dict)
@@ -280,6 +289,15 @@ class TrainConfig:
                                  "(--init-from), whose codes it keeps, and fits the new codes "
                                  "alone (no --freeze-codes or --anchor-encoder)")
             self.freeze_decoder = True
+        if self.planes and self.decoder != "grid":
+            raise TrainError("planes (--planes) are a grid decoder's")
+        if self.planes_only:
+            if self.init_from is None or self.freeze_decoder or self.new_codes_only \
+                    or self.anchor_encoder:
+                raise TrainError("planes_only (--planes-only) needs init_from (--init-from) and "
+                                 "trains the planes alone (no --freeze-decoder, "
+                                 "--new-codes-only or --anchor-encoder)")
+            self.freeze_codes = True
         if self.decoder not in DECODERS:
             raise TrainError(f"decoder must be one of {sorted(DECODERS)}, got {self.decoder!r}")
 
@@ -290,6 +308,7 @@ class TrainConfig:
                 "freeze_decoder": self.freeze_decoder, "freeze_codes": self.freeze_codes,
                 "anchor_encoder": self.anchor_encoder,
                 "new_codes_only": self.new_codes_only,
+                "planes_only": self.planes_only,
                 "boundary_share": self.boundary_share,
                 "boundary_weight": self.boundary_weight,
                 "oversample": dict(sorted(self.oversample.items()))}
@@ -312,6 +331,22 @@ class TrainResult:
     steps: int
     seconds: float
     last_val: dict
+
+
+def _with_planes(model: Sketch2ClothModel, resolution: int, path: Path) -> Sketch2ClothModel:
+    """``model`` with fine planes of side ``resolution`` added to its grid decoder, every other
+    weight as it was (the planes start out adding nothing)."""
+    if model.config.plane_resolution:
+        raise TrainError(f"--planes: {path}'s decoder has fine planes already")
+    try:
+        grown = Sketch2ClothModel(replace(model.config, plane_resolution=resolution))
+    except (ModelConfigError, DecoderError) as exc:
+        raise TrainError(f"--planes {resolution}: {exc}") from exc
+    missing, unexpected = grown.load_state_dict(model.state_dict(), strict=False)
+    if unexpected or any(not k.startswith("decoder.planes.") for k in missing):
+        raise TrainError(f"--planes: {path} does not fit the grown model "
+                         f"(missing {missing}, unexpected {unexpected})")
+    return grown
 
 
 # --------------------------------------------------------------------------------------------
@@ -472,7 +507,12 @@ class Trainer:
             if cfg.init_from is not None:
                 self._init_from(cfg.init_from)
             else:
-                self.model = Sketch2ClothModel(cfg.model or ModelConfig(decoder=cfg.decoder))
+                config = cfg.model or ModelConfig(decoder=cfg.decoder)
+                try:
+                    self.model = Sketch2ClothModel(replace(config, plane_resolution=cfg.planes)
+                                                   if cfg.planes else config)
+                except DecoderError as exc:
+                    raise TrainError(f"--planes {cfg.planes}: {exc}") from exc
                 self.codes = nn.Embedding(len(self.train_set), self.model.config.latent_dim)
                 nn.init.normal_(self.codes.weight, 0.0, CODE_INIT_STD)
         else:
@@ -497,7 +537,7 @@ class Trainer:
                     raise TrainError(f"{cfg.out} has an interrupted {extra['progress']['stage']} "
                                      f"stage: pass --resume to continue it, or use another --out")
                 legacy = {"freeze_decoder": False, "freeze_codes": False, "anchor_encoder": False,
-                          "new_codes_only": False,
+                          "new_codes_only": False, "planes_only": False,
                           "boundary_share": 0.0, "boundary_weight": 1.0, "oversample": {}}
                 if {**legacy, **extra["settings"]} != cfg.exactness_key():
                     raise TrainError(f"--resume needs the interrupted stage's settings "
@@ -518,6 +558,11 @@ class Trainer:
         if self.model.config.decoder != self.cfg.decoder:
             raise TrainError(f"--init-from: {path} has a {self.model.config.decoder!r} decoder, "
                              f"not {self.cfg.decoder!r}")
+        if self.cfg.planes:
+            self.model = _with_planes(self.model, self.cfg.planes, path)
+        if self.cfg.planes_only and self.model.decoder.planes is None:
+            raise TrainError(f"--planes-only: {path}'s decoder has no fine planes (add them "
+                             f"with --planes R)")
         extra = payload.get("extra") or {}
         known_codes, known_ids = extra.get("codes"), extra.get("train_ids")
         if known_codes is None or not known_ids:
@@ -657,7 +702,10 @@ class Trainer:
             module: nn.Module = AutoDecoder(self.model.decoder, self.codes)
             groups = ([] if self.cfg.freeze_codes
                       else [{"name": "codes", "params": [self.codes.weight]}])
-            if not self.cfg.freeze_decoder:
+            if self.cfg.planes_only:
+                groups.insert(0, {"name": "decoder",
+                                  "params": self.model.decoder.plane_parameters()})
+            elif not self.cfg.freeze_decoder:
                 groups.insert(0, {"name": "decoder",
                                   "params": list(self.model.decoder.parameters())})
         elif stage == "encoder":
@@ -1065,6 +1113,14 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         type=_oversample_arg,
                         help="draw each training garment of FAMILY K times per epoch (again "
                              "for more families), e.g. jacket=3")
+    parser.add_argument("--planes", type=int, default=0, metavar="R",
+                        help="give the grid decoder fine feature planes of side R (16, 32, 64, "
+                             "128, ...); with --init-from they are added to its decoder and add "
+                             "nothing until trained")
+    parser.add_argument("--planes-only", action="store_true",
+                        help="with --init-from: the decoder stage trains only the decoder's fine "
+                             "planes, codes and the rest of the decoder kept (the encoders stay "
+                             "valid)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
 
@@ -1097,7 +1153,8 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         max_minutes=args.max_minutes, log_every=args.log_every, resume=args.resume,
         progress=not args.quiet, init_from=args.init_from, freeze_decoder=args.freeze_decoder,
         freeze_codes=args.freeze_codes, anchor_encoder=args.anchor_encoder,
-        new_codes_only=args.new_codes_only,
+        new_codes_only=args.new_codes_only, planes=args.planes,
+        planes_only=args.planes_only,
         fresh_encoder=args.fresh_encoder, boundary_share=args.boundary_share,
         boundary_weight=args.boundary_weight, oversample=dict(args.oversample))
 
