@@ -462,6 +462,33 @@ def test_a_garment_that_misdraws_its_sketch_is_read_again_from_the_outline(
     assert clean.reading == "sketch" and clean.misfit_px < module.MISFIT_PX
 
 
+def test_a_second_reading_in_more_pieces_is_not_kept(pipe, sketches, tmp_path, monkeypatch):
+    """The outline's reading is kept only if its mesh is in no more pieces than the first
+    reading's: a garment is one sheet, and a doodle's outline can read as two halves apart
+    (``pieces``)."""
+    from sketch2cloth import pipeline as module
+    from sketch2cloth.pipeline import Garment3D, pieces, prepare_sketch
+    from sketch2cloth.sketch.silhouette import outline_strokes
+
+    mesh = pipe.mesh_from_latent(pipe.info["train_codes"][0])
+    assert pieces(mesh) == 1
+    apart = Garment3D(np.concatenate([mesh.vertices, mesh.vertices + [3.0, 0.0, 0.0]]),
+                      np.concatenate([mesh.faces, mesh.faces + len(mesh.vertices)]),
+                      mesh.latent)
+    assert pieces(apart) == 2
+
+    path = _folded(sketches["tshirt"][0], tmp_path / "folded.png")
+    second = pipe.encode(outline_strokes(prepare_sketch(path) > 0.5))
+    monkeypatch.setattr(module, "MISFIT_PX", 0.0)
+    assert pipe.generate(path).reading == "outline"  # the outline draws this sketch better
+    in_two = lambda g: 2 if np.array_equal(g.latent, second) else 1  # noqa: E731
+    monkeypatch.setattr(module, "pieces", in_two)
+    g = pipe.generate(path)
+    assert g.reading == "sketch" and not np.array_equal(g.latent, second)
+    monkeypatch.setattr(module, "pieces", lambda g: 3 - in_two(g))  # the first in two
+    assert pipe.generate(path).reading == "outline"  # fewer pieces are allowed
+
+
 @pytest.fixture(scope="module")
 def wide_pants():
     """examples/wide_pants.png: the example pants doodle drawn twice as wide, as people draw

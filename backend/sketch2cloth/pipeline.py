@@ -32,7 +32,7 @@ from sketch2cloth.edit.optimize import (
 )
 from sketch2cloth.extract.repair import remove_unreferenced_vertices
 from sketch2cloth.extract.udf_to_mesh import close_holes, extract_open_surface
-from sketch2cloth.geometry.topology import mesh_stats
+from sketch2cloth.geometry.topology import connected_components, mesh_stats
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
@@ -291,6 +291,12 @@ Reader = Callable[[np.ndarray], object]
 or None."""
 
 
+def pieces(garment: Garment3D) -> int:
+    """How many pieces (connected components) ``garment``'s mesh is in: 1 for a garment, as the
+    garment space has it (one connected sheet); more for a field that fell apart (45 ms)."""
+    return connected_components(garment.faces)[0]
+
+
 def draws(reader: Reader, garment: Garment3D) -> bool:
     """Whether ``reader`` finds its parts in the contour sketch ``garment`` draws from the
     front (``reader`` reads shares of the strokes' box, so a garment need not be stretched to
@@ -544,9 +550,9 @@ class Pipeline:
         sketch better, ``FIT_STRETCH_ONLY_IF_CLOSER``); its ``latent`` decodes the
         unstretched mesh. A garment that draws the sketch badly is read again from the
         sketch's outline (``MISFIT_PX``; ``reading`` and ``misfit_px`` say which reading was
-        kept), unless that drops legs or sleeves the sketch draws; a sketch that draws legs or
-        sleeves its reading lacks is tried as training garments that have them (``LEG_KINDS``,
-        ``ARM_KINDS``).
+        kept), unless that drops legs or sleeves the sketch draws or falls into more pieces;
+        a sketch that draws legs or sleeves its reading lacks is tried as training garments
+        that have them (``LEG_KINDS``, ``ARM_KINDS``).
         """
         t0 = time.perf_counter()
         prepared = prepare_sketch(sketch)
@@ -590,7 +596,10 @@ class Pipeline:
         ``garment`` is the first reading's unstretched garment; so is the result, with its
         ``reading`` and ``misfit_px`` set. A second reading is made only when the first
         misfits by more than ``MISFIT_PX`` and the sketch has lines inside its outline
-        (``INTERIOR_SHARE``).
+        (``INTERIOR_SHARE``), and kept only if it is in no more pieces than the first
+        (``pieces``: a jacket doodle's outline drew its two fronts as two halves apart, in two
+        pieces, where the first reading was one jacket) and shows the parts the first shows
+        (``_loses_drawn_parts``).
         """
         t = time.perf_counter()
         misfit = drawing_misfit(box_fit(garment.vertices, prepared)[0], garment.faces, prepared)
@@ -607,8 +616,8 @@ class Pipeline:
             if other is not None:
                 other_misfit = drawing_misfit(box_fit(other.vertices, prepared)[0],
                                               other.faces, prepared)
-                if other_misfit < misfit and not self._loses_drawn_parts(
-                        garment, other, prepared):
+                if (other_misfit < misfit and pieces(other) <= pieces(garment)
+                        and not self._loses_drawn_parts(garment, other, prepared)):
                     other.timings = dict(garment.timings)  # its extraction counts in "reading"
                     other.points_evaluated += garment.points_evaluated
                     other.reading, other.misfit_px = "outline", other_misfit
