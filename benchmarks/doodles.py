@@ -9,9 +9,11 @@ shorts) is rasterised as a person's front-view sketch and turned into a garment.
 - Kind: the family of the training garments whose fitted codes lie nearest the garment's code
   (5 nearest, majority), against the families the word allows (a sweater may come out as a
   long-sleeve top or a closed jacket).
-- Silhouette: intersection over union of the drawing's filled outline (gaps closed) and the
-  garment's front silhouette, both cropped to their bounding box and scaled into one 128 x 128
-  frame (the drawing's size and position are the person's, so only its shape is compared).
+- Silhouette: intersection over union of the drawing's filled outline (the strokes' ends
+  joined over gaps, ``joined_silhouette``) and the garment's front silhouette, both cropped to
+  their bounding box and scaled into one 128 x 128 frame (the drawing's size and position are
+  the person's, so only its shape is compared).
+- Pieces: how many connected pieces the plain garment's mesh is in (a garment is one).
 - Parts: whether the garment's own front sketch shows the parts of the drawn kind, read as the
   pipeline reads a drawing: sleeves at both sides for a t-shirt, sweater or jacket
   (``read_arms``), two legs for pants and shorts (``read_legs``). The kind above is the code's
@@ -33,7 +35,7 @@ import cv2
 import numpy as np
 import torch
 
-from sketch2cloth.pipeline import Pipeline, draws
+from sketch2cloth.pipeline import Pipeline, draws, pieces
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_contours
 from sketch2cloth.sketch.arms import read_arms
@@ -79,6 +81,65 @@ def drawing_silhouette(image: np.ndarray) -> np.ndarray:
     return mask.astype(bool)
 
 
+JOIN_GAPS = (0.1, 0.2, 0.3, 0.45)
+"""The longest gap a stroke's end is joined over, as shares of the drawing's longer side, in
+the order ``joined_silhouette`` tries them."""
+
+
+def _dense(points: np.ndarray) -> np.ndarray:
+    """A polyline resampled every pixel or less (its vertices kept)."""
+    out = [points[:1]]
+    for a, b in zip(points[:-1], points[1:], strict=True):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a))))
+        out.append(a + (b - a) * np.linspace(0.0, 1.0, n + 1)[1:, None])
+    return np.concatenate(out)
+
+
+def joined_silhouette(strokes: list[np.ndarray], size: int = 256,
+                      margin: float = 0.1) -> np.ndarray:
+    """The filled outline of a doodle whose strokes leave gaps: each stroke's ends are joined
+    to the nearest ink of another stroke (or of its own, further along it than twice the gap)
+    no further than a gap, by a line, and what the background cannot reach from the border is
+    the silhouette. The gap grows (``JOIN_GAPS``) until the outline holds (the filled area is
+    at least twice the ink's), else ``drawing_silhouette`` closes the raster. Joining ends
+    keeps the drawn shape where closing the raster also fills its armpits and crotches, and
+    the convex hull of a doodle open at one side covers its whole box (session 25). The
+    strokes are placed as ``rasterize_strokes(strokes, size, 3, margin)`` places them."""
+    image = rasterize_strokes(strokes, size=size, width=3, margin=margin)
+    points = np.concatenate(strokes).astype(np.float64)
+    low, high = points.min(0), points.max(0)
+    span = size * (1.0 - 2.0 * margin)
+    scale = span / max(float((high - low).max()), 1e-9)
+    placed = [_dense(np.asarray(s, np.float64) * scale + (size - 1) / 2.0
+                     - scale * (low + high) / 2.0) for s in strokes]
+    arcs = [np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+            for p in placed]
+    ink = (image < 128).astype(np.uint8)
+    for share in JOIN_GAPS:
+        gap = share * span
+        lines = ink.copy()
+        for i, (stroke, arc) in enumerate(zip(placed, arcs, strict=True)):
+            for end, at in ((stroke[0], 0.0), (stroke[-1], arc[-1])):
+                best, best_d = None, gap
+                for j, other in enumerate(placed):
+                    if j == i:
+                        other = other[np.abs(arc - at) > 2.0 * gap]
+                    if len(other):
+                        d = np.linalg.norm(other - end, axis=1)
+                        k = int(np.argmin(d))
+                        if d[k] < best_d:
+                            best, best_d = other[k], d[k]
+                if best is not None:
+                    cv2.line(lines, tuple(int(v) for v in np.round(end)),
+                             tuple(int(v) for v in np.round(best)), 1, 3)
+        flood = np.pad(1 - lines, 1, constant_values=1).astype(np.uint8)
+        cv2.floodFill(flood, None, (0, 0), 2)
+        filled = flood[1:-1, 1:-1] != 2
+        if filled.sum() >= 2 * lines.sum():
+            return filled
+    return drawing_silhouette(image)
+
+
 WORD_PARTS = {"t-shirt": read_arms, "sweater": read_arms, "jacket": read_arms,
               "pants": read_legs, "shorts": read_legs}
 """The reader of the parts each word's garment has (sleeves, legs), for ``pipeline.draws``."""
@@ -116,12 +177,12 @@ def main() -> None:
     for path in sorted(args.doodles.glob("*.ndjson")):
         for k, doodle in enumerate(load_quickdraw(path)):
             image = rasterize_strokes(doodle.strokes, size=256, width=3)
-            drawn = framed(drawing_silhouette(image))
+            drawn = framed(joined_silhouette(doodle.strokes))
             g = pipe.generate(image)
             kind = kind_of(g.latent)
             row = {"word": doodle.word, "k": k, "kind": kind,
                    "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces))),
-                   "parts": draws(WORD_PARTS[doodle.word], g)}
+                   "parts": draws(WORD_PARTS[doodle.word], g), "pieces": pieces(g)}
             if args.fit:
                 fitted = pipe.fit(g, image)
                 row["fit_kind"] = kind_of(fitted.latent)
@@ -140,7 +201,8 @@ def main() -> None:
                 extra += (f"  fitted {row['fit_kind']:10s} IoU {row['fit_iou']:.2f} parts "
                           f"{'yes' if row['fit_parts'] else 'no '}")
             print(f"{doodle.word:8s} #{k}  ours {kind:10s} IoU {row['iou']:.2f} parts "
-                  f"{'yes' if row['parts'] else 'no '}{extra}", flush=True)
+                  f"{'yes' if row['parts'] else 'no '} pieces {row['pieces']}{extra}",
+                  flush=True)
 
     def right(key: str) -> int:
         return sum(r[key] in WORD_FAMILIES.get(r["word"], {r["word"]}) for r in rows)
@@ -148,7 +210,8 @@ def main() -> None:
     print(f"\n{len(rows)} doodles from {args.doodles}")
     print(f"ours: the drawn kind {right('kind')}/{len(rows)}, silhouette IoU median "
           f"{statistics.median(r['iou'] for r in rows):.2f}, the kind's parts shown "
-          f"{sum(r['parts'] for r in rows)}/{len(rows)}")
+          f"{sum(r['parts'] for r in rows)}/{len(rows)}, in one piece "
+          f"{sum(r['pieces'] == 1 for r in rows)}/{len(rows)}")
     if args.fit:
         print(f"ours fitted: the drawn kind {right('fit_kind')}/{len(rows)}, silhouette IoU "
               f"median {statistics.median(r['fit_iou'] for r in rows):.2f}, the kind's parts "
