@@ -39,7 +39,7 @@ from sketch2cloth.pipeline import Pipeline, draws, pieces
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_contours
 from sketch2cloth.sketch.arms import read_arms
-from sketch2cloth.sketch.doodles import load_quickdraw, rasterize_strokes
+from sketch2cloth.sketch.doodles import load_quickdraw, placed_strokes, rasterize_strokes
 from sketch2cloth.sketch.legs import read_legs
 
 REPO = Path(__file__).resolve().parents[1]
@@ -106,12 +106,8 @@ def joined_silhouette(strokes: list[np.ndarray], size: int = 256,
     the convex hull of a doodle open at one side covers its whole box (session 25). The
     strokes are placed as ``rasterize_strokes(strokes, size, 3, margin)`` places them."""
     image = rasterize_strokes(strokes, size=size, width=3, margin=margin)
-    points = np.concatenate(strokes).astype(np.float64)
-    low, high = points.min(0), points.max(0)
     span = size * (1.0 - 2.0 * margin)
-    scale = span / max(float((high - low).max()), 1e-9)
-    placed = [_dense(np.asarray(s, np.float64) * scale + (size - 1) / 2.0
-                     - scale * (low + high) / 2.0) for s in strokes]
+    placed = [_dense(s) for s in placed_strokes(strokes, size, margin)]
     arcs = [np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
             for p in placed]
     ink = (image < 128).astype(np.uint8)

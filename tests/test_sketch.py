@@ -16,6 +16,7 @@ from sketch2cloth.sketch.doodles import (
     Doodle,
     DoodleError,
     load_quickdraw,
+    placed_strokes,
     rasterize_strokes,
 )
 from sketch2cloth.sketch.preprocess import (
@@ -483,6 +484,19 @@ def test_rasterize_fits_and_keeps_aspect():
         rasterize_strokes([])
     with pytest.raises(DoodleError):
         rasterize_strokes([np.zeros((3, 3))])
+
+
+def test_placed_strokes_are_where_rasterize_inks_them():
+    strokes = [np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 50.0]]), np.array([[10.0, 40.0]])]
+    for size, margin in ((128, 0.05), (256, 0.1)):
+        image = rasterize_strokes(strokes, size=size, width=3, margin=margin)
+        placed = placed_strokes(strokes, size=size, margin=margin)
+        assert [p.shape for p in placed] == [(3, 2), (1, 2)]
+        for x, y in np.round(np.concatenate(placed)).astype(int):
+            assert image[y, x] < 128
+        ys, xs = np.nonzero(image < 128)
+        assert np.concatenate(placed)[:, 0].min() == pytest.approx(xs.min() + 1.5, abs=1)
+        assert np.concatenate(placed)[:, 0].max() == pytest.approx(xs.max() - 1.5, abs=1)
 
 
 def test_load_quickdraw_names_the_malformed_line(tmp_path):

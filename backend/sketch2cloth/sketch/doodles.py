@@ -88,6 +88,21 @@ def load_quickdraw(path: str | Path) -> list[Doodle]:
     return doodles
 
 
+def placed_strokes(strokes: list[np.ndarray], size: int = 256,
+                   margin: float = 0.1) -> list[np.ndarray]:
+    """The strokes' vertices in the pixels of ``rasterize_strokes(strokes, size, ..., margin)``
+    (float (K, 2) arrays, x right, y down, pixel centres at integers): the joint bounding box
+    scaled uniformly so that its longer side spans ``size * (1 - 2 * margin)`` and centred.
+    The strokes are taken as valid (``rasterize_strokes`` checks them)."""
+    arrays = [np.asarray(stroke, dtype=np.float64) for stroke in strokes]
+    points = np.concatenate(arrays)
+    low, high = points.min(0), points.max(0)
+    extent = max(float((high - low).max()), 1e-9)
+    scale = size * (1.0 - 2.0 * margin) / extent if extent > 1e-6 else 1.0
+    offset = (size - 1) / 2.0 - scale * (low + high) / 2.0
+    return [stroke * scale + offset for stroke in arrays]
+
+
 def rasterize_strokes(
     strokes: list[np.ndarray], size: int = 256, width: int = 3, margin: float = 0.1
 ) -> np.ndarray:
@@ -121,14 +136,10 @@ def rasterize_strokes(
             raise DoodleError(f"each stroke must be a (K, 2) array with K >= 1, got {stroke.shape}")
         if not np.isfinite(stroke).all():
             raise DoodleError("stroke vertices must be finite")
-    points = np.concatenate(arrays)
-    low, high = points.min(0), points.max(0)
-    extent = max(float((high - low).max()), 1e-9)
-    scale = size * (1.0 - 2.0 * margin) / extent if extent > 1e-6 else 1.0
-    offset = (size - 1) / 2.0 - scale * (low + high) / 2.0  # pixel centres at integers
     image = np.full((size, size), 255, dtype=np.uint8)
     factor = 1 << _SHIFT
-    lines = [np.round((stroke * scale + offset) * factor).astype(np.int32) for stroke in arrays]
+    lines = [np.round(stroke * factor).astype(np.int32)
+             for stroke in placed_strokes(arrays, size, margin)]
     cv2.polylines(image, [line for line in lines if len(line) > 1], False, 0, width,
                   cv2.LINE_AA, _SHIFT)
     for line in lines:
