@@ -63,6 +63,14 @@ def framed(mask: np.ndarray) -> np.ndarray:
     return out
 
 
+def _enclosed(ink: np.ndarray) -> np.ndarray:
+    """The (H, W) 0/1 ink and all it encloses: what the background cannot reach from the
+    border."""
+    flood = np.pad(1 - ink, 1, constant_values=1).astype(np.uint8)
+    cv2.floodFill(flood, None, (0, 0), 2)
+    return flood[1:-1, 1:-1] != 2
+
+
 def drawing_silhouette(image: np.ndarray) -> np.ndarray:
     """The filled outline of a drawing: everything the background cannot reach from the border,
     once the ink is closed over gaps. Doodles leave gaps; the closing grows until the outline
@@ -70,9 +78,7 @@ def drawing_silhouette(image: np.ndarray) -> np.ndarray:
     ink = (image < 128).astype(np.uint8)
     for size in (7, 15, 25, 41):
         closed = cv2.morphologyEx(ink, cv2.MORPH_CLOSE, np.ones((size, size), np.uint8))
-        flood = np.pad(1 - closed, 1, constant_values=1).astype(np.uint8)
-        cv2.floodFill(flood, None, (0, 0), 2)
-        filled = flood[1:-1, 1:-1] != 2
+        filled = _enclosed(closed)
         if filled.sum() >= 2 * closed.sum():
             return filled
     hull = cv2.convexHull(np.argwhere(ink > 0)[:, ::-1].astype(np.int32))
@@ -128,9 +134,7 @@ def joined_silhouette(strokes: list[np.ndarray], size: int = 256,
                 if best is not None:
                     cv2.line(lines, tuple(int(v) for v in np.round(end)),
                              tuple(int(v) for v in np.round(best)), 1, 3)
-        flood = np.pad(1 - lines, 1, constant_values=1).astype(np.uint8)
-        cv2.floodFill(flood, None, (0, 0), 2)
-        filled = flood[1:-1, 1:-1] != 2
+        filled = _enclosed(lines)
         if filled.sum() >= 2 * lines.sum():
             return filled
     return drawing_silhouette(image)

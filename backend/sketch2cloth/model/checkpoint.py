@@ -181,7 +181,7 @@ def combine_encoders(paths: list[str | Path], out: str | Path, *, name: str | No
     trained further with every code kept (``train --stage decoder --init-from M
     --freeze-codes``): it reads the same codes, so the members' encoders stay valid. Its codes
     and garment ids must equal the members'. It may have fine planes the members' decoder
-    lacks (``train --add-planes R --planes-only``); the result has them too.
+    lacks (``train --planes R --planes-only``); the result has them too.
 
     Args:
         paths: two or more model files (one is enough with ``decoder_from``).

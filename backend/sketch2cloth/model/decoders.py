@@ -220,7 +220,7 @@ class FinePlanes(nn.Module):
     transposed 2D convolutions share their weights across the three planes).
 
     The map into the MLP starts at zero (``to_hidden``), so a decoder given planes draws exactly
-    what it drew without them until they are trained (``train --add-planes R --planes-only``).
+    what it drew without them until they are trained (``train --planes R --planes-only``).
     """
 
     def __init__(self, latent_dim: int, resolution: int, channels: int, hidden: int) -> None:
