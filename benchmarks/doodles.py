@@ -13,7 +13,8 @@ shorts) is rasterised as a person's front-view sketch and turned into a garment.
   joined over gaps, ``joined_silhouette``) and the garment's front silhouette, both cropped to
   their bounding box and scaled into one 128 x 128 frame (the drawing's size and position are
   the person's, so only its shape is compared).
-- Pieces: how many connected pieces the plain garment's mesh is in (a garment is one).
+- Pieces and loops: how many connected pieces the plain garment's mesh is in (a garment is
+  one), and whether it has the boundary loops of the drawn kind (``WORD_LOOPS``).
 - Parts: whether the garment's own front sketch shows the parts of the drawn kind, read as the
   pipeline reads a drawing: sleeves at both sides for a t-shirt, sweater or jacket
   (``read_arms``), two legs for pants and shorts (``read_legs``). The kind above is the code's
@@ -35,6 +36,7 @@ import cv2
 import numpy as np
 import torch
 
+from sketch2cloth.geometry.topology import boundary_loops
 from sketch2cloth.pipeline import Pipeline, draws, pieces
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_contours
@@ -140,6 +142,12 @@ def joined_silhouette(strokes: list[np.ndarray], size: int = 256,
     return drawing_silhouette(image)
 
 
+WORD_LOOPS = {"t-shirt": {4}, "sweater": {3, 4}, "jacket": {3, 4}, "pants": {3},
+              "shorts": {3}}
+"""The boundary loops a garment of each word has: neck, hem and two cuffs or armholes for a
+top (3 for an open front, whose neck, front edges and hem are one loop), waist and two hems
+for pants and shorts."""
+
 WORD_PARTS = {"t-shirt": read_arms, "sweater": read_arms, "jacket": read_arms,
               "pants": read_legs, "shorts": read_legs}
 """The reader of the parts each word's garment has (sleeves, legs), for ``pipeline.draws``."""
@@ -182,7 +190,8 @@ def main() -> None:
             kind = kind_of(g.latent)
             row = {"word": doodle.word, "k": k, "kind": kind,
                    "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces))),
-                   "parts": draws(WORD_PARTS[doodle.word], g), "pieces": pieces(g)}
+                   "parts": draws(WORD_PARTS[doodle.word], g), "pieces": pieces(g),
+                   "loops": len(boundary_loops(g.faces))}
             if args.fit:
                 fitted = pipe.fit(g, image)
                 row["fit_kind"] = kind_of(fitted.latent)
@@ -201,7 +210,8 @@ def main() -> None:
                 extra += (f"  fitted {row['fit_kind']:10s} IoU {row['fit_iou']:.2f} parts "
                           f"{'yes' if row['fit_parts'] else 'no '}")
             print(f"{doodle.word:8s} #{k}  ours {kind:10s} IoU {row['iou']:.2f} parts "
-                  f"{'yes' if row['parts'] else 'no '} pieces {row['pieces']}{extra}",
+                  f"{'yes' if row['parts'] else 'no '} pieces {row['pieces']} loops "
+                  f"{row['loops']}{extra}",
                   flush=True)
 
     def right(key: str) -> int:
@@ -211,7 +221,8 @@ def main() -> None:
     print(f"ours: the drawn kind {right('kind')}/{len(rows)}, silhouette IoU median "
           f"{statistics.median(r['iou'] for r in rows):.2f}, the kind's parts shown "
           f"{sum(r['parts'] for r in rows)}/{len(rows)}, in one piece "
-          f"{sum(r['pieces'] == 1 for r in rows)}/{len(rows)}")
+          f"{sum(r['pieces'] == 1 for r in rows)}/{len(rows)}, the kind's boundary loops "
+          f"{sum(r['loops'] in WORD_LOOPS[r['word']] for r in rows)}/{len(rows)}")
     if args.fit:
         print(f"ours fitted: the drawn kind {right('fit_kind')}/{len(rows)}, silhouette IoU "
               f"median {statistics.median(r['fit_iou'] for r in rows):.2f}, the kind's parts "
