@@ -9,6 +9,7 @@ import os
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -457,6 +458,9 @@ def test_planes_only_adds_fine_planes_and_trains_them_alone(dataset, trained, tm
                           planes=24))
     with pytest.raises(TrainError, match="planes_only.*needs init_from"):
         tiny_config(dataset, tmp_path / "y", planes_only=True)
+    for bad in ({"planes": 32}, {"planes_only": True, "init_from": trained}):
+        with pytest.raises(TrainError, match="a grid decoder's"):
+            tiny_config(dataset, tmp_path / "p", model=replace(TINY, decoder="paper"), **bad)
     flags = cli_config("--init-from", "m.pt", "--planes", "64", "--planes-only")
     assert (flags.planes, flags.planes_only, flags.freeze_codes) == (64, True, True)
     # A new run builds its decoder with planes from the start, trained with everything else.

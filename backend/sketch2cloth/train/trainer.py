@@ -289,8 +289,8 @@ class TrainConfig:
                                  "(--init-from), whose codes it keeps, and fits the new codes "
                                  "alone (no --freeze-codes or --anchor-encoder)")
             self.freeze_decoder = True
-        if self.planes and self.decoder != "grid":
-            raise TrainError("planes (--planes) are a grid decoder's")
+        if (self.planes or self.planes_only) and self.decoder != "grid":
+            raise TrainError("planes (--planes, --planes-only) are a grid decoder's")
         if self.planes_only:
             if self.init_from is None or self.freeze_decoder or self.new_codes_only \
                     or self.anchor_encoder:
