@@ -108,10 +108,11 @@ def test_generated_garments_take_the_sketch_s_width_and_height(pipe, sketches):
         if np.all(np.abs(g.box_scale[:2] - 1) < 0.11):  # not clipped: the box is the truth's
             got = np.array([g.vertices[:, :2].min(0), g.vertices[:, :2].max(0)])
             np.testing.assert_allclose(got, box, atol=0.016)  # 2 pixels of the sketch
-        plain = pipe.mesh_from_latent(g.latent)
-        np.testing.assert_allclose(np.ptp(g.vertices[:, :2], axis=0),
-                                   np.ptp(plain.vertices[:, :2], axis=0) * g.box_scale[:2])
-        assert "box_fit" in g.timings
+        plain = pipe.mesh_from_latent(g.latent)  # then stretched, then warped (test_warp.py)
+        np.testing.assert_allclose(
+            np.ptp(g.vertices[:, :2], axis=0),
+            np.ptp(g.warp.apply(plain.vertices * g.box_scale + g.box_offset)[:, :2], axis=0))
+        assert "box_fit" in g.timings and "warp" in g.timings
         rng = np.random.default_rng(0)
         stretched += chamfer((g.vertices, g.faces), (truth.vertices, truth.faces), rng=rng)
         decoded += chamfer((plain.vertices, plain.faces), (truth.vertices, truth.faces), rng=rng)
@@ -156,12 +157,41 @@ def _front_fit(garment, sketch) -> float:
                                                azimuth_camera(0)))
 
 
-def test_fitting_follows_the_sketch_closer_than_the_encoder_alone(pipe, sketches):
+def test_generated_garments_follow_the_drawn_silhouette(pipe, sketches, monkeypatch):
+    """After the box fit the front silhouette is bent onto the sketch's (``silhouette_warp``):
+    over one garment of each family the front contour then lies closer to the strokes, and
+    the garments closer to the true ones, than stretched to the box alone."""
+    import sketch2cloth.pipeline as module
+    from sketch2cloth.evaluation.metrics import chamfer
+
+    warped, boxed = [], []
+    for follow, out in ((True, warped), (False, boxed)):
+        monkeypatch.setattr(module, "FOLLOW_SILHOUETTE", follow)
+        for family in FAMILIES:
+            path, truth = sketches[family]
+            g = pipe.generate(path)
+            assert (g.warp is not None) == follow
+            out.append((_front_fit(g, cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)),
+                        chamfer((g.vertices, g.faces), (truth.vertices, truth.faces),
+                                rng=np.random.default_rng(0))))
+    warped, boxed = np.array(warped), np.array(boxed)
+    assert np.all(warped[:, 0] < boxed[:, 0] + 0.1)  # px: none follows the strokes worse
+    assert warped[:, 0].mean() < 0.8 * boxed[:, 0].mean()
+    assert warped[:, 1].mean() < boxed[:, 1].mean()
+
+
+def test_fitting_follows_the_sketch_closer_than_the_encoder_alone(pipe, sketches, monkeypatch):
     """A dress: the encoder's garment, then fitted to the same sketch. The fit draws the
     sketch's lines closer, lies closer to the true garment, keeps its openings, and
-    ``Pipeline.fit`` on the plain garment gives the same code as ``generate(fit=True)``."""
+    ``Pipeline.fit`` on the plain garment gives the same code as ``generate(fit=True)``. Both
+    are measured before the silhouette warp (``FOLLOW_SILHOUETTE``), which bends either
+    garment onto the sketch afterwards (``test_generated_garments_follow_the_drawn_
+    silhouette``)."""
+    import sketch2cloth.pipeline as module
     from sketch2cloth.evaluation.metrics import chamfer
     from sketch2cloth.geometry.topology import boundary_loops
+
+    monkeypatch.setattr(module, "FOLLOW_SILHOUETTE", False)
 
     path, truth = sketches["dress"]
     sketch = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
@@ -202,15 +232,16 @@ def test_a_fitted_garment_is_stretched_to_the_box_only_when_that_draws_the_sketc
         fitted = pipe.generate(sketch, fit=True)
         assert fitted.edit is not None and fitted.edit.changed
         prepared = prepare_sketch(sketch)
-        own = (fitted.vertices - fitted.box_offset) / fitted.box_scale
+        unwarped = fitted.warp.invert(fitted.vertices)  # the warp comes after (test_warp.py)
+        own = (unwarped - fitted.box_offset) / fitted.box_scale
         stretched = box_fit(own, prepared)[0]
-        kept = drawing_misfit(fitted.vertices, fitted.faces, prepared)
+        kept = drawing_misfit(unwarped, fitted.faces, prepared)
         assert kept == min(drawing_misfit(own, fitted.faces, prepared),
                            drawing_misfit(stretched, fitted.faces, prepared))
         stretched_kept.append(not np.allclose(fitted.box_scale, 1.0))
         if not stretched_kept[-1]:
             assert np.array_equal(fitted.box_offset, np.zeros(3))
-            np.testing.assert_array_equal(fitted.vertices, own)
+            np.testing.assert_allclose(unwarped, own, atol=1e-9)
     assert stretched_kept == [True, False]
 
 
@@ -234,22 +265,27 @@ def test_an_edit_of_a_stretched_garment_fits_and_keeps_the_stretch(pipe, sketche
     g = max(made.values(), key=lambda x: np.abs(x.box_scale[:2] - 1).max())
     assert np.abs(g.box_scale[:2] - 1).max() > 0.02
     own = pipe.mesh_from_latent(g.latent)
-    np.testing.assert_allclose(own.vertices * g.box_scale + g.box_offset, g.vertices, atol=1e-9)
+    np.testing.assert_allclose(g.warp.apply(own.vertices * g.box_scale + g.box_offset),
+                               g.vertices, atol=1e-9)
     # The person redraws the front view 8% wider.
     front = azimuth_camera(0)
     wider = render_sketch(g.vertices * [1.08, 1.0, 1.0], g.faces, front)
     box = (g.box_scale, g.box_offset)
     edited = pipe.edit(g.latent, wider, front, mesh=(g.vertices, g.faces),
-                       settings=EditSettings.for_steps(20), box=box)
+                       settings=EditSettings.for_steps(20), box=box, warp=g.warp.to_json())
     assert not np.array_equal(edited.latent, g.latent)  # the code moved
     np.testing.assert_array_equal(edited.box_scale, g.box_scale)
+    np.testing.assert_array_equal(edited.warp.dx, g.warp.dx)
     v, f = pipe._edited_mesh(edited.latent, 128)
-    np.testing.assert_allclose(edited.vertices, v * g.box_scale + g.box_offset, atol=1e-9)
+    np.testing.assert_allclose(edited.vertices, g.warp.apply(v * g.box_scale + g.box_offset),
+                               atol=1e-9)
     np.testing.assert_array_equal(edited.faces, f)
     assert np.ptp(edited.vertices[:, 0]) > np.ptp(g.vertices[:, 0])  # wider than the garment
     for bad in (([1, 1], [0, 0, 0]), ([1, 1, 0], [0, 0, 0]), ([1, 1, 1], [0, np.nan, 0]), 3):
         with pytest.raises(PipelineError, match="box must be"):
             pipe.edit(g.latent, wider, front, box=bad)
+    with pytest.raises(PipelineError, match="warp"):
+        pipe.edit(g.latent, wider, front, box=box, warp={"grid": 64, "dx": "AAAA"})
 
 
 
@@ -267,9 +303,11 @@ def test_the_command_line_edits_the_stretched_mesh_it_exported(pipe, sketches, t
     box = json.loads((tmp_path / "g.box.json").read_text())
     np.testing.assert_allclose(box["scale"], made.box_scale)
     np.testing.assert_allclose(box["offset"], made.box_offset)
+    assert box["warp"] == made.warp.to_json()
     own = pipe.mesh_from_latent(np.load(tmp_path / "g.latent.npy"))
     np.testing.assert_allclose(trimesh.load(out, force="mesh", process=False).vertices,
-                               own.vertices * made.box_scale + made.box_offset, atol=1e-5)
+                               made.warp.apply(own.vertices * made.box_scale + made.box_offset),
+                               atol=1e-5)
     # A clearer stretch than this sketch's, to tell the two edits apart.
     scale, offset = np.array([1.1, 0.95, 1.0]), np.array([0.01, 0.0, 0.0])
     (tmp_path / "g.box.json").write_text(json.dumps({"scale": scale.tolist(),
@@ -330,7 +368,7 @@ def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches
     settings = EditSettings.for_steps(8)
     box = (g.box_scale, g.box_offset)
     kept = pipe.edit(g.latent, longer, front, mesh=(g.vertices, g.faces), settings=settings,
-                     box=box, opening=g.opening.to_json())
+                     box=box, opening=g.opening.to_json(), warp=g.warp)
     assert kept.opening is not None and kept.edit.changed  # it follows the longer drawing
     assert kept.vertices[:, 1].min() < g.vertices[:, 1].min() - 0.02
     assert len(boundary_loops(kept.faces)) == 3

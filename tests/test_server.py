@@ -52,6 +52,7 @@ from sketch2cloth.server.serve import main as serve_main
 from sketch2cloth.server.store import GarmentStore, is_valid_id
 from sketch2cloth.sketch.opening import FrontOpening
 from sketch2cloth.sketch.preprocess import prepare_sketch
+from sketch2cloth.warp import GRID, SilhouetteWarp
 
 REPO = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
@@ -84,10 +85,13 @@ class FakePipeline:
     """The front opening every generated garment says its sketch drew (``Garment3D.opening``)."""
     widen = 0.01
     """How far each edit moves the opening's front edges apart, as a redrawn front view can."""
+    warp = SilhouetteWarp(np.full((GRID, GRID), 0.5), np.full((GRID, GRID), -0.25))
+    """The silhouette warp every generated garment reports (``Garment3D.warp``)."""
 
     def __init__(self) -> None:
         self.edit_boxes: list = []  # the ``box`` each edit was given
         self.edit_openings: list = []  # and the ``opening``
+        self.edit_warps: list = []  # and the ``warp``
 
     def generate(self, sketch, resolution: int = 128, fit: bool = False) -> Garment3D:
         """The procedural t-shirt (fitted: the next one, latent 1, with an ``EditResult``)."""
@@ -104,14 +108,16 @@ class FakePipeline:
         garment.box_scale, garment.box_offset = (np.array(x) for x in self.box)
         garment.reading, garment.misfit_px = self.reading
         garment.opening = FrontOpening.from_json(self.opening)
+        garment.warp = self.warp
         return garment
 
     def edit(self, latent, sketch, camera, *, mesh=None, settings=None,
-             resolution: int = 128, box=None, opening=None) -> Garment3D:
+             resolution: int = 128, box=None, opening=None, warp=None) -> Garment3D:
         """The checks of Pipeline.edit, then the next procedural t-shirt, latent + 1."""
         t = time.perf_counter()
         self.edit_boxes.append(box)
         self.edit_openings.append(opening)
+        self.edit_warps.append(warp)
         sketch_ink(sketch, camera)  # SketchError / BlankSketchError
         contour_samples(*(mesh or (_tshirt().vertices, _tshirt().faces)), camera)
         g = _edited_tshirt()
@@ -478,6 +484,12 @@ def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_pa
     record = app.extensions["sketch2cloth"].store.get(gid)  # what a restart reads back
     assert [v.info["box"] for v in record.versions] == [
         {"scale": fake.box[0], "offset": fake.box[1]}] * 3
+    # And the silhouette warp that came after the stretch, exactly as it was.
+    assert fake.edit_warps == [fake.warp.to_json()] * 2
+    assert [v.info["warp"] for v in record.versions] == [fake.warp.to_json()] * 3
+    stored = SilhouetteWarp.from_json(record.versions[2].info["warp"])
+    np.testing.assert_array_equal(stored.dx, fake.warp.dx)
+    np.testing.assert_array_equal(stored.dy, fake.warp.dy)
     # Each edit is given its version's opening and the edited garment's is stored.
     o = FrontOpening.from_json(fake.opening)
     openings = [FrontOpening(o.y, o.left - k * fake.widen, o.right + k * fake.widen).to_json()

@@ -155,7 +155,7 @@ def _save_box(mesh: Path, garment) -> Path | None:
     from an earlier garment of the same name is removed when the garment has neither.
     """
     path = _box_path(_latent_path(mesh))
-    if garment.box_scale is None and garment.opening is None:
+    if garment.box_scale is None and garment.opening is None and garment.warp is None:
         path.unlink(missing_ok=True)
         return None
     data = {}
@@ -164,18 +164,21 @@ def _save_box(mesh: Path, garment) -> Path | None:
                 "offset": [float(v) for v in garment.box_offset]}
     if garment.opening is not None:
         data["opening"] = garment.opening.to_json()
+    if garment.warp is not None:
+        data["warp"] = garment.warp.to_json()
     path.write_text(json.dumps(data))
     return path
 
 
-def _load_box(path: Path) -> tuple[tuple[list, list] | None, dict | None]:
-    """(scale, offset) or None, and the opening or None, from a box file (``_save_box``).
+def _load_box(path: Path) -> tuple[tuple[list, list] | None, dict | None, dict | None]:
+    """(scale, offset) or None, the opening or None and the silhouette warp or None, from a
+    box file (``_save_box``).
 
     The pipeline checks the numbers."""
     try:
         data = json.loads(path.read_text())
         box = (data["scale"], data["offset"]) if "scale" in data or "offset" in data else None
-        return box, data.get("opening")
+        return box, data.get("opening"), data.get("warp")
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise ValueError(f"cannot read the stretch from {path} (JSON with 'scale' and "
                          f"'offset', as generate --save-latent writes): {exc}") from None
@@ -244,15 +247,15 @@ def _edit(args: argparse.Namespace) -> int:
     box_in = None if args.no_box else Path(args.box) if args.box else _box_path(Path(args.latent))
     if args.box and not box_in.exists():
         raise ValueError(f"no stretch file {box_in}")
-    box, opening = (_load_box(box_in) if box_in is not None and box_in.exists()
-                    else (None, None))
+    box, opening, warp = (_load_box(box_in) if box_in is not None and box_in.exists()
+                          else (None, None, None))
     camera = _read_camera(args.camera)
     settings = EditSettings.for_steps(args.steps)
     t = time.perf_counter()
     pipe = Pipeline.load(args.checkpoint)
     load_s = time.perf_counter() - t
     garment = pipe.edit(latent, Path(args.sketch), camera, settings=settings,
-                        resolution=args.resolution, box=box, opening=opening)
+                        resolution=args.resolution, box=box, opening=opening, warp=warp)
     out = Path(args.out)
     garment.export(out)
     latent_out = _save_latent(out, garment.latent)
@@ -260,7 +263,7 @@ def _edit(args: argparse.Namespace) -> int:
     print(json.dumps({"sketch": str(args.sketch), "output": str(out), "latent": str(latent_out),
                       "box": str(box_out) if box_out else None,
                       "box_from": str(box_in) if box is not None or opening is not None
-                      else None,
+                      or warp is not None else None,
                       **garment.stats(), "edit": garment.edit.to_json(),
                       "timings": {"load_model": round(load_s, 4),
                                   **{k: round(v, 4) for k, v in garment.timings.items()}}}))

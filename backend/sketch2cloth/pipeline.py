@@ -48,6 +48,7 @@ from sketch2cloth.sketch.opening import (
 )
 from sketch2cloth.sketch.preprocess import prepare_sketch
 from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
+from sketch2cloth.warp import SilhouetteWarp, WarpError, silhouette_warp
 
 #: The trained model shipped with the project; every command uses it unless told otherwise.
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "models" / "sketch2cloth.pt"
@@ -161,6 +162,12 @@ have few lines inside, so their outline is nearly the sketch: read twice, their 
 went 0.60 -> 1.31 s with nothing gained (on 59 doodle-style redraws of training garments the
 mean chamfer went 5.467 -> 5.462; clean renders with fold lines 3.216 -> 2.993). The real
 draped garments' fold lines give shares of 0.29-0.44 where the second reading changed them."""
+
+FOLLOW_SILHOUETTE = True
+"""After the box fit, ``generate`` (and ``fit``) bend the garment's front silhouette onto the
+sketch's (``silhouette_warp``: row by row, then column by column, depth kept), so the hem,
+the sleeves and the legs lie where they are drawn, not only the garment's box. Measured in
+session 26 (see the model card)."""
 
 KIND_NEIGHBOURS = 5
 """``Pipeline.kind`` reads a code's family from this many nearest training codes."""
@@ -367,21 +374,27 @@ def _box_map(box) -> tuple[np.ndarray, np.ndarray]:
 
 
 class _StretchedDecoder:
-    """A decoder seen through a stretch: the field at p is the decoder's at (p - offset) / scale.
+    """A decoder seen through a stretch and a warp: the field at p is the decoder's at
+    (w^-1(p) - offset) / scale, w the garment's ``SilhouetteWarp`` (the identity if None).
 
     Edits only ``prepare`` and ``query`` a decoder. Distances are the latent mesh's, up to the
-    stretch (at most 12% by ``BOX_FIT_LIMITS``): the zero set is exactly the stretched mesh.
+    stretch (at most 12% by ``BOX_FIT_LIMITS``) and the warp's local stretch: the zero set is
+    the garment shown.
     """
 
-    def __init__(self, decoder, scale: np.ndarray, offset: np.ndarray) -> None:
+    def __init__(self, decoder, scale: np.ndarray, offset: np.ndarray,
+                 warp: SilhouetteWarp | None = None) -> None:
         self.decoder = decoder
         self.scale = torch.as_tensor(scale, dtype=torch.float32)
         self.offset = torch.as_tensor(offset, dtype=torch.float32)
+        self.warp = warp
 
     def prepare(self, z: torch.Tensor):
         return self.decoder.prepare(z)
 
     def query(self, state, points: torch.Tensor) -> torch.Tensor:
+        if self.warp is not None:
+            points = self.warp.invert_points(points).to(points.dtype)
         return self.decoder.query(state, (points - self.offset) / self.scale)
 
 
@@ -405,6 +418,9 @@ class Garment3D:
             one); None otherwise. The latent decodes the unstretched mesh.
         box_offset: with ``box_scale``, the (3,) shift of the stretch: ``vertices`` =
             ``box_scale`` * (the latent's own mesh) + ``box_offset``, per axis.
+        warp: the ``SilhouetteWarp`` that bent the stretched mesh's front silhouette onto the
+            sketch's (``FOLLOW_SILHOUETTE``): ``vertices`` = warp(``box_scale`` * (the latent's
+            mesh) + ``box_offset``); None when the garment is not warped.
         reading: what ``generate`` encoded: "sketch" (the sketch as drawn), "outline" (its
             outer contour alone, ``MISFIT_PX``), "legs" (a training garment with legs, for a
             sketch that draws legs read as a garment without them, ``LEG_KINDS``) or "arms"
@@ -424,6 +440,7 @@ class Garment3D:
     edit: EditResult | None = None
     box_scale: np.ndarray | None = None
     box_offset: np.ndarray | None = None
+    warp: SilhouetteWarp | None = None
     reading: str | None = None
     misfit_px: float | None = None
     opening: FrontOpening | None = None
@@ -570,9 +587,25 @@ class Pipeline:
             garment = self._fit(garment, prepared, None, resolution)
         else:
             self._box_fit(garment, prepared)
+        self._follow_silhouette(garment, prepared)
         self._open_front(garment, prepared)
         garment.timings["total"] = time.perf_counter() - t0
         return garment
+
+    @staticmethod
+    def _follow_silhouette(garment: Garment3D, prepared: np.ndarray) -> None:
+        """Bend ``garment``'s front silhouette onto the sketch's (in place; ``warp``).
+
+        ``garment`` is stretched to the sketch's box already; nothing changes when
+        ``FOLLOW_SILHOUETTE`` is off.
+        """
+        if not FOLLOW_SILHOUETTE:
+            return
+        t = time.perf_counter()
+        warp = silhouette_warp(garment.vertices, garment.faces, prepared)
+        garment.vertices = warp.apply(garment.vertices)
+        garment.warp = warp
+        garment.timings["warp"] = time.perf_counter() - t
 
     def _open_front(self, garment: Garment3D, prepared: np.ndarray) -> None:
         """Read the front opening off a front sketch and cut it into ``garment`` (in place).
@@ -787,12 +820,14 @@ class Pipeline:
         if not 32 <= int(resolution) <= MAX_RESOLUTION:
             raise PipelineError(f"resolution must be between 32 and {MAX_RESOLUTION}, "
                                 f"got {resolution}")
-        if garment.box_scale is not None or garment.opening is not None:
+        if (garment.box_scale is not None or garment.opening is not None
+                or garment.warp is not None):
             reading, misfit = garment.reading, garment.misfit_px
             garment = self.mesh_from_latent(garment.latent, resolution)  # the code's own mesh
             garment.reading, garment.misfit_px = reading, misfit
         prepared = prepare_sketch(sketch)
         fitted = self._fit(garment, prepared, settings, resolution)
+        self._follow_silhouette(fitted, prepared)
         self._open_front(fitted, prepared)
         return fitted
 
@@ -824,7 +859,8 @@ class Pipeline:
              mesh: tuple[np.ndarray, np.ndarray] | None = None,
              settings: EditSettings | None = None, resolution: int = 128,
              box: tuple[np.ndarray, np.ndarray] | None = None,
-             opening: FrontOpening | dict | None = None) -> Garment3D:
+             opening: FrontOpening | dict | None = None,
+             warp: SilhouetteWarp | dict | None = None) -> Garment3D:
         """Edit a garment by sketch: its contour from ``camera`` should follow ``sketch``.
 
         Args:
@@ -846,6 +882,9 @@ class Pipeline:
                 far as the drawn edges lie from those the view of ``mesh`` shows
                 (``read_front_opening_in_view``, ``moved_opening``), and a closed jacket
                 drawn open is opened.
+            warp: the garment's ``SilhouetteWarp`` (``Garment3D.warp`` or its ``to_json``),
+                applied after ``box``: the garment shown is warp(scale * (the latent's mesh) +
+                offset), so the edit fits that and every edited mesh is warped alike.
 
         Returns:
             the edited ``Garment3D`` (its ``edit`` says how the optimisation went).
@@ -868,10 +907,15 @@ class Pipeline:
                 opening = FrontOpening.from_json(opening)
             except ValueError as error:
                 raise PipelineError(str(error)) from None
+        if warp is not None and not isinstance(warp, SilhouetteWarp):
+            try:
+                warp = SilhouetteWarp.from_json(warp)
+            except WarpError as error:
+                raise PipelineError(str(error)) from None
         decoder = self.model.decoder
         scale, offset = _box_map(box) if box is not None else (np.ones(3), np.zeros(3))
-        if box is not None:
-            decoder = _StretchedDecoder(decoder, scale, offset)
+        if box is not None or warp is not None:
+            decoder = _StretchedDecoder(decoder, scale, offset, warp)
 
         ink = sketch_ink(sketch, camera)
         cut = opening
@@ -880,6 +924,8 @@ class Pipeline:
             vertices, faces = self._edited_mesh(z, res)
             if box is not None:
                 vertices = vertices * scale + offset
+            if warp is not None:
+                vertices = warp.apply(vertices)
             if cut is not None:
                 vertices, faces = open_front(vertices, faces, cut)
             return vertices, faces
@@ -897,6 +943,7 @@ class Pipeline:
         garment = Garment3D(*result.mesh, result.latent, opening=cut)
         if box is not None:
             garment.box_scale, garment.box_offset = scale, offset
+        garment.warp = warp
         garment.edit = result
         garment.timings = {"edit": result.seconds, "total": time.perf_counter() - t0}
         return garment

@@ -198,6 +198,8 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
                        "offset": garment.box_offset.tolist()}
     if garment.opening is not None:  # edits cut it again into every mesh they make
         info["opening"] = garment.opening.to_json()
+    if garment.warp is not None:  # edits fit the warped garment and keep the warp
+        info["warp"] = garment.warp.to_json()
     record = services.store.create(garment.vertices, garment.faces, garment.latent,
                                    sketch=upload.data, sketch_format=upload.format, info=info)
     body = _garment_version_json(record)
@@ -295,17 +297,21 @@ def edit(garment_id: str) -> Response:
     with _model_errors("the edited garment has no surface ({})"):
         version, mesh = services.store.mesh(garment_id)
         box, opening = version.info.get("box"), version.info.get("opening")
+        warp = version.info.get("warp")
         with services.gate.turn() as waited:
             garment = services.pipeline.edit(
                 mesh.latent, upload.data, camera, mesh=(mesh.vertices, mesh.faces),
                 settings=settings, resolution=resolution,
-                box=None if box is None else (box["scale"], box["offset"]), opening=opening)
+                box=None if box is None else (box["scale"], box["offset"]), opening=opening,
+                warp=warp)
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings,
             "parent": version.number, "camera": camera.to_json(), "edit": garment.edit.to_json()}
     if box is not None:
         info["box"] = box
+    if warp is not None:
+        info["warp"] = warp
     if garment.opening is not None:  # the stored one, or the one the front view redrew
         info["opening"] = garment.opening.to_json()
     try:

@@ -129,7 +129,7 @@ SCHEMAS: dict[str, Any] = {
     },
     "Timings": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0},
                 "description": "seconds per stage: queue, then prepare, encode, extract, "
-                               "smooth, reading, box_fit and opening (generate; fit when "
+                               "smooth, reading, box_fit, warp and opening (generate; fit when "
                                "fitted) or edit (edit), total, store, request"},
     "Version": {"type": "object", "required": list(_VERSION_PROPERTIES),
                 "additionalProperties": False, "properties": _VERSION_ALL},
