@@ -105,8 +105,9 @@ def test_generated_garments_take_the_sketch_s_width_and_height(pipe, sketches):
         g = pipe.generate(path)
         box = np.array([truth.vertices[:, :2].min(0), truth.vertices[:, :2].max(0)])
         assert np.all((BOX_FIT_LIMITS[0] <= g.box_scale) & (g.box_scale <= BOX_FIT_LIMITS[1]))
+        boxed = g.warp.invert(g.vertices)  # before the silhouette warp (test_warp.py)
         if np.all(np.abs(g.box_scale[:2] - 1) < 0.11):  # not clipped: the box is the truth's
-            got = np.array([g.vertices[:, :2].min(0), g.vertices[:, :2].max(0)])
+            got = np.array([boxed[:, :2].min(0), boxed[:, :2].max(0)])
             np.testing.assert_allclose(got, box, atol=0.016)  # 2 pixels of the sketch
         plain = pipe.mesh_from_latent(g.latent)  # then stretched, then warped (test_warp.py)
         np.testing.assert_allclose(
@@ -347,6 +348,26 @@ def open_jacket(pipe, tmp_path_factory):
     path = tmp_path_factory.mktemp("jacket") / "jacket.png"
     cv2.imwrite(str(path), render_sketch(truth.vertices, truth.faces, azimuth_camera(0)))
     return path, pipe.generate(path)
+
+
+def test_a_jacket_whose_bent_front_the_cut_misses_is_cut_as_it_was_before_the_warp(pipe):
+    """Bending a jacket's silhouette onto its sketch can move its front layer off the top of
+    the opening's strip (fresh jacket 900147 with the shipped weights): the cut is then made
+    on the mesh before the warp, the same faces, and the bent mesh keeps the opening."""
+    import sketch2cloth.pipeline as module
+
+    truth = generate_garment("jacket", 900147)
+    sketch = render_sketch(truth.vertices, truth.faces, azimuth_camera(0))
+    g = pipe.generate(sketch)
+    assert g.opening is not None and g.warp is not None
+    assert len(boundary_loops(g.faces)) == 3 and connected_components(g.faces)[0] == 1
+    uncut = pipe.mesh_from_latent(g.latent)
+    bent = g.warp.apply(uncut.vertices * g.box_scale + g.box_offset)
+    assert module.cut_front_opening(bent, uncut.faces, g.opening) is None  # the premise
+    assert len(boundary_loops(module.open_front(bent, uncut.faces, g.opening)[1])) == 4
+    v, f = module.open_front(bent, uncut.faces, g.opening, g.warp)
+    assert len(boundary_loops(f)) == 3
+    np.testing.assert_allclose(v, g.vertices, atol=1e-9)
 
 
 def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches, open_jacket):

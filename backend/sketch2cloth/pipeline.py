@@ -347,11 +347,18 @@ def box_fit(vertices: np.ndarray, prepared: np.ndarray,
     return out, scale
 
 
-def open_front(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
-               ) -> tuple[np.ndarray, np.ndarray]:
+def open_front(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening,
+               warp: SilhouetteWarp | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A mesh with a front opening cut into it (``cut_front_opening``), unused vertices dropped;
-    the mesh as it was when the cut would not open it (already open, or the cut would tear)."""
+    the mesh as it was when the cut would not open it (already open, or the cut would tear).
+
+    ``warp``: the ``SilhouetteWarp`` the mesh was bent by. When the cut will not open the bent
+    mesh it is tried on the mesh before the warp (the same faces, kept bent): bending the
+    front's rows onto the sketch's can move a jacket's front layer from the strip's top
+    (one of 24 fresh jackets, seed 900147, lost its opening so)."""
     cut = cut_front_opening(vertices, faces, opening)
+    if cut is None and warp is not None:
+        cut = cut_front_opening(warp.invert(vertices), faces, opening)
     if cut is None:
         return vertices, faces
     kept_vertices, kept_faces, _ = remove_unreferenced_vertices(vertices, cut)
@@ -619,7 +626,7 @@ class Pipeline:
             garment.opening = read_front_opening(prepared)
         if garment.opening is not None:
             garment.vertices, garment.faces = open_front(garment.vertices, garment.faces,
-                                                         garment.opening)
+                                                         garment.opening, garment.warp)
         garment.timings["opening"] = time.perf_counter() - t
 
     def _read_again(self, garment: Garment3D, prepared: np.ndarray,
@@ -927,7 +934,7 @@ class Pipeline:
             if warp is not None:
                 vertices = warp.apply(vertices)
             if cut is not None:
-                vertices, faces = open_front(vertices, faces, cut)
+                vertices, faces = open_front(vertices, faces, cut, warp)
             return vertices, faces
 
         drawn = (read_front_opening_in_view(ink, camera)

@@ -101,7 +101,7 @@ def test_a_failed_save_says_why_and_keeps_the_drawing(page: Page,
     before = pad_pixels(page)
     page.get_by_role("button", name="Save", exact=True).click()
     expect(page.get_by_role("alert")).to_contain_text(
-        "Generating and fitting the garment failed. No garment surface could be extracted "
+        "Generating the garment failed. No garment surface could be extracted "
         "from this sketch; try a clearer drawing.")
     np.testing.assert_array_equal(pad_pixels(page), before)
     np.testing.assert_array_equal(np.asarray(decode(sent[0]).convert("L")), before)

@@ -42,7 +42,7 @@ describe('App', () => {
     await fixture.whenStable();
     const host = fixture.nativeElement as HTMLElement;
     const alert = host.querySelector('[role=alert]');
-    expect(alert?.textContent).toContain('Generating and fitting the garment failed. The server is busy.');
+    expect(alert?.textContent).toContain('Generating the garment failed. The server is busy.');
     alert?.querySelector('button')?.click();
     await fixture.whenStable();
     expect(host.querySelector('[role=alert]')).toBeNull();

@@ -53,7 +53,7 @@ describe('GarmentStore', () => {
 
   it('generates a garment on the first Save and asks the viewer to frame it', async () => {
     await store.save(SKETCH);
-    expect(api.createGarment).toHaveBeenCalledWith(SKETCH, true);
+    expect(api.createGarment).toHaveBeenCalledWith(SKETCH, false);
     expect(api.meshFile).toHaveBeenCalledWith(version(1).files.glb);
     expect(store.garment()?.version).toBe(1);
     expect(store.mesh()?.frame).toBe(true);
@@ -63,10 +63,12 @@ describe('GarmentStore', () => {
     expect(store.error()).toBeNull();
   });
 
-  it('fits new garments to the lines unless told not to', async () => {
-    store.fitToLines.set(false);
+  it('fits new garments to the lines only when told to', async () => {
     await store.save(SKETCH);
     expect(api.createGarment).toHaveBeenCalledWith(SKETCH, false);
+    store.fitToLines.set(true);
+    await store.save(SKETCH);
+    expect(api.createGarment).toHaveBeenLastCalledWith(SKETCH, true);
   });
 
   it('edits with the captured camera once a view was captured', async () => {
@@ -137,7 +139,7 @@ describe('GarmentStore', () => {
     const reply = new Subject<GarmentVersion>();
     api.createGarment.mockReturnValue(reply);
     const saving = store.save(SKETCH);
-    expect(store.task()?.label).toBe('Generating and fitting the garment');
+    expect(store.task()?.label).toBe('Generating the garment');
     await vi.advanceTimersByTimeAsync(1500);
     expect(store.elapsed()).toBeCloseTo(1.5, 1);
 

@@ -57,9 +57,11 @@ export class GarmentStore {
   readonly error = this.failure.asReadonly();
   /** What the last edit did, in plain words; cleared whenever an action starts. */
   readonly notice = this.remark.asReadonly();
-  /** Whether a new garment is fitted to the drawing's lines after it is generated (closer to
-   * the drawing, a few seconds more); the Sketch Pad's "Follow my lines" box. */
-  readonly fitToLines = signal(true);
+  /** Whether a new garment's code is also fitted to the drawing's lines after it is generated
+   * (a few seconds more); the Sketch Pad's "Follow my lines" box. Off at first: every garment's
+   * outline already follows the drawing (the server's silhouette warp), and on clean sketches
+   * the plain garments lie closer to the truth than fitted ones (models/MODEL_CARD.md). */
+  readonly fitToLines = signal(false);
 
   /** Save of the Sketch Pad: generates a garment, or after a Capture edits it from that view. */
   save(sketch: string): Promise<void> {

@@ -140,15 +140,15 @@ describe('SketchPad', () => {
     expect(button('Clear').disabled).toBe(true);
   });
 
-  it('offers to follow the drawn lines when generating, on at first', async () => {
+  it('offers to follow the drawn lines when generating, off at first', async () => {
     const box = () => host.querySelector<HTMLInputElement>('.fit input');
-    expect(box()?.checked).toBe(true);
+    expect(box()?.checked).toBe(false);
     const seen: boolean[] = [];
     fixture.componentInstance.fit.subscribe((value) => seen.push(value));
     box()!.click();
     await fixture.whenStable();
-    expect(seen).toEqual([false]);
-    expect(fixture.componentInstance.fit()).toBe(false);
+    expect(seen).toEqual([true]);
+    expect(fixture.componentInstance.fit()).toBe(true);
     pad.setInput('editing', true);
     await fixture.whenStable();
     expect(box()).toBeNull();

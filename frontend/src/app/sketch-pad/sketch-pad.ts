@@ -56,8 +56,9 @@ export class SketchPad {
   readonly editing = input(false);
   /** A captured view to redraw: each new one becomes a page of the pad (undoable). */
   readonly contour = input<ImageBitmap | null>(null);
-  /** Whether a new garment is then fitted to the drawing's lines ("Follow my lines"). */
-  readonly fit = model(true);
+  /** Whether a new garment's code is then fitted to the drawing's lines ("Follow my lines",
+   * off at first). */
+  readonly fit = model(false);
 
   /** The drawing as a PNG data URL: dark strokes on white, the page's size. */
   readonly save = output<string>();
