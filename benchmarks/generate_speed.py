@@ -7,7 +7,7 @@ The sketches are front-view training sketches of fresh procedural garments (one 
 turn). The model is loaded once and warmed up; every figure is a median over the runs in this
 one process. The model issue's target is a median of at most 1.0 s at 128 on two cores.
 ``--fit`` also times ``generate(fit=True)`` at 128 (the garment fitted to its sketch's lines,
-what the web app does by default), in the same process.
+what the web app does with Follow my lines ticked), in the same process.
 """
 
 from __future__ import annotations
