@@ -17,7 +17,8 @@ from sketch2cloth.geometry.topology import boundary_loops, connected_components
 from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
-from sketch2cloth.sketch.preprocess import BlankSketchError
+from sketch2cloth.sketch.preprocess import BlankSketchError, prepare_sketch
+from sketch2cloth.warp import silhouette_warp
 
 
 @pytest.fixture(scope="module")
@@ -352,8 +353,9 @@ def open_jacket(pipe, tmp_path_factory):
 
 def test_a_jacket_whose_bent_front_the_cut_misses_is_cut_as_it_was_before_the_warp(pipe):
     """Bending a jacket's silhouette onto its sketch can move its front layer off the top of
-    the opening's strip (fresh jacket 900147 with the shipped weights): the cut is then made
-    on the mesh before the warp, the same faces, and the bent mesh keeps the opening."""
+    the opening's strip (fresh jacket 900147 with the shipped weights, under the unmirrored
+    warp of session 26): the cut is then made on the mesh before the warp, the same faces,
+    and the bent mesh keeps the opening."""
     import sketch2cloth.pipeline as module
 
     truth = generate_garment("jacket", 900147)
@@ -362,12 +364,15 @@ def test_a_jacket_whose_bent_front_the_cut_misses_is_cut_as_it_was_before_the_wa
     assert g.opening is not None and g.warp is not None
     assert len(boundary_loops(g.faces)) == 3 and connected_components(g.faces)[0] == 1
     uncut = pipe.mesh_from_latent(g.latent)
-    bent = g.warp.apply(uncut.vertices * g.box_scale + g.box_offset)
+    stretched = uncut.vertices * g.box_scale + g.box_offset
+    warp = silhouette_warp(stretched, uncut.faces, prepare_sketch(sketch), symmetric=False)
+    bent = warp.apply(stretched)
     assert module.cut_front_opening(bent, uncut.faces, g.opening) is None  # the premise
     assert len(boundary_loops(module.open_front(bent, uncut.faces, g.opening)[1])) == 4
-    v, f = module.open_front(bent, uncut.faces, g.opening, g.warp)
+    v, f = module.open_front(bent, uncut.faces, g.opening, warp)
     assert len(boundary_loops(f)) == 3
-    np.testing.assert_allclose(v, g.vertices, atol=1e-9)
+    cut = module.cut_front_opening(warp.invert(bent), uncut.faces, g.opening)
+    np.testing.assert_array_equal(v, bent[np.unique(cut)])  # the bent mesh, cut
 
 
 def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches, open_jacket):

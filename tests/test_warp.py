@@ -133,3 +133,26 @@ def test_a_warp_must_be_finite_and_the_grid_s_size():
     identity = SilhouetteWarp.identity()
     v, _ = tube(0.4, 0.4)
     np.testing.assert_allclose(identity.apply(v), v, atol=1e-12)
+
+
+def sheared(mesh, k: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh leaning over: x moved by k * y (a drawing tilted to the right at the top)."""
+    v, f = mesh
+    return v + np.stack([k * v[:, 1], 0 * v[:, 1], 0 * v[:, 1]], axis=1), f
+
+
+def test_a_tilted_drawing_bends_the_widths_but_does_not_tilt_the_garment():
+    """A flared skirt drawn leaning over, as doodles are: the warp takes the drawing's widths
+    (top narrower, hem wider) but stays mirror-symmetric, so the rows keep their middle;
+    unmirrored (``symmetric=False``) it leans the garment over with the drawing."""
+    v, f = tube(0.4, 0.4)
+    drawn = sketch_of(sheared(tube(0.33, 0.48), 0.1))
+    top, hem = v[:, 1] > 0.6, v[:, 1] < -0.6
+    upright = silhouette_warp(v, f, drawn).apply(v)
+    assert np.ptp(upright[hem, 0]) - np.ptp(upright[top, 0]) > 0.2
+    for ring in (top, hem):
+        assert abs(upright[ring, 0].max() + upright[ring, 0].min()) < 2 / FRONT.pixel_scale()
+    leaning = silhouette_warp(v, f, drawn, symmetric=False).apply(v)
+    lean = (leaning[top, 0].max() + leaning[top, 0].min()) / 2
+    assert lean > 0.04
+

@@ -17,9 +17,11 @@ them alike; otherwise the row's outer ends alone are matched. A row whose width 
 differs by more than ``MAX_RATIO``, or whose ends would move too far (``MAX_SHIFT``), or that is
 cut into scraps (``MIN_COVER``), is not matched at all (a sleeve the mesh lacks is not made by
 squeezing the torso) and takes its nearest matched row's map. The maps are smoothed across
-rows (``SMOOTH_PX``) and kept rising along each row (``MIN_SLOPE``), so the warp never folds
-the garment over itself; it is stored on a coarse grid (``GRID``), which is what every caller
-applies, so a garment, its export and its edits all see the same warp.
+rows (``SMOOTH_PX``), made mirror-symmetric about the garment's middle (``SYMMETRIC``: a
+leaning drawing does not lean the garment) and kept rising along each row (``MIN_SLOPE``),
+so the warp never folds the garment over itself; it is stored on a coarse grid (``GRID``),
+which is what every caller applies, so a garment, its export and its edits all see the same
+warp.
 """
 
 from __future__ import annotations
@@ -77,6 +79,16 @@ KNOWN_WEIGHT = 0.05
 
 MIN_SLOPE = 0.3
 """Along a row the mapped coordinate rises by at least this much per pixel: no fold."""
+
+SYMMETRIC = True
+"""Keep the warp mirror-symmetric about the mesh's middle (``_mirrored``): each stage's map
+is the mean of itself and its mirror image, so a drawing's widths, lengths and flare are
+followed but not its lean. Garments are left-right symmetric; doodles lean, tilt and shear.
+On doodle-style redraws of the first 116 test garments the unmirrored warp raised the
+chamfer to the garment drawn from 5.38 to 9.23 x1e-3 (``benchmarks/silhouette_warp.py
+--doodle``, session 27), leaning garments over with the drawing and merging shorts' legs;
+mirrored, the clean test sketches score as before (0.966 -> 0.969)."""
+
 
 class WarpError(ValueError):
     """A stored warp that cannot be read back (wrong shape, not finite, not base64)."""
@@ -150,6 +162,20 @@ def _row_field(target: np.ndarray, shown: np.ndarray) -> np.ndarray | None:
     field = field[nearest[0], nearest[1]]
     rising = np.maximum.accumulate(centres + field - MIN_SLOPE * centres, axis=1)
     return rising + MIN_SLOPE * centres - centres
+
+
+def _middle(shown: np.ndarray) -> int:
+    """Twice the column index of the middle of a silhouette's extent (an integer)."""
+    cols = np.nonzero(shown.any(axis=0))[0]
+    return int(cols[0] + cols[-1])
+
+
+def _mirrored(field: np.ndarray, twice_middle: int, sign: float) -> np.ndarray:
+    """A (SIZE, SIZE) field made mirror-symmetric about column ``twice_middle`` / 2: the mean
+    of it and its mirror image, the mirror's sign flipped by ``sign`` (-1 for shifts along
+    rows, +1 along columns)."""
+    mirror = np.clip(twice_middle - np.arange(SIZE), 0, SIZE - 1)
+    return (field + sign * field[:, mirror]) / 2
 
 
 def _coarse(field: np.ndarray) -> np.ndarray:
@@ -279,8 +305,8 @@ def _front_silhouette(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return filled_silhouette(render_sketch(vertices, faces, azimuth_camera(0.0)) < 128)
 
 
-def silhouette_warp(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarray
-                    ) -> SilhouetteWarp:
+def silhouette_warp(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarray,
+                    symmetric: bool | None = None) -> SilhouetteWarp:
     """The warp that takes a mesh's front silhouette onto a front sketch's.
 
     Args:
@@ -290,15 +316,22 @@ def silhouette_warp(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarra
     Returns:
         the warp (the identity where nothing could be matched). About 0.1 s.
     """
+    symmetric = SYMMETRIC if symmetric is None else symmetric
     target = filled_silhouette(np.asarray(prepared) > 0.5)
     dx = np.zeros((GRID, GRID), np.float32)
     shown = _front_silhouette(vertices, faces)
     rows = _row_field(target, shown)
     if rows is not None:
+        if symmetric and shown.any():
+            rows = _mirrored(rows, _middle(shown), -1.0)
         dx = _coarse(rows)
     halfway = SilhouetteWarp(dx, np.zeros((GRID, GRID)))
     moved = halfway.apply(vertices)
-    columns = _row_field(target.T, _front_silhouette(moved, faces).T)
+    shown = _front_silhouette(moved, faces)
+    columns = _row_field(target.T, shown.T)
     if columns is None:
         return halfway
-    return SilhouetteWarp(dx, _coarse(columns.T))
+    columns = columns.T
+    if symmetric:
+        columns = _mirrored(columns, _middle(shown), 1.0)
+    return SilhouetteWarp(dx, _coarse(columns))
