@@ -427,9 +427,10 @@ def test_a_front_view_redrawn_with_the_front_edges_apart_moves_the_opening(pipe,
                        box=box, opening=g.opening)
     middle = slice(len(edited.opening.y) // 4, 3 * len(edited.opening.y) // 4)
     at = np.interp(edited.opening.y[middle], g.opening.y[::-1], g.opening.left[::-1])
-    np.testing.assert_allclose(edited.opening.left[middle], at - 0.04, atol=0.015)
+    # Within 0.02 (0.015 before session 27: the mirrored warp moves the drawn edges a little).
+    np.testing.assert_allclose(edited.opening.left[middle], at - 0.04, atol=0.02)
     at = np.interp(edited.opening.y[middle], g.opening.y[::-1], g.opening.right[::-1])
-    np.testing.assert_allclose(edited.opening.right[middle], at + 0.04, atol=0.015)
+    np.testing.assert_allclose(edited.opening.right[middle], at + 0.04, atol=0.02)
     assert len(boundary_loops(edited.faces)) == 3
     # The front view as it is, redrawn unchanged, leaves the opening where it was (its cut's
     # rendered edges lie a little outside the strip: read back as is, it would widen).
@@ -577,7 +578,9 @@ def test_pants_drawn_wide_come_out_with_legs_at_the_drawing_s_proportions(pipe, 
     assert min(np.abs(z - g.latent).max() for z in tried) == 0
     lower, upper = stroke_box(prepared)
     size = g.vertices[:, :2].max(axis=0) - g.vertices[:, :2].min(axis=0)
-    np.testing.assert_allclose(size, upper - lower, rtol=0.05)  # beyond BOX_FIT_LIMITS
+    # Beyond BOX_FIT_LIMITS; within 8%, since the mirrored warp (``warp.SYMMETRIC``) takes
+    # the mean of the doodle's left and right sides, which reach their widest at other rows.
+    np.testing.assert_allclose(size, upper - lower, rtol=0.08)
     assert max(g.box_scale[:2]) > module.BOX_FIT_LIMITS[1]
     assert connected_components(g.faces)[0] == 1 and len(boundary_loops(g.faces)) == 3
     assert g.reading_json()["from"] == "legs"
