@@ -322,7 +322,7 @@ def silhouette_warp(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarra
     shown = _front_silhouette(vertices, faces)
     rows = _row_field(target, shown)
     if rows is not None:
-        if symmetric and shown.any():
+        if symmetric:
             rows = _mirrored(rows, _middle(shown), -1.0)
         dx = _coarse(rows)
     halfway = SilhouetteWarp(dx, np.zeros((GRID, GRID)))
