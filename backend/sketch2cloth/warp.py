@@ -37,7 +37,7 @@ from scipy import ndimage
 
 from .render.camera import azimuth_camera
 from .render.contours import render_sketch
-from .sketch.silhouette import filled_silhouette
+from .sketch.silhouette import filled_silhouette, true_runs
 
 SIZE = 256
 """Side of the front image (pixels) the warp is found on: ``prepare_sketch``'s canvas."""
@@ -94,21 +94,14 @@ class WarpError(ValueError):
     """A stored warp that cannot be read back (wrong shape, not finite, not base64)."""
 
 
-def _runs(line: np.ndarray) -> list[tuple[int, int]]:
-    """[start, end) of each run of True in a 1D bool array, in order."""
-    step = np.diff(np.concatenate([[0], line.astype(np.int8), [0]]))
-    return list(zip(np.nonzero(step == 1)[0].tolist(), np.nonzero(step == -1)[0].tolist(),
-                    strict=True))
-
-
 def _ends(runs: list[tuple[int, int]]) -> np.ndarray:
     return np.array([end for run in runs for end in run], dtype=np.float64)
 
 
 def _row_map(target: np.ndarray, shown: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """(shown knots, target knots) taking the shown row's runs onto the target's, or None."""
-    want = [r for r in _runs(target) if r[1] - r[0] >= MIN_RUN]
-    have = [r for r in _runs(shown) if r[1] - r[0] >= MIN_RUN]
+    want = [r for r in true_runs(target) if r[1] - r[0] >= MIN_RUN]
+    have = [r for r in true_runs(shown) if r[1] - r[0] >= MIN_RUN]
     if not want or not have:
         return None
     pairs = [(want, have)] if len(want) == len(have) > 1 else []

@@ -23,7 +23,7 @@ from sketch2cloth.extract.repair import ring_perimeter
 from sketch2cloth.geometry.topology import boundary_edges, boundary_loops, connected_components
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.sketch.preprocess import redraw_in_view
-from sketch2cloth.sketch.silhouette import fill_outer_contour, largest_part
+from sketch2cloth.sketch.silhouette import fill_outer_contour, largest_part, true_runs
 
 SEARCH_HALF_WIDTH = 0.1
 """How far from the torso's middle (garment units, either side) the front edges are looked for."""
@@ -123,12 +123,6 @@ class FrontOpening:
         return cls(y, left, right)
 
 
-def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
-    """(start, stop) of the runs of True in a 1D bool array."""
-    edges = np.diff(np.concatenate([[0], flags.view(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
-
-
 def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
     """The front opening a front sketch draws, or None when it draws none.
 
@@ -157,7 +151,7 @@ def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
         # The window must lie inside the silhouette, or the outline itself is in it.
         if not (region[row, lo] and region[row, hi - 1]):
             continue
-        runs = [(a + lo, b + lo) for a, b in _runs(ink[row, lo:hi])]
+        runs = [(a + lo, b + lo) for a, b in true_runs(ink[row, lo:hi])]
         left = [r for r in runs if r[1] - 1 < centre]
         right = [r for r in runs if r[0] > centre]
         across = [r for r in runs if r[0] <= centre <= r[1] - 1]

@@ -23,6 +23,13 @@ OUTLINE_WIDTH = 2
 """Width (pixels) of the ring ``outline_strokes`` draws inside the silhouette's edge."""
 
 
+def true_runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) of each run of True in a 1D bool array, in order."""
+    edges = np.diff(np.concatenate([[0], np.asarray(flags).astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist(),
+                    strict=True))
+
+
 def fill_outer_contour(strokes: np.ndarray) -> np.ndarray:
     """Filled region inside the outer contour of (H, W) bool strokes.
 
