@@ -27,7 +27,7 @@ import torch
 
 from sketch2cloth.evaluation.metrics import evaluate_pair
 from sketch2cloth.garments.families import FAMILIES
-from sketch2cloth.garments.generate import generate_garment
+from sketch2cloth.garments.generate import GENERATOR_VERSIONS, generate_garment
 from sketch2cloth.pipeline import Pipeline
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
@@ -37,6 +37,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--per-family", type=int, default=24, help="garments of each family (24)")
     ap.add_argument("--seed", type=int, default=900000, help="seed of the first garment")
+    ap.add_argument("--generator", type=int, default=GENERATOR_VERSIONS[-1],
+                    help=f"garment generator version, one of {GENERATOR_VERSIONS} (the shipped "
+                         "model learned from 3's; figures before session 28 are 3's)")
     ap.add_argument("--checkpoint", help="model file (default: the shipped model)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", type=Path, help="also write every garment's row here")
@@ -50,7 +53,7 @@ def main() -> None:
     rows = []
     for i in range(args.per_family * len(families)):
         family, seed = families[i % len(families)], args.seed + i
-        garment = generate_garment(family, seed)
+        garment = generate_garment(family, seed, version=args.generator)
         out = pipe.generate(render_sketch(garment.vertices, garment.faces, front))
         row = evaluate_pair((out.vertices, out.faces), (garment.vertices, garment.faces),
                             np.random.default_rng(0), expected_loops=int(garment.expected_loops))

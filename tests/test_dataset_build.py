@@ -15,8 +15,10 @@ from sketch2cloth.dataset.build import (
     GENERATOR_VERSION,
     DatasetError,
     build_dataset,
+    family_of,
     finished_ids,
     garment_id,
+    garment_seed,
     guess_family,
     is_test,
     parse_shard,
@@ -113,28 +115,74 @@ def test_a_set_made_by_an_older_generator_is_not_resumed(built, tmp_path):
     assert not (old / "garments").exists()
 
 
-def _as_older_set(root: Path, copy: Path) -> None:
-    """``copy``: ``root`` as the generator before this one built it, each garment marked."""
+@pytest.fixture(scope="module")
+def built_before(tmp_path_factory):
+    """``built``'s garments as the generator version before this one makes them."""
+    root = tmp_path_factory.mktemp("ds") / "old"
+    build_dataset(root, count=4, seed=11, workers=2, progress=False,
+                  generator=GENERATOR_VERSION - 1)
+    return root
+
+
+def _made_otherwise(gid: str, seed: int = 11) -> bool:
+    """Whether this generator version makes the garment otherwise than the one before."""
+    index = int(gid.split("_", 1)[0])
+    a = generate_garment(family_of(index), garment_seed(seed, index), version=GENERATOR_VERSION)
+    b = generate_garment(family_of(index), garment_seed(seed, index),
+                         version=GENERATOR_VERSION - 1)
+    return a.vertices.shape != b.vertices.shape or not np.allclose(a.vertices, b.vertices,
+                                                                    atol=1e-6)
+
+
+def _as_older_set(root: Path, copy: Path, relabel: bool = False) -> None:
+    """``copy``: ``root``, each garment marked; ``relabel``: read as built by the version
+    before this one (as a set of the old version whose garments did not change reads)."""
     shutil.copytree(root, copy)
-    recipe = json.loads((copy / "dataset.json").read_text())
-    recipe["generator"] = GENERATOR_VERSION - 1
-    (copy / "dataset.json").write_text(json.dumps(recipe))
+    if relabel:
+        recipe = json.loads((copy / "dataset.json").read_text())
+        recipe["generator"] = GENERATOR_VERSION - 1
+        (copy / "dataset.json").write_text(json.dumps(recipe))
     for gid in finished_ids(copy):
         (copy / "garments" / gid / "kept").touch()
 
 
-def test_upgrade_builds_only_the_changed_families_again(built, tmp_path):
+def test_building_an_older_generator_s_set_and_resuming_it(built, built_before):
+    recipe = json.loads((built_before / "dataset.json").read_text())
+    assert recipe["generator"] == GENERATOR_VERSION - 1
+    root, _ = built
+    assert sorted(finished_ids(built_before)) == sorted(finished_ids(root))
+    # Resumed only as the version it was built with, and the error says how.
+    with pytest.raises(DatasetError, match=f"--generator {GENERATOR_VERSION - 1}"):
+        build_dataset(built_before, count=5, seed=11, progress=False)
+    with pytest.raises(DatasetError, match="--generator must be one of"):
+        build_dataset(built_before, count=5, seed=11, progress=False, generator=1)
+    assert main(["dataset", "build", "--out", str(built_before), "--count", "5", "--seed",
+                 "11", "--generator", "1", "--quiet"]) == 2
+
+
+def test_a_generator_s_unchanged_garments_are_kept_by_an_upgrade(built, tmp_path):
+    root, _ = built
+    old = tmp_path / "old"
+    _as_older_set(root, old, relabel=True)  # this version's garments, read as the old one's
+    report = upgrade_dataset(old, progress=False)
+    assert report.rebuilt == 0 and report.kept == 4 and not report.failed
+    for gid in finished_ids(old):
+        assert (old / "garments" / gid / "kept").exists(), gid
+    assert json.loads((old / "dataset.json").read_text())["generator"] == GENERATOR_VERSION
+
+
+def test_upgrade_builds_only_the_changed_garments_again(built, built_before, tmp_path):
     root, _ = built  # garments 0-3: tshirt, longsleeve, tank, jacket
     old = tmp_path / "old"
-    _as_older_set(root, old)
+    _as_older_set(built_before, old)
     changed = set(GENERATOR_CHANGES[GENERATOR_VERSION])
     report = upgrade_dataset(old, progress=False)
     assert report.from_version == GENERATOR_VERSION - 1 and report.to_version == GENERATOR_VERSION
     assert set(report.families) == changed and not report.failed
     ids = sorted(finished_ids(old))
     assert ids == sorted(finished_ids(root))
-    rebuilt = [g for g in ids if g.split("_", 1)[1] in changed]
-    assert report.rebuilt == len(rebuilt) >= 1
+    rebuilt = [g for g in ids if g.split("_", 1)[1] in changed and _made_otherwise(g)]
+    assert report.rebuilt == len(rebuilt) >= 1 and report.kept == len(ids) - len(rebuilt)
     for gid in ids:
         folder = old / "garments" / gid
         assert (folder / "kept").exists() == (gid not in rebuilt), gid
@@ -150,12 +198,13 @@ def test_upgrade_builds_only_the_changed_families_again(built, tmp_path):
     assert again.rebuilt == 0 and again.families == []
 
 
-def test_an_interrupted_upgrade_finishes_when_run_again(built, tmp_path, monkeypatch):
+def test_an_interrupted_upgrade_finishes_when_run_again(built, built_before, tmp_path,
+                                                        monkeypatch):
     import sketch2cloth.dataset.build as build_module
 
     root, _ = built
     old = tmp_path / "old"
-    _as_older_set(root, old)
+    _as_older_set(built_before, old)
     real = build_module.build_procedural
     calls = []
 
@@ -179,12 +228,12 @@ def test_an_interrupted_upgrade_finishes_when_run_again(built, tmp_path, monkeyp
 
 
 def test_an_upgrade_killed_while_removing_builds_every_changed_garment_again(
-        built, tmp_path, monkeypatch):
+        built, built_before, tmp_path, monkeypatch):
     import sketch2cloth.dataset.build as build_module
 
     root, _ = built
     old = tmp_path / "old"
-    _as_older_set(root, old)
+    _as_older_set(built_before, old)
     real_rmtree = shutil.rmtree
 
     def killed_at_the_first_removal(path, *args, **kwargs):
@@ -198,7 +247,8 @@ def test_an_upgrade_killed_while_removing_builds_every_changed_garment_again(
     monkeypatch.setattr(build_module.shutil, "rmtree", real_rmtree)
     report = upgrade_dataset(old, progress=False)
     changed = set(GENERATOR_CHANGES[GENERATOR_VERSION])
-    rebuilt = [g for g in finished_ids(root) if g.split("_", 1)[1] in changed]
+    rebuilt = [g for g in finished_ids(root)
+               if g.split("_", 1)[1] in changed and _made_otherwise(g)]
     assert report.rebuilt == len(rebuilt)
     # None of the old garments survived the interruption.
     for gid in rebuilt:

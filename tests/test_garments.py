@@ -212,6 +212,57 @@ def test_tops_cover_tunics_long_sleeved_dresses_and_deep_necklines():
     assert FAMILIES["tshirt"].ranges["neck_depth_cm"][1] >= 20.0
 
 
+def test_a_garment_goes_back_to_centimetres_around_its_body():
+    """``vertices / scale + center_cm`` is the garment where it was made: on its body proxy
+    (benchmarks/body_clearance.py compares its depth with the body's there)."""
+    tee = generate_garment("tshirt", 3)
+    cm = tee.vertices / tee.scale + tee.center_cm
+    assert abs(cm[:, 1].max() - tee.body["neck_y"]) < 3.0  # the collar at the neck
+    assert tee.body["ankle_y"] < cm[:, 1].min() < tee.body["waist_y"]  # the hem below it
+    assert np.abs(cm[:, 0]).max() > tee.body["chest_half_width"]  # the sleeves past the chest
+    trousers = generate_garment("trousers", 3)
+    cm = trousers.vertices / trousers.scale + trousers.center_cm
+    assert cm[:, 1].max() < trousers.body["armpit_y"]
+    assert cm[:, 1].min() < trousers.body["knee_y"]
+    assert np.allclose((cm - trousers.center_cm) * trousers.scale, trousers.vertices)
+
+
+def _chest_half_depth_over_body(garment) -> float:
+    """The garment's half-depth on its centre line 6 cm below the armpit, over its body's."""
+    cm = garment.vertices / garment.scale + garment.center_cm
+    body = garment.body
+    strip = cm[(np.abs(cm[:, 1] - (body["armpit_y"] - 6.0)) < 2.0)
+               & (np.abs(cm[:, 0]) < 0.2 * body["chest_half_width"])]
+    return float((strip[:, 2].max() - strip[:, 2].min()) / 2.0 / body["chest_half_depth"])
+
+
+def test_a_garment_s_torso_holds_its_body():
+    """Version 4: no chest runs inside the body it was made around (version 3's t-shirts and
+    dresses did, about half of them: the cross-section's aspect was drawn without the
+    body's depth)."""
+    from sketch2cloth.garments.generate import BODY_CLEARANCE_CM
+
+    inside_before = 0
+    for family in ("tshirt", "dress", "tank"):
+        for seed in range(6):
+            now = _chest_half_depth_over_body(generate_garment(family, seed))
+            before = _chest_half_depth_over_body(generate_garment(family, seed, version=3))
+            body = generate_garment(family, seed).body
+            # the clearance itself, less the strip's 2 cm of slope around the chest
+            assert now >= 1.0 + 0.5 * BODY_CLEARANCE_CM / body["chest_half_depth"], (family, seed)
+            assert now >= before - 1e-3, (family, seed)  # depth is only ever added
+            inside_before += before < 1.0
+    assert inside_before >= 3
+
+
+def test_version_3_garments_are_still_made_and_unknown_versions_refused():
+    old = generate_garment("tshirt", 5, version=3)
+    assert np.array_equal(old.vertices, generate_garment("tshirt", 5, version=3).vertices)
+    for bad in (2, 5, True, "4"):
+        with pytest.raises(GarmentError, match="generator version"):
+            generate_garment("tshirt", 5, version=bad)
+
+
 def test_save_writes_obj_and_json(tmp_path):
     g = generate_garment("trousers", 5)
     obj, meta = g.save(tmp_path, "pants")

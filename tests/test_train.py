@@ -288,13 +288,17 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
     ids = json.loads((dataset / "split.json").read_text())["train"]
     small = first_training_garments(dataset, tmp_path / "small", 3)
     base = tmp_path / "base"
-    train(tiny_config(small, base, stages=("decoder",), epochs={"decoder": 8}))
+    # Long enough for the tiny decoder to draw its codes: 8 epochs of 256 points a garment left
+    # a field the codes hardly moved (a fit 0.0770 that 30 epochs of codes changed by 1e-8).
+    train(tiny_config(small, base, stages=("decoder",), epochs={"decoder": 30},
+                      points_per_shape=1024))
     before = load_checkpoint(base / "model.pt")
     known = before["extra"]["codes"]
 
     grown = tmp_path / "grown"
     result = train(tiny_config(dataset, grown, stages=("decoder",), init_from=base / "model.pt",
-                               freeze_decoder=True, epochs={"decoder": 3}))
+                               freeze_decoder=True, epochs={"decoder": 20},
+                               points_per_shape=1024))
     assert result.finished
     after = load_checkpoint(grown / "model.pt")
     assert after["extra"]["train_ids"] == ids
@@ -312,9 +316,10 @@ def test_init_from_fits_codes_for_new_garments_with_the_decoder_frozen(dataset, 
     log = [json.loads(x) for x in (grown / "log.jsonl").read_text().splitlines()]
     note = next(r for r in log if r["event"] == "init_from")
     assert (note["known_codes"], note["new_codes"]) == (3, len(ids) - 3)
-    # The codes fit the frozen decoder: the fit on the training garments got better.
+    # The codes fit the frozen decoder: the fit on the training garments got better (by
+    # 3e-5-4e-5 here; float noise on this fit is about 1e-8).
     fits = [r["fit_l1"] for r in log if r["event"] == "val"]
-    assert fits[-1] < fits[0], (fits, [(r["epoch"], r["l1"]) for r in log if r["event"] == "step"])
+    assert fits[-1] < fits[0] - 1e-5, fits
 
     # The encoder stage follows on the grown run as on any other.
     encoder = train(tiny_config(dataset, grown, stages=("encoder",), epochs={"encoder": 1}))

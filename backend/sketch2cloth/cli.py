@@ -22,6 +22,7 @@ def _dataset_build(args: argparse.Namespace) -> int:
         args.out, count=args.count, seed=args.seed, workers=args.workers,
         shard=parse_shard(args.shard), meshes=args.meshes, up=args.up,
         spec=SampleSpec(rim=args.rim_band), progress=not args.quiet,
+        generator=args.generator,
     )
     n_done = report.made + report.skipped
     rate = report.made / report.seconds if report.seconds > 0 and report.made else 0.0
@@ -44,7 +45,7 @@ def _dataset_upgrade(args: argparse.Namespace) -> int:
     print(json.dumps({
         "data": str(args.data), "from_generator": report.from_version,
         "to_generator": report.to_version, "families": report.families,
-        "rebuilt": report.rebuilt, "failed": len(report.failed),
+        "rebuilt": report.rebuilt, "kept": report.kept, "failed": len(report.failed),
         "seconds": round(report.seconds, 2), "train": len(report.split["train"]),
         "test": len(report.split["test"]),
     }))
@@ -309,6 +310,7 @@ def _run_lazy(command: str, rest: list[str]) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from sketch2cloth import __version__
     from sketch2cloth.garments.families import FAMILIES
+    from sketch2cloth.garments.versions import GENERATOR_VERSION, GENERATOR_VERSIONS
 
     parser = argparse.ArgumentParser(
         prog="sketch2cloth",
@@ -334,12 +336,15 @@ def build_parser() -> argparse.ArgumentParser:
                         "garment (training reads them with the boundary band; default 0). "
                         "Session 19: 16000 taught the decoder V necklines, and opened "
                         "jackets' fronts too wide (models/MODEL_CARD.md)")
+    b.add_argument("--generator", type=int, default=GENERATOR_VERSION, metavar="V",
+                   help=f"garment generator version, one of {GENERATOR_VERSIONS} (default "
+                        f"{GENERATOR_VERSION}; the shipped model learned from version 3's)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=_dataset_build)
 
     up = ds_sub.add_parser(
         "upgrade", help="bring a data set built by an older garment generator to this one's "
-        "version: only the changed families' garments are built again (resumable)")
+        "version: only the garments it makes otherwise are built again (resumable)")
     up.add_argument("data", type=Path, help="data set folder")
     up.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     up.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -40,23 +40,23 @@ import numpy as np
 
 from sketch2cloth.dataset.samples import SampleSpec, boundary_samples, rim_samples, sample_udf
 from sketch2cloth.garments.families import FAMILIES
-from sketch2cloth.garments.generate import generate_garment, write_obj
+from sketch2cloth.garments.generate import (
+    GENERATOR_VERSION,
+    GENERATOR_VERSIONS,
+    generate_garment,
+    write_obj,
+)
 from sketch2cloth.geometry.topology import mesh_stats
 
 FORMAT_VERSION = 1
-#: Version of the procedural garment generator: garments of one (seed, index) change with it.
-#: 2: flutes, straighter flared skirts, flatter skirts, rounder t-shirt hems (sets built before
-#: have no ``generator`` in dataset.json and read as 1). 3: t-shirts', long sleeves' and dresses'
-#: sleeves hang flatter (depth/height 0.45-0.95, was 0.75-0.95), t-shirts' necklines reach
-#: deeper (up to 20 cm, was 15), long-sleeve tops reach tunic length (hem up to 40 cm below the
-#: waist, was 16) and dresses' sleeves reach the wrist (8-60 cm, was 8-24); the other five
-#: families are unchanged.
-GENERATOR_VERSION = 3
-#: The families each generator version changed; the others' garments are bit-identical to the
-#: version before's, so ``upgrade_dataset`` builds only these again.
+#: The families each generator version changed (``GENERATOR_VERSION``'s history is in
+#: ``sketch2cloth.garments.generate``); the others' garments are bit-identical to the version
+#: before's, so ``upgrade_dataset`` looks only at these. Version 4 (the torso holds the body)
+#: can change any family, but only the garments that ran inside their body.
 GENERATOR_CHANGES: dict[int, tuple[str, ...]] = {
     2: ("tshirt", "dress", "skirt"),
     3: ("tshirt", "longsleeve", "dress"),
+    4: tuple(FAMILIES),
 }
 N_VIEWS = 36
 IMAGE_SIZE = 256
@@ -203,10 +203,12 @@ def _write_garment(root: Path, gid: str, vertices: np.ndarray, faces: np.ndarray
     return meta
 
 
-def build_procedural(root: Path, index: int, seed: int, spec: SampleSpec) -> dict:
-    """Make, sample, render and store procedural garment ``index``; returns its metadata."""
+def build_procedural(root: Path, index: int, seed: int, spec: SampleSpec,
+                     generator: int = GENERATOR_VERSION) -> dict:
+    """Make, sample, render and store procedural garment ``index`` as generator version
+    ``generator`` makes it; returns its metadata."""
     t = time.perf_counter()
-    garment = generate_garment(family_of(index), garment_seed(seed, index))
+    garment = generate_garment(family_of(index), garment_seed(seed, index), version=generator)
     meta = garment.metadata()
     meta["source"] = "procedural"
     meta["timings"] = {"garment_s": round(time.perf_counter() - t, 4)}
@@ -265,11 +267,11 @@ def _worker_init() -> None:
 
 
 def _run_job(job: tuple) -> tuple[str, dict | None, str | None]:
-    kind, root, arg, seed, spec_dict, up = job
+    kind, root, arg, seed, spec_dict, up, generator = job
     spec = SampleSpec(**spec_dict)
     try:
         if kind == "procedural":
-            meta = build_procedural(Path(root), arg, seed, spec)
+            meta = build_procedural(Path(root), arg, seed, spec, generator)
         else:
             meta = build_from_mesh(Path(root), Path(arg), up, seed, spec)
         return meta["id"], meta, None
@@ -291,10 +293,13 @@ def _check_recipe(root: Path, recipe: Recipe) -> None:
                     value = {k: v for k, v in value.items() if not k.startswith(band)}
                     before = {k: v for k, v in (before or {}).items() if not k.startswith(band)}
             if key == "generator" and old.get(key, 1) != value:
+                hint = (f"pass --generator {old.get(key, 1)} to go on with it, "
+                        if old.get(key, 1) in GENERATOR_VERSIONS else "")
                 raise DatasetError(
                     f"{root} holds garments of generator version {old.get(key, 1)}; this "
-                    f"sketch2cloth makes version {value}, so resuming would mix the two; "
-                    "build into another --out folder")
+                    f"build makes version {value}, so resuming would mix the two; {hint}"
+                    "run `sketch2cloth dataset upgrade` on it, or build into another --out "
+                    "folder")
             if key != "generator" and before != value:
                 raise DatasetError(
                     f"{root} was built with {key}={old.get(key)!r}, this build asks for "
@@ -345,6 +350,7 @@ def build_dataset(
     out: str | Path, count: int = 0, seed: int = 0, workers: int = 1,
     shard: tuple[int, int] = (0, 1), meshes: str | Path | None = None, up: str = "y",
     spec: SampleSpec | None = None, progress: bool = True,
+    generator: int = GENERATOR_VERSION,
 ) -> BuildReport:
     """Build (or resume) a data set folder.
 
@@ -358,9 +364,14 @@ def build_dataset(
         up: the mesh files' up axis ("y" or "z").
         spec: UDF sample band sizes.
         progress: show a tqdm bar.
+        generator: the garment generator's version (``GENERATOR_VERSIONS``; an older one
+            rebuilds the sets earlier models were trained on).
     """
     root = Path(out)
     spec = spec or SampleSpec()
+    if isinstance(generator, bool) or generator not in GENERATOR_VERSIONS:
+        raise DatasetError(f"--generator must be one of {', '.join(map(str, GENERATOR_VERSIONS))}"
+                           f", got {generator!r}")
     if count < 0:
         raise DatasetError("--count must be >= 0")
     if workers < 1:
@@ -371,7 +382,7 @@ def build_dataset(
         raise DatasetError("nothing to build: give --count N and/or --meshes DIR")
     i_shard, n_shard = shard
     spec_dict = asdict(spec)
-    _check_recipe(root, Recipe(seed=seed, samples=spec_dict))
+    _check_recipe(root, Recipe(seed=seed, samples=spec_dict, generator=generator))
     done = finished_ids(root)
     jobs: list[tuple] = []
     skipped = 0
@@ -379,7 +390,7 @@ def build_dataset(
         if garment_id(index) in done:
             skipped += 1
         else:
-            jobs.append(("procedural", str(root), index, seed, spec_dict, up))
+            jobs.append(("procedural", str(root), index, seed, spec_dict, up, generator))
     if meshes is not None:
         for k, path in enumerate(list_mesh_files(Path(meshes))):
             if k % n_shard != i_shard:
@@ -387,7 +398,7 @@ def build_dataset(
             if mesh_garment_id(path) in done:
                 skipped += 1
             else:
-                jobs.append(("mesh", str(root), str(path), seed, spec_dict, up))
+                jobs.append(("mesh", str(root), str(path), seed, spec_dict, up, generator))
 
     t0 = time.perf_counter()
     made, failed = _run_jobs(jobs, workers, progress)
@@ -427,15 +438,54 @@ class UpgradeReport:
     failed: list[tuple[str, str]]
     seconds: float
     split: dict[str, list[str]]
+    kept: int = 0  # garments of those families that this version makes as they were
+
+
+def _changed_job(job: tuple[str, int, int]) -> bool:
+    """Whether this generator makes stored procedural garment ``index`` of build seed
+    ``seed`` (in ``folder``) otherwise than it is stored (its mesh.obj, written to 6
+    decimals); a garment it cannot make, or cannot read, counts as changed."""
+    folder, index, seed = job
+    try:
+        garment = generate_garment(family_of(index), garment_seed(seed, index))
+        vertices, faces = load_stored_mesh(Path(folder))
+    except Exception:  # rebuilt, and a failure there is reported with its reason
+        return True
+    return not (vertices.shape == garment.vertices.shape
+                and faces.shape == garment.faces.shape and np.array_equal(faces, garment.faces)
+                and float(np.abs(vertices - garment.vertices).max()) <= 1e-6)
+
+
+def _changed_garments(root: Path, candidates: list[str], seed: int, workers: int,
+                      progress: bool) -> list[str]:
+    """The ``candidates`` (procedural garment ids) whose mesh this generator changes."""
+    from tqdm import tqdm
+
+    jobs = [(str(root / "garments" / gid), int(gid.split("_", 1)[0]), seed)
+            for gid in candidates]
+    changed = []
+    with (_results(_changed_indexed, list(enumerate(jobs)), workers, chunksize=4) as results,
+          tqdm(total=len(jobs), unit="garment", disable=not progress, desc="checking",
+               dynamic_ncols=True) as bar):
+        for k, is_changed in results:
+            if is_changed:
+                changed.append(candidates[k])
+            bar.update(1)
+    return sorted(changed)
+
+
+def _changed_indexed(item: tuple[int, tuple[str, int, int]]) -> tuple[int, bool]:
+    return item[0], _changed_job(item[1])
 
 
 def upgrade_dataset(root: str | Path, workers: int = 1, progress: bool = True) -> UpgradeReport:
     """Bring a data set built by an older generator to this one's version, in place.
 
     Only the procedural garments of the families changed since the set's version
-    (``GENERATOR_CHANGES``) are built again, from the set's own seed and sample bands;
-    ingested meshes and the other families' garments are kept as they are, since this
-    generator makes them bit-identical. The set then reads as built by this version, so
+    (``GENERATOR_CHANGES``) whose mesh this generator makes otherwise (each is made again and
+    compared with the stored one) are built again, from the set's own seed and sample bands;
+    ingested meshes, the other families' garments and the unchanged ones are kept as they
+    are. The set then reads as built by this version, so
     ``dataset build`` can grow it. Resumable: the garments still to build are recorded in
     dataset.json (``upgrading``) before the first is removed, and running it again finishes
     them.
@@ -461,12 +511,14 @@ def upgrade_dataset(root: str | Path, workers: int = 1, progress: bool = True) -
     if pending is None:
         families = sorted({f for v in range(version + 1, GENERATOR_VERSION + 1)
                            for f in GENERATOR_CHANGES.get(v, ())})
-        stale = []
+        candidates = []
         for gid in sorted(finished_ids(root)):
             meta = json.loads((root / "garments" / gid / "meta.json").read_text())
             if meta.get("source") == "procedural" and meta.get("family") in families:
-                stale.append(gid)
-        pending = {"from": version, "families": families, "ids": stale, "removed": False}
+                candidates.append(gid)
+        stale = _changed_garments(root, candidates, int(recipe["seed"]), workers, progress)
+        pending = {"from": version, "families": families, "ids": stale, "removed": False,
+                   "kept": len(candidates) - len(stale)}
         recipe = {**recipe, "generator": GENERATOR_VERSION, "upgrading": pending}
         _write_json(path, recipe)
     if not pending["removed"]:  # every old garment goes before any new one is built
@@ -484,14 +536,15 @@ def upgrade_dataset(root: str | Path, workers: int = 1, progress: bool = True) -
     samples.setdefault("rim", 0)
     spec = SampleSpec(**samples)
     jobs = [("procedural", str(root), int(gid.split("_", 1)[0]), int(recipe["seed"]),
-             asdict(spec), "y") for gid in pending["ids"] if gid not in done]
+             asdict(spec), "y", GENERATOR_VERSION) for gid in pending["ids"] if gid not in done]
     made, failed = _run_jobs(jobs, workers, progress)
     # Done, also with failures: a garment this generator cannot make is one a fresh build of
     # this version lacks too (and ``dataset build`` tries again).
     _write_json(path, {k: v for k, v in recipe.items() if k != "upgrading"})
     split = write_split(root)
     return UpgradeReport(int(pending["from"]), GENERATOR_VERSION, list(pending["families"]),
-                         made, failed, time.perf_counter() - t0, split)
+                         made, failed, time.perf_counter() - t0, split,
+                         int(pending.get("kept", 0)))
 
 
 def _write_json(path: Path, data: dict) -> None:

@@ -40,6 +40,33 @@ class Body:
     knee_radius: float = 5.6
     ankle_radius: float = 4.2
 
+    def torso_half_depth(self, y: np.ndarray) -> np.ndarray:
+        """Half-depth (cm, front to middle) of the torso at heights ``y``; 0 where the torso
+        is not (below the crotch, above the neck).
+
+        Through the landmarks: a thigh's radius at the crotch (where the legs part), the
+        hip's depth at the hip, the waist's, the chest's from the armpit to 8 cm above it,
+        then narrowing over the shoulders to the neck's (a round neck: its half-width)."""
+        heights = [self.crotch_y, self.hip_y, self.waist_y, self.armpit_y, self.armpit_y + 8.0,
+                   self.shoulder_y, self.neck_y]
+        depths = [self.thigh_radius, self.hip_half_depth, self.waist_half_depth,
+                  self.chest_half_depth, self.chest_half_depth, 0.7 * self.chest_half_depth,
+                  self.neck_half_width]
+        y = np.asarray(y, dtype=np.float64)
+        inside = (y >= self.crotch_y) & (y <= self.neck_y)
+        return np.where(inside, np.interp(y, heights, depths), 0.0)
+
+    def torso_half_width(self, y: np.ndarray) -> np.ndarray:
+        """Half-width (cm) of the torso at heights ``y``, through the same landmarks as
+        ``torso_half_depth`` (the hip's at the crotch); 0 where the torso is not."""
+        heights = [self.crotch_y, self.hip_y, self.waist_y, self.armpit_y, self.shoulder_y,
+                   self.neck_y]
+        widths = [self.hip_half_width, self.hip_half_width, self.waist_half_width,
+                  self.chest_half_width, self.shoulder_half_width, self.neck_half_width]
+        y = np.asarray(y, dtype=np.float64)
+        inside = (y >= self.crotch_y) & (y <= self.neck_y)
+        return np.where(inside, np.interp(y, heights, widths), 0.0)
+
     def to_json(self) -> dict[str, float]:
         return {f.name: round(float(getattr(self, f.name)), 4) for f in fields(self)}
 

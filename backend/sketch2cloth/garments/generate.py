@@ -35,6 +35,7 @@ from sketch2cloth.garments.panels import (
     triangulate_panel,
     wrap_panel,
 )
+from sketch2cloth.garments.versions import GENERATOR_VERSION, GENERATOR_VERSIONS
 from sketch2cloth.geometry.normalize import normalize
 
 #: Faces the sheet is meshed with, before the few percent that stitching shares.
@@ -57,6 +58,8 @@ class Garment:
         seed: the seed it was made from.
         expected_loops: boundary loops this garment must have.
         body: the body proxy's measurements (cm).
+        center_cm, scale: the frame ``normalize`` put it in: ``vertices / scale + center_cm``
+            is the garment in centimetres, around the body proxy (None where not known).
     """
 
     vertices: np.ndarray
@@ -66,6 +69,8 @@ class Garment:
     seed: int
     expected_loops: int
     body: dict = field(default_factory=dict)
+    center_cm: np.ndarray | None = None
+    scale: float | None = None
 
     def metadata(self) -> dict:
         """JSON-serialisable description (family, parameters, seed, topology)."""
@@ -109,7 +114,69 @@ def _valid(pattern: Pattern) -> bool:
     return all(is_simple(sample_outline(p.segments, 2.5).points) for p in pattern.panels)
 
 
-def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params: dict):
+#: Cloth and air between a garment's torso and the body it is made around (cm; generator
+#: version 4, ``hold_body``).
+BODY_CLEARANCE_CM = 1.0
+_CLEARANCE_ROW_CM = 1.5  # height of the rows whose deepest point is compared with the body's
+_CLEARANCE_SMOOTH_ROWS = 2  # rows either side a row's depth factor is spread over
+_CLEARANCE_MIDDLE = 0.45  # a row is read where it has cloth this share of the body's half-width
+#                           from the centre line (a neckline's or waistband's edge rows do not)
+_CLEARANCE_MAX_FACTOR = 1.6  # version 3's flattest torso needed about 1.35
+
+
+def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: float
+              ) -> np.ndarray:
+    """A panel's depth made to hold the body's torso: in every row (``_CLEARANCE_ROW_CM``
+    high) whose cloth near the centre line (within ``_CLEARANCE_MIDDLE`` of the body's
+    half-width) is less deep than the body's half-depth there plus ``BODY_CLEARANCE_CM``, the
+    whole row's depth is scaled up to that (the cross-section keeps its shape; the seams, at
+    depth 0, stay put). Rows without cloth there (a neckline's, a waistband's edge, the
+    shoulders beside the neck) are not read. Factors (at most ``_CLEARANCE_MAX_FACTOR``) are
+    spread over neighbouring rows so the cloth does not step, and fade out past
+    ``sleeve_start_x`` (sleeves hang from the arms, not the torso). A pattern draws its
+    cross-section's aspect (``torso_aspect``...) apart from the body's depth; before version 4
+    about half the t-shirts' chests ran inside their body (``benchmarks/body_clearance.py``).
+
+    Args:
+        xy: (V, 2) panel positions (cm); depth: (V,) their depth (>= 0).
+    Returns:
+        (V,) the new depth (never less than ``depth``).
+    """
+    need = body.torso_half_depth(xy[:, 1])
+    need = np.where(need > 0, need + BODY_CLEARANCE_CM, 0.0)
+    middle = ((np.abs(xy[:, 0]) < np.minimum(sleeve_start_x, _CLEARANCE_MIDDLE
+                                              * body.torso_half_width(xy[:, 1])))
+              & (need > 0))
+    if not middle.any():
+        return depth
+    low = xy[:, 1].min()
+    row = ((xy[:, 1] - low) // _CLEARANCE_ROW_CM).astype(int)
+    rows = row.max() + 1
+    deepest = np.zeros(rows)
+    needed = np.zeros(rows)
+    np.maximum.at(deepest, row[middle], depth[middle])
+    np.maximum.at(needed, row[middle], need[middle])
+    factor = np.where(deepest > 0, needed / np.maximum(deepest, 1e-6), 1.0).clip(
+        1.0, _CLEARANCE_MAX_FACTOR)
+    spread = np.ones(rows)
+    for k in range(rows):
+        spread[k] = factor[max(0, k - _CLEARANCE_SMOOTH_ROWS):k + _CLEARANCE_SMOOTH_ROWS + 1].max()
+    # a max over neighbours never lowers a row's own factor; a mean of that smooths the steps
+    kernel = np.ones(2 * _CLEARANCE_SMOOTH_ROWS + 1) / (2 * _CLEARANCE_SMOOTH_ROWS + 1)
+    padded = np.pad(spread, _CLEARANCE_SMOOTH_ROWS, mode="edge")
+    smooth = np.maximum(np.convolve(padded, kernel, mode="valid"), factor)
+    centres = low + (np.arange(rows) + 0.5) * _CLEARANCE_ROW_CM
+    f = np.interp(xy[:, 1], centres, smooth)
+    if np.isfinite(sleeve_start_x):
+        fade = np.clip((sleeve_start_x + 4.0 - np.abs(xy[:, 0])) / 4.0, 0.0, 1.0)
+        f = 1.0 + (f - 1.0) * fade
+    return depth * f
+
+
+def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params: dict,
+              body: Body | None = None):
+    """The stitched sheet (V, 3) vertices and faces of a pattern; ``body``: the body proxy
+    its torso is made to hold (``hold_body``), None for none (generator version 3)."""
     detail = sample_detail(rng, params["fold_amplitude"], params["wrinkle_amplitude"],
                            params["sag_cm"], pattern.loose_width)
     verts3, faces_all, stitched_all = [], [], []
@@ -126,6 +193,8 @@ def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params
             d = d0 + lam * (d_wrapped - d0)
             d = d * panel.aspect(xy) * depth_factor(xy, detail, pattern.hang_top_y,
                                                      pattern.hang_length)
+            if body is not None:
+                d = hold_body(xy, d, body, pattern.sleeve_start_x)
             moved = warp(xy, detail, pattern.hang_top_y, pattern.hang_length,
                          pattern.sleeve_start_x, pattern.arm_dir)
             lifted = np.column_stack([moved, panel.side * d])
@@ -175,7 +244,7 @@ def _boundary_vertices(faces: np.ndarray, n: int) -> np.ndarray:
 
 
 def generate_garment(family: str, seed: int, params: dict | None = None,
-                     body: Body | None = None) -> Garment:
+                     body: Body | None = None, version: int = GENERATOR_VERSION) -> Garment:
     """Make one garment of ``family``; the same (family, seed) always gives the same mesh.
 
     Args:
@@ -183,9 +252,15 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
         seed: any non-negative integer.
         params: design parameters to use instead of sampled ones (missing keys are sampled).
         body: body proxy to use instead of a sampled one.
+        version: the generator version (``GENERATOR_VERSIONS``) whose garment to make; the
+            same (family, seed, version) always gives the same mesh.
     Raises:
-        GarmentError: for an unknown family, or parameters that give no valid pattern.
+        GarmentError: for an unknown family or version, or parameters that give no valid
+            pattern.
     """
+    if isinstance(version, bool) or version not in GENERATOR_VERSIONS:
+        raise GarmentError(f"unknown generator version {version!r}; this sketch2cloth makes "
+                           f"versions {', '.join(map(str, GENERATOR_VERSIONS))}")
     if family not in FAMILIES:
         raise GarmentError(f"unknown garment family {family!r}; known: {sorted(FAMILIES)}")
     rng = np.random.default_rng([int(seed), sorted(FAMILIES).index(family)])
@@ -201,11 +276,12 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
             continue
         spacing = _spacing(pattern)
         try:
-            v, f = _assemble(pattern, spacing, rng, p)
+            v, f = _assemble(pattern, spacing, rng, p, body if version >= 4 else None)
         except PanelError as exc:  # draw the other parameters and the cloth detail again
             last_error = str(exc)
             continue
         v = taubin_smooth(v, f, _boundary_vertices(f, len(v)))
-        v, _, _ = normalize(v)
-        return Garment(v, f, family, p, int(seed), FAMILIES[family].loops(p), body.to_json())
+        v, center, scale = normalize(v)
+        return Garment(v, f, family, p, int(seed), FAMILIES[family].loops(p), body.to_json(),
+                       center, float(scale))
     raise GarmentError(f"could not make a {family} for seed {seed}: {last_error}")
