@@ -245,11 +245,12 @@ def test_a_garment_s_torso_holds_its_body():
     inside_before = 0
     for family in ("tshirt", "dress", "tank"):
         for seed in range(6):
-            now = _chest_half_depth_over_body(generate_garment(family, seed))
+            garment = generate_garment(family, seed)
+            now = _chest_half_depth_over_body(garment)
             before = _chest_half_depth_over_body(generate_garment(family, seed, version=3))
-            body = generate_garment(family, seed).body
             # the clearance itself, less the strip's 2 cm of slope around the chest
-            assert now >= 1.0 + 0.5 * BODY_CLEARANCE_CM / body["chest_half_depth"], (family, seed)
+            assert now >= 1.0 + 0.5 * BODY_CLEARANCE_CM / garment.body["chest_half_depth"], (
+                family, seed)
             assert now >= before - 1e-3, (family, seed)  # depth is only ever added
             inside_before += before < 1.0
     assert inside_before >= 3

@@ -52,9 +52,7 @@ class Body:
         depths = [self.thigh_radius, self.hip_half_depth, self.waist_half_depth,
                   self.chest_half_depth, self.chest_half_depth, 0.7 * self.chest_half_depth,
                   self.neck_half_width]
-        y = np.asarray(y, dtype=np.float64)
-        inside = (y >= self.crotch_y) & (y <= self.neck_y)
-        return np.where(inside, np.interp(y, heights, depths), 0.0)
+        return self._on_torso(y, heights, depths)
 
     def torso_half_width(self, y: np.ndarray) -> np.ndarray:
         """Half-width (cm) of the torso at heights ``y``, through the same landmarks as
@@ -63,9 +61,15 @@ class Body:
                    self.neck_y]
         widths = [self.hip_half_width, self.hip_half_width, self.waist_half_width,
                   self.chest_half_width, self.shoulder_half_width, self.neck_half_width]
+        return self._on_torso(y, heights, widths)
+
+    def _on_torso(self, y: np.ndarray, heights: list[float], values: list[float]
+                  ) -> np.ndarray:
+        """``values`` at the landmark ``heights``, interpolated at ``y``; 0 off the torso
+        (below the crotch, above the neck)."""
         y = np.asarray(y, dtype=np.float64)
         inside = (y >= self.crotch_y) & (y <= self.neck_y)
-        return np.where(inside, np.interp(y, heights, widths), 0.0)
+        return np.where(inside, np.interp(y, heights, values), 0.0)
 
     def to_json(self) -> dict[str, float]:
         return {f.name: round(float(getattr(self, f.name)), 4) for f in fields(self)}
