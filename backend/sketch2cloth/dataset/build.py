@@ -40,17 +40,13 @@ import numpy as np
 
 from sketch2cloth.dataset.samples import SampleSpec, boundary_samples, rim_samples, sample_udf
 from sketch2cloth.garments.families import FAMILIES
-from sketch2cloth.garments.generate import (
-    GENERATOR_VERSION,
-    GENERATOR_VERSIONS,
-    generate_garment,
-    write_obj,
-)
+from sketch2cloth.garments.generate import generate_garment, write_obj
+from sketch2cloth.garments.versions import GENERATOR_VERSION, GENERATOR_VERSIONS
 from sketch2cloth.geometry.topology import mesh_stats
 
 FORMAT_VERSION = 1
 #: The families each generator version changed (``GENERATOR_VERSION``'s history is in
-#: ``sketch2cloth.garments.generate``); the others' garments are bit-identical to the version
+#: ``sketch2cloth.garments.versions``); the others' garments are bit-identical to the version
 #: before's, so ``upgrade_dataset`` looks only at these. Version 4 (the torso holds the body)
 #: can change any family, but only the garments that ran inside their body.
 GENERATOR_CHANGES: dict[int, tuple[str, ...]] = {
@@ -441,19 +437,21 @@ class UpgradeReport:
     kept: int = 0  # garments of those families that this version makes as they were
 
 
-def _changed_job(job: tuple[str, int, int]) -> bool:
-    """Whether this generator makes stored procedural garment ``index`` of build seed
-    ``seed`` (in ``folder``) otherwise than it is stored (its mesh.obj, written to 6
-    decimals); a garment it cannot make, or cannot read, counts as changed."""
-    folder, index, seed = job
+def _changed_job(job: tuple[int, str, int, int]) -> tuple[int, bool]:
+    """For job ``(k, folder, index, seed)``: k, and whether this generator makes stored
+    procedural garment ``index`` of build seed ``seed`` (in ``folder``) otherwise than it is
+    stored (its mesh.obj, written to 6 decimals); a garment it cannot make, or cannot read,
+    counts as changed."""
+    k, folder, index, seed = job
     try:
         garment = generate_garment(family_of(index), garment_seed(seed, index))
         vertices, faces = load_stored_mesh(Path(folder))
     except Exception:  # rebuilt, and a failure there is reported with its reason
-        return True
-    return not (vertices.shape == garment.vertices.shape
-                and faces.shape == garment.faces.shape and np.array_equal(faces, garment.faces)
-                and float(np.abs(vertices - garment.vertices).max()) <= 1e-6)
+        return k, True
+    return k, not (vertices.shape == garment.vertices.shape
+                   and faces.shape == garment.faces.shape
+                   and np.array_equal(faces, garment.faces)
+                   and float(np.abs(vertices - garment.vertices).max()) <= 1e-6)
 
 
 def _changed_garments(root: Path, candidates: list[str], seed: int, workers: int,
@@ -461,10 +459,10 @@ def _changed_garments(root: Path, candidates: list[str], seed: int, workers: int
     """The ``candidates`` (procedural garment ids) whose mesh this generator changes."""
     from tqdm import tqdm
 
-    jobs = [(str(root / "garments" / gid), int(gid.split("_", 1)[0]), seed)
-            for gid in candidates]
+    jobs = [(k, str(root / "garments" / gid), int(gid.split("_", 1)[0]), seed)
+            for k, gid in enumerate(candidates)]
     changed = []
-    with (_results(_changed_indexed, list(enumerate(jobs)), workers, chunksize=4) as results,
+    with (_results(_changed_job, jobs, workers, chunksize=4) as results,
           tqdm(total=len(jobs), unit="garment", disable=not progress, desc="checking",
                dynamic_ncols=True) as bar):
         for k, is_changed in results:
@@ -472,10 +470,6 @@ def _changed_garments(root: Path, candidates: list[str], seed: int, workers: int
                 changed.append(candidates[k])
             bar.update(1)
     return sorted(changed)
-
-
-def _changed_indexed(item: tuple[int, tuple[str, int, int]]) -> tuple[int, bool]:
-    return item[0], _changed_job(item[1])
 
 
 def upgrade_dataset(root: str | Path, workers: int = 1, progress: bool = True) -> UpgradeReport:

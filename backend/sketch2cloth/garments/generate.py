@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.ndimage import maximum_filter1d
 from scipy.spatial import cKDTree
 
 from sketch2cloth.garments.body import Body, sample_body
@@ -158,9 +159,7 @@ def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: flo
     np.maximum.at(needed, row[middle], need[middle])
     factor = np.where(deepest > 0, needed / np.maximum(deepest, 1e-6), 1.0).clip(
         1.0, _CLEARANCE_MAX_FACTOR)
-    spread = np.ones(rows)
-    for k in range(rows):
-        spread[k] = factor[max(0, k - _CLEARANCE_SMOOTH_ROWS):k + _CLEARANCE_SMOOTH_ROWS + 1].max()
+    spread = maximum_filter1d(factor, 2 * _CLEARANCE_SMOOTH_ROWS + 1, mode="nearest")
     # a max over neighbours never lowers a row's own factor; a mean of that smooths the steps
     kernel = np.ones(2 * _CLEARANCE_SMOOTH_ROWS + 1) / (2 * _CLEARANCE_SMOOTH_ROWS + 1)
     padded = np.pad(spread, _CLEARANCE_SMOOTH_ROWS, mode="edge")
