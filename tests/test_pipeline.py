@@ -403,8 +403,42 @@ def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches
         pipe.edit(g.latent, longer, front, box=box, opening={"y": [0.1, 0.2]})
     fitted = pipe.fit(g, path)
     assert fitted.opening is not None and len(boundary_loops(fitted.faces)) == 3
-    # A t-shirt's sketch draws no front opening.
-    assert pipe.generate(sketches["tshirt"][0]).opening is None
+    # A t-shirt's sketch draws no front opening (at most its neckline, a closed one).
+    tee = pipe.generate(sketches["tshirt"][0]).opening
+    assert tee is None or tee.closed
+
+
+def _neck_bottom(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Height of the lowest front point of the neck opening (the highest boundary loop)."""
+    neck = vertices[max(boundary_loops(faces), key=lambda loop: vertices[loop, 1].mean())]
+    return float(neck[neck[:, 2] > np.median(neck[:, 2]), 1].min())
+
+
+def test_a_v_neck_comes_out_as_deep_as_drawn_and_its_edits_keep_it(pipe):
+    """The decoder draws a deep V as a crew neck; generate reads the neck opening the sketch
+    draws and cuts the front to it: the V goes down to the drawn tip, with the t-shirt's four
+    loops in one sheet. An edit from the side cuts it again into the edited mesh."""
+    from sketch2cloth.edit.optimize import EditSettings
+
+    truth = generate_garment("tshirt", 424243, {"neck_shape": 1.15, "neck_depth_cm": 16.0})
+    sketch = render_sketch(truth.vertices, truth.faces, azimuth_camera(0))
+    g = pipe.generate(sketch)
+    assert g.opening is not None and g.opening.closed
+    own = pipe.mesh_from_latent(g.latent)
+    own_bottom = _neck_bottom(own.vertices * g.box_scale + g.box_offset, own.faces)
+    tip = _neck_bottom(truth.vertices, truth.faces)
+    assert own_bottom > tip + 0.1  # the premise: the decoder's own neck is shallow
+    assert _neck_bottom(g.vertices, g.faces) == pytest.approx(tip, abs=0.04)
+    assert len(boundary_loops(g.faces)) == 4 and g.stats()["components"] == 1
+    assert g.stats()["non_manifold_edges"] == 0
+    side = azimuth_camera(90)
+    longer = render_sketch(g.vertices * [1.0, 1.08, 1.0], g.faces, side)
+    kept = pipe.edit(g.latent, longer, side, mesh=(g.vertices, g.faces),
+                     settings=EditSettings.for_steps(4), box=(g.box_scale, g.box_offset),
+                     opening=g.opening.to_json(), warp=g.warp)
+    assert kept.opening is not None and kept.opening.closed
+    assert _neck_bottom(kept.vertices, kept.faces) < own_bottom - 0.1
+    assert len(boundary_loops(kept.faces)) == 4
 
 
 def test_a_front_view_redrawn_with_the_front_edges_apart_moves_the_opening(pipe, open_jacket):

@@ -127,7 +127,7 @@ class FakePipeline:
         moved = None  # a front view redrawn with the front edges apart moves the opening
         if opening is not None:
             o = FrontOpening.from_json(opening)
-            moved = FrontOpening(o.y, o.left - self.widen, o.right + self.widen)
+            moved = FrontOpening(o.y, o.left - self.widen, o.right + self.widen, o.closed)
         return Garment3D(g.vertices, g.faces, z, {"edit": result.seconds,
                                                   "total": time.perf_counter() - t},
                          edit=result, opening=moved)
@@ -498,6 +498,25 @@ def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_pa
     assert [v.info["opening"] for v in record.versions] == openings
     versions = api("GET", f"/api/garments/{gid}").json["versions"]
     assert [v["opening"] for v in versions] == openings
+
+
+def test_a_top_s_drawn_neckline_is_stored_shown_and_given_to_its_edits(tmp_path, doc):
+    """A top's neck opening (a closed opening) is kept with its version, shown in the API as
+    the schema says, and handed to every edit of it, which cuts it again."""
+    fake = FakePipeline()
+    fake.opening = {"y": [0.5, 0.3], "left": [-0.1, 0.0], "right": [0.1, 0.0], "closed": True}
+    fake.widen = 0.0
+    app = _app(tmp_path, PIPELINE=fake)
+    api = ApiClient(_flask_sender(app.test_client()), doc)
+    gid = api.upload(sketch_png()).json["id"]
+    front = azimuth_camera(0).to_json()
+    shot = api.json("POST", f"/api/garments/{gid}/capture", {"camera": front}).data
+    sketch = "data:image/png;base64," + base64.b64encode(shot).decode()
+    assert api.json("POST", f"/api/garments/{gid}/edit",
+                    {"sketch": sketch, "camera": front}).status == 200
+    assert fake.edit_openings == [fake.opening]
+    versions = api("GET", f"/api/garments/{gid}").json["versions"]
+    assert [v["opening"] for v in versions] == [fake.opening] * 2
 
 
 def test_bad_edits_get_clear_errors_and_leave_the_garment_as_it_was(api):

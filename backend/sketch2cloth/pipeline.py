@@ -39,6 +39,7 @@ from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 from sketch2cloth.sketch.arms import read_arms
 from sketch2cloth.sketch.legs import read_legs
+from sketch2cloth.sketch.neckline import read_neckline
 from sketch2cloth.sketch.opening import (
     FrontOpening,
     cut_front_opening,
@@ -187,6 +188,12 @@ jackets a chamfer of 0.409 against 0.406 (loops right on all 13 either way). Edi
 every mesh (the garment they start from is cut, and an uncut mesh cannot draw the front edges
 a captured view shows: on a test jacket redrawn wider, no uncut candidate came nearer the
 drawing than the start, 7.1 px against 1.4)."""
+
+NECKLINE_KINDS = ("tshirt", "longsleeve", "tank", "dress")
+"""For codes that read as one of these (``Pipeline.kind``) the neck opening the front sketch
+draws (``sketch.neckline``) is cut into the mesh's front where the decoder left cloth in it:
+the decoder draws necklines round and shallow (a deep V comes out a crew neck). Measured in
+session 29 (see the model card). Empty: never."""
 
 LEG_KINDS = ("trousers", "shorts")
 """Families of garments with two legs. A sketch that draws two legs (``sketch.legs``) but whose
@@ -434,9 +441,10 @@ class Garment3D:
             (the same for sleeves, ``ARM_KINDS``); None for other garments.
         misfit_px: ``drawing_misfit`` of the chosen reading's stretched mesh (before a fit),
             for a garment made by ``generate``; None otherwise.
-        opening: the front opening read off the sketch (``OPENING_KINDS``), in the same space
-            as ``vertices``: cut into the mesh when the decoder had filled it, and cut again
-            into every edit of the garment. None when the sketch draws none.
+        opening: the front opening read off the sketch (``OPENING_KINDS``), or the neck
+            opening it draws (``NECKLINE_KINDS``; a ``closed`` one), in the same space as
+            ``vertices``: cut into the mesh where the decoder had filled it, and cut again into
+            every edit of the garment. None when the sketch draws none.
     """
 
     vertices: np.ndarray
@@ -619,11 +627,15 @@ class Pipeline:
 
         ``garment`` is the final, stretched garment of ``prepared`` (``prepare_sketch``'s
         array); nothing changes unless its code reads as a jacket (``OPENING_KINDS``) and the
-        sketch draws a front opening.
+        sketch draws a front opening, or as a top (``NECKLINE_KINDS``) and the sketch draws a
+        neck opening.
         """
         t = time.perf_counter()
-        if self.kind(garment.latent) in OPENING_KINDS:
+        kind = self.kind(garment.latent)
+        if kind in OPENING_KINDS:
             garment.opening = read_front_opening(prepared)
+        elif kind in NECKLINE_KINDS:
+            garment.opening = read_neckline(prepared)
         if garment.opening is not None:
             garment.vertices, garment.faces = open_front(garment.vertices, garment.faces,
                                                          garment.opening, garment.warp)
@@ -937,14 +949,17 @@ class Pipeline:
                 vertices, faces = open_front(vertices, faces, cut, warp)
             return vertices, faces
 
+        # A drawn neckline (a closed opening) stays as it is: only front edges move.
         drawn = (read_front_opening_in_view(ink, camera)
-                 if opening is not None or self.kind(latent) in OPENING_KINDS else None)
+                 if (opening is not None and not opening.closed)
+                 or self.kind(latent) in OPENING_KINDS else None)
         if drawn is not None:  # a front view: the opening moves as its drawn edges moved
             if mesh is None:
                 mesh = extract(latent, int(resolution))
             shown = read_front_opening_in_view(
                 sketch_ink(render_sketch(*mesh, camera), camera), camera)
-            cut = moved_opening(opening, drawn, shown)
+            cut = moved_opening(None if opening is not None and opening.closed else opening,
+                                drawn, shown)
         result = edit_latent(decoder, extract, latent, ink, camera, self.prior,
                              settings, mesh=mesh, resolution=int(resolution))
         garment = Garment3D(*result.mesh, result.latent, opening=cut)

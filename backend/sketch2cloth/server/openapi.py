@@ -82,8 +82,13 @@ _OPENING_PROPERTY = {"opening": {
     "type": "object", "required": ["y", "left", "right"], "additionalProperties": False,
     "description": "present for a jacket whose sketch draws an open front: the strip between "
                    "its two front edges in garment units (heights y from the top down, the "
-                   "edges' x at each), cut into the mesh and into every edit of it",
-    "properties": {"y": _NUMBERS, "left": _NUMBERS, "right": _NUMBERS}}}
+                   "edges' x at each), cut into the mesh and into every edit of it; for a top "
+                   "whose sketch draws its neck opening, that opening (closed: true), cut alike "
+                   "where the decoder left cloth in it",
+    "properties": {"y": _NUMBERS, "left": _NUMBERS, "right": _NUMBERS,
+                   "closed": {"type": "boolean", "description": "a drawn neckline: the strip "
+                              "ends at its last height (a jacket's front runs on past the "
+                              "hem)"}}}}
 _VERSION_ALL = {**_VERSION_PROPERTIES, **_READING_PROPERTY, **_FIT_PROPERTY,
                 **_OPENING_PROPERTY}
 

@@ -87,12 +87,14 @@ class FrontOpening:
     """The strip between a jacket's drawn front edges, in garment units (front view, x and y).
 
     ``y`` runs from the top of the lines down (decreasing); ``left`` and ``right`` are the
-    lines' x at each height. The opening runs on down past the garment's hem.
+    lines' x at each height. The opening runs on down past the garment's hem, unless it is
+    ``closed``: a top's drawn neckline (``sketch.neckline``), which ends at its last height.
     """
 
     y: np.ndarray
     left: np.ndarray
     right: np.ndarray
+    closed: bool = False
 
     def at(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The (left, right) edges at heights ``y``, interpolated (held at the ends)."""
@@ -100,9 +102,12 @@ class FrontOpening:
                 np.interp(y, self.y[::-1], self.right[::-1]))
 
     def to_json(self) -> dict:
-        return {"y": [round(float(v), 5) for v in self.y],
+        data = {"y": [round(float(v), 5) for v in self.y],
                 "left": [round(float(v), 5) for v in self.left],
                 "right": [round(float(v), 5) for v in self.right]}
+        if self.closed:
+            data["closed"] = True
+        return data
 
     @classmethod
     def from_json(cls, data) -> FrontOpening:
@@ -120,7 +125,10 @@ class FrontOpening:
         if (np.diff(y) >= 0).any() or (left > right).any() or np.abs(y).max() > 1.0:
             raise ValueError("an opening's y must fall from top to bottom inside [-1, 1], "
                              "with left <= right at each height")
-        return cls(y, left, right)
+        closed = data.get("closed", False)
+        if not isinstance(closed, bool):
+            raise ValueError("an opening's closed must be true or false")
+        return cls(y, left, right, closed)
 
 
 def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
@@ -261,8 +269,9 @@ def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
     """(F,) bool: the faces of a mesh's front layer inside an opening's strip.
 
     A face is inside when its centroid's height lies between ``top_margin`` above the strip's
-    top and anywhere below it (the strip runs on past the hem at its last width), its x lies
-    between the lines (widened to ``MIN_CUT_WIDTH``), and its depth is above the middle of the
+    top and anywhere below it (the strip runs on past the hem at its last width; a ``closed``
+    one ends at its last height), its x lies between the lines (an open strip's widened to
+    ``MIN_CUT_WIDTH``), and its depth is above the middle of the
     mesh's depth range within about ``FRONT_RADIUS`` of it in x and y (the front panel, not the
     back), where that range is at least ``TWO_LAYERS`` deep (both panels there: above a
     neckline the back is the only cloth, and no half of it is the front).
@@ -273,8 +282,9 @@ def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
     # np.interp wants rising x: the strip's heights run top down.
     left = np.interp(y, opening.y[::-1], opening.left[::-1])
     right = np.interp(y, opening.y[::-1], opening.right[::-1])
-    pad = np.maximum(0.0, (MIN_CUT_WIDTH - (right - left)) / 2.0)
-    candidates = np.flatnonzero((y <= opening.y[0] + top_margin)
+    pad = 0.0 if opening.closed else np.maximum(0.0, (MIN_CUT_WIDTH - (right - left)) / 2.0)
+    bottom = opening.y[-1] if opening.closed else -np.inf
+    candidates = np.flatnonzero((y <= opening.y[0] + top_margin) & (y >= bottom)
                                 & (centroids[:, 0] >= left - pad)
                                 & (centroids[:, 0] <= right + pad))
     inside = np.zeros(len(faces), dtype=bool)
@@ -356,7 +366,8 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
     the strip's edges are dropped first, holes beside it filled again: ``_restore_holes``); it
     is tried from each of ``TOP_MARGINS`` above the lines in turn (only front-layer faces where
     the mesh has two layers, so never the back of a neckline). A mesh already open there
-    loses nothing.
+    loses nothing. A ``closed`` opening (a drawn neckline) must instead keep the loops as
+    many as they were: it deepens the neck opening, it joins it to nothing.
     """
     before = connected_components(faces)[0]
     loops = len(boundary_loops(faces))
@@ -373,7 +384,8 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
         if count > 1:  # slivers the strip cut off its edges
             sizes = np.bincount(labels, minlength=count)
             kept = kept[sizes[labels] >= 0.01 * len(kept)]
+        after = len(boundary_loops(kept))
         if (connected_components(kept)[0] <= before
-                and len(boundary_loops(kept)) < loops):
+                and (after == loops if opening.closed else after < loops)):
             return kept
     return None
