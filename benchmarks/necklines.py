@@ -16,7 +16,9 @@ Every ``--checkpoint`` is measured in the same run (``shipped`` is the default m
 change is read against the shipped one. Session 19: with the shipped ens6 the test V necks
 came out 0.11 deep against 0.36 in truth (round crew necks), even the training garments' own
 codes 0.13 against 0.30: the decoder could not draw them. Its decoder trained 12 more epochs
-on the rim band (``dataset build --rim-band 16000``) drew them 0.30 deep.
+on the rim band (``dataset build --rim-band 16000``) drew them 0.30 deep. Since session 29 the
+sketch path cuts the neck opening the sketch draws into the mesh (``sketch.neckline``), so its
+figure is the cut garment's; the own-code figure is still the decoder's alone.
 """
 
 from __future__ import annotations
