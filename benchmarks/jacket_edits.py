@@ -95,7 +95,7 @@ def main() -> None:
             row = {"id": gid, "redraw": name}
             for mode in ("moved", "kept"):
                 pipeline.read_front_opening_in_view = (
-                    shipped if mode == "moved" else (lambda ink, cam: None))
+                    shipped if mode == "moved" else (lambda ink, cam, reader=None: None))
                 try:
                     e = pipe.edit(g.latent, drawn, camera, mesh=(g.vertices, g.faces),
                                   settings=settings, box=(g.box_scale, g.box_offset),

@@ -193,3 +193,13 @@ def test_an_opening_moves_as_far_as_its_drawn_edges_moved():
     # Edges drawn across each other close the strip to its middle, never past it.
     crossed = moved_opening(opening, FrontOpening(y, np.full(3, 0.02), np.full(3, -0.02)), shown)
     assert (crossed.left <= crossed.right).all()
+    # A neckline (closed) moves alike and stays closed; a neckline and a jacket's front edges
+    # are not moved by each other: the drawn one is taken as it is.
+    close = {"closed": True}
+    neck, neck_shown, neck_drawn = (FrontOpening(o.y, o.left, o.right, **close)
+                                    for o in (opening, shown, drawn))
+    moved_neck = moved_opening(neck, neck_drawn, neck_shown)
+    assert moved_neck.closed
+    np.testing.assert_allclose(moved_neck.left, moved.left)
+    assert moved_opening(opening, neck_drawn, shown) is neck_drawn
+    assert moved_opening(neck, drawn, shown) is drawn

@@ -441,6 +441,35 @@ def test_a_v_neck_comes_out_as_deep_as_drawn_and_its_edits_keep_it(pipe):
     assert len(boundary_loops(kept.faces)) == 4
 
 
+def test_a_neckline_redrawn_deeper_from_the_front_is_cut_deeper(pipe):
+    """A V-neck t-shirt's front view redrawn with a deeper V: the edit moves the neckline as
+    far as the drawn V lies from the shown one, so the edited mesh's V goes down to the new
+    tip; redrawn as it is, the neckline stays where it was."""
+    from sketch2cloth.edit.optimize import EditSettings
+
+    def tee(depth_cm: float):
+        return generate_garment("tshirt", 424244, {"neck_shape": 1.15, "neck_depth_cm": depth_cm})
+
+    front = azimuth_camera(0)
+    shallow, deep = tee(9.0), tee(17.0)
+    g = pipe.generate(render_sketch(shallow.vertices, shallow.faces, front))
+    assert g.opening is not None and g.opening.closed
+    settings = EditSettings.for_steps(4)
+    box = (g.box_scale, g.box_offset)
+    edited = pipe.edit(g.latent, render_sketch(deep.vertices, deep.faces, front), front,
+                       mesh=(g.vertices, g.faces), settings=settings, box=box,
+                       opening=g.opening, warp=g.warp)
+    assert edited.opening is not None and edited.opening.closed
+    tip = _neck_bottom(deep.vertices, deep.faces)
+    assert _neck_bottom(g.vertices, g.faces) > tip + 0.05  # the premise
+    assert _neck_bottom(edited.vertices, edited.faces) == pytest.approx(tip, abs=0.04)
+    assert len(boundary_loops(edited.faces)) == 4
+    same = pipe.edit(g.latent, render_sketch(g.vertices, g.faces, front), front,
+                     mesh=(g.vertices, g.faces), settings=settings, box=box,
+                     opening=g.opening, warp=g.warp)
+    assert same.opening.y[-1] == pytest.approx(g.opening.y[-1], abs=0.012)
+
+
 def test_a_front_view_redrawn_with_the_front_edges_apart_moves_the_opening(pipe, open_jacket):
     """An edit from a camera facing the front (here zoomed out, not the training framing)
     reads the front edges the sketch draws: drawn 0.04 further apart, the edited jacket's

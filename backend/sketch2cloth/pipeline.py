@@ -900,7 +900,9 @@ class Pipeline:
                 with an opening, or one whose code reads as a jacket), the opening moves as
                 far as the drawn edges lie from those the view of ``mesh`` shows
                 (``read_front_opening_in_view``, ``moved_opening``), and a closed jacket
-                drawn open is opened.
+                drawn open is opened. A top's neckline (a ``closed`` opening, or a top whose
+                code reads as one of ``NECKLINE_KINDS``) moves alike as far as the neck
+                opening the front view draws lies from the one it shows.
             warp: the garment's ``SilhouetteWarp`` (``Garment3D.warp`` or its ``to_json``),
                 applied after ``box``: the garment shown is warp(scale * (the latent's mesh) +
                 offset), so the edit fits that and every edited mesh is warped alike.
@@ -949,17 +951,19 @@ class Pipeline:
                 vertices, faces = open_front(vertices, faces, cut, warp)
             return vertices, faces
 
-        # A drawn neckline (a closed opening) stays as it is: only front edges move.
-        drawn = (read_front_opening_in_view(ink, camera)
-                 if (opening is not None and not opening.closed)
-                 or self.kind(latent) in OPENING_KINDS else None)
-        if drawn is not None:  # a front view: the opening moves as its drawn edges moved
+        kind = self.kind(latent)
+        reader = None
+        if (opening is not None and not opening.closed) or kind in OPENING_KINDS:
+            reader = read_front_opening
+        elif opening is not None or kind in NECKLINE_KINDS:
+            reader = read_neckline
+        drawn = read_front_opening_in_view(ink, camera, reader) if reader else None
+        if drawn is not None:  # a front view: the opening moves as its drawn lines moved
             if mesh is None:
                 mesh = extract(latent, int(resolution))
             shown = read_front_opening_in_view(
-                sketch_ink(render_sketch(*mesh, camera), camera), camera)
-            cut = moved_opening(None if opening is not None and opening.closed else opening,
-                                drawn, shown)
+                sketch_ink(render_sketch(*mesh, camera), camera), camera, reader)
+            cut = moved_opening(opening, drawn, shown)
         result = edit_latent(decoder, extract, latent, ink, camera, self.prior,
                              settings, mesh=mesh, resolution=int(resolution))
         garment = Garment3D(*result.mesh, result.latent, opening=cut)

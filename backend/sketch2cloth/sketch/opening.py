@@ -14,6 +14,7 @@ nearest training codes), so the fold line down a t-shirt's middle is not taken f
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -197,7 +198,9 @@ def read_front_opening(prepared: np.ndarray) -> FrontOpening | None:
     return FrontOpening(y, left, right)
 
 
-def read_front_opening_in_view(ink: np.ndarray, camera: Camera) -> FrontOpening | None:
+def read_front_opening_in_view(ink: np.ndarray, camera: Camera,
+                               reader: Callable[[np.ndarray], FrontOpening | None]
+                               = read_front_opening) -> FrontOpening | None:
     """The front opening an edit's sketch draws, in garment space, or None.
 
     Args:
@@ -205,12 +208,14 @@ def read_front_opening_in_view(ink: np.ndarray, camera: Camera) -> FrontOpening 
             (``edit.contour.sketch_ink``).
         camera: the camera the sketch was drawn in. A perspective camera is read as its
             orthographic twin (``ortho_height`` shows the target's plane at the same size).
+        reader: what reads the redrawn front view: ``read_front_opening`` (a jacket's front
+            edges) or ``sketch.neckline.read_neckline`` (a top's neck opening).
 
     Returns:
-        what ``read_front_opening`` reads of the strokes redrawn in the front camera's view,
-        whose pixels are garment space's x and y (so a garment shown stretched is read as
-        shown); None when the camera does not face the front (``FRONT_VIEW_DEG``) or the
-        sketch draws no opening.
+        what ``reader`` reads of the strokes redrawn in the front camera's view, whose pixels
+        are garment space's x and y (so a garment shown stretched is read as shown); None
+        when the camera does not face the front (``FRONT_VIEW_DEG``) or the sketch draws no
+        opening.
     """
     right, up, forward = camera.basis()
     near = math.cos(math.radians(FRONT_VIEW_DEG))
@@ -236,7 +241,7 @@ def read_front_opening_in_view(ink: np.ndarray, camera: Camera) -> FrontOpening 
     # The map takes pixel centres (i + 0.5) to pixel centres; the warp indexes pixels by i.
     shift = forward_map[:, :2] @ [0.5, 0.5] + forward_map[:, 2] - 0.5
     forward_map[:, 2] = shift
-    return read_front_opening(redraw_in_view(strokes, forward_map, front.image_size))
+    return reader(redraw_in_view(strokes, forward_map, front.image_size))
 
 
 def moved_opening(opening: FrontOpening | None, drawn: FrontOpening,
@@ -250,18 +255,21 @@ def moved_opening(opening: FrontOpening | None, drawn: FrontOpening,
 
     Returns:
         ``drawn`` itself when the garment has no opening or its view shows none (a closed
-        jacket drawn open); else ``opening`` shifted at each of ``drawn``'s heights by how far
-        the drawn edges lie from the shown ones. A cut's rendered edges lie a little outside
-        its strip, so reading them back as the opening would widen it with every edit; only
-        the person's change is applied.
+        jacket drawn open), or when one is a neckline (``closed``) and the other is not;
+        else ``opening`` shifted at each of ``drawn``'s heights by how far the drawn edges lie
+        from the shown ones (closed as ``drawn`` is). A cut's rendered edges lie a little
+        outside its strip, so reading them back as the opening would widen it with every
+        edit; only the person's change is applied.
     """
-    if opening is None or shown is None:
+    if (opening is None or shown is None or opening.closed != drawn.closed
+            or shown.closed != drawn.closed):
         return drawn
     (left, right), (shown_left, shown_right) = opening.at(drawn.y), shown.at(drawn.y)
     left = left + drawn.left - shown_left
     right = right + drawn.right - shown_right
     middle = (left + right) / 2.0
-    return FrontOpening(drawn.y, np.minimum(left, middle), np.maximum(right, middle))
+    return FrontOpening(drawn.y, np.minimum(left, middle), np.maximum(right, middle),
+                        drawn.closed)
 
 
 def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening,
