@@ -35,7 +35,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from silhouette_warp import _line, doodle_cases, fresh_cases, real_cases, test_cases  # noqa: E402
+from silhouette_warp import _line, case_sets  # noqa: E402
 
 from sketch2cloth.evaluation.metrics import evaluate_pair  # noqa: E402
 from sketch2cloth.pipeline import Pipeline  # noqa: E402
@@ -127,20 +127,8 @@ def main() -> None:
     labels = _labels(args.checkpoint)
     pipes = {label: Pipeline.load(None if path == "shipped" else path)
              for label, path in zip(labels, args.checkpoint, strict=True)}
-    sets = []
-    if args.data is not None:
-        sets.append((f"test split of {args.data} (first {args.limit})",
-                     test_cases(args.data, args.limit)))
-    if args.doodle:
-        sets.append(("doodle-style redraws of those (seed 7)",
-                     doodle_cases(args.data, args.limit)))
-    if args.real is not None:
-        sets.append((f"real meshes of {args.real}", real_cases(args.real)))
-    if args.fresh >= 1:
-        sets.append((f"fresh garments ({args.fresh} per family, seeds 900000+)",
-                     fresh_cases(args.fresh)))
     results = {}
-    for title, cases in sets:
+    for title, cases in case_sets(args.data, args.limit, args.doodle, args.real, args.fresh):
         rows = []
         for case in cases:
             rows.append(score(pipes, case))

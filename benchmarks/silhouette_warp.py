@@ -94,6 +94,23 @@ def fresh_cases(per_family: int, seed: int = 900000) -> Iterator[Case]:
                (garment.vertices, garment.faces), int(garment.expected_loops))
 
 
+def case_sets(data: Path | None, limit: int, doodle: bool, real: Path | None,
+              fresh: int) -> list[tuple[str, Iterator[Case]]]:
+    """(title, cases) of each set asked for: ``data``'s first ``limit`` test garments,
+    ``doodle``-style redraws of them, the ``real`` meshes, ``fresh`` garments per family."""
+    sets = []
+    if data is not None:
+        sets.append((f"test split of {data} (first {limit})", test_cases(data, limit)))
+        if doodle:
+            sets.append(("doodle-style redraws of those (seed 7)", doodle_cases(data, limit)))
+    if real is not None:
+        sets.append((f"real meshes of {real}", real_cases(real)))
+    if fresh >= 1:
+        sets.append((f"fresh garments ({fresh} per family, seeds 900000+)",
+                     fresh_cases(fresh)))
+    return sets
+
+
 def score(pipe: pipeline.Pipeline, case: Case, fit: bool) -> dict:
     """The case's row: every metric of each way (``off``, ``on``; ``+fit`` ones with fit)."""
     name, family, sketch, truth, loops = case
@@ -168,20 +185,9 @@ def main() -> None:
         ap.error("--limit must be at least 1")
     torch.set_num_threads(args.threads)
     pipe = pipeline.Pipeline.load(args.checkpoint)
-    sets = []
-    if args.data is not None:
-        sets.append((f"test split of {args.data} (first {args.limit})",
-                     test_cases(args.data, args.limit)))
-    if args.doodle:
-        if args.data is None:
-            ap.error("--doodle redraws the --data test garments: give --data")
-        sets.append(("doodle-style redraws of those (seed 7)",
-                     doodle_cases(args.data, args.limit)))
-    if args.real is not None:
-        sets.append((f"real meshes of {args.real}", real_cases(args.real)))
-    if args.fresh >= 1:
-        sets.append((f"fresh garments ({args.fresh} per family, seeds 900000+)",
-                     fresh_cases(args.fresh)))
+    if args.doodle and args.data is None:
+        ap.error("--doodle redraws the --data test garments: give --data")
+    sets = case_sets(args.data, args.limit, args.doodle, args.real, args.fresh)
     results = {}
     for title, cases in sets:
         rows = []

@@ -464,6 +464,13 @@ def _lifecycle(api: ApiClient) -> None:
     assert gone.status == 404
 
 
+def _front_view_sketch(api: ApiClient, gid: str) -> tuple[dict, str]:
+    """The front camera and the garment's view from it, captured, as an edit's sketch."""
+    front = azimuth_camera(0).to_json()
+    shot = api.json("POST", f"/api/garments/{gid}/capture", {"camera": front}).data
+    return front, "data:image/png;base64," + base64.b64encode(shot).decode()
+
+
 def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_path, doc):
     """generate stretches a garment to its sketch's box, and its code decodes the unstretched
     mesh: every edit, of the garment or of an edit of it, is told the stretch to fit and keep,
@@ -473,9 +480,7 @@ def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_pa
     app = _app(tmp_path, PIPELINE=fake)
     api = ApiClient(_flask_sender(app.test_client()), doc)
     gid = api.upload(sketch_png()).json["id"]
-    front = azimuth_camera(0).to_json()
-    shot = api.json("POST", f"/api/garments/{gid}/capture", {"camera": front}).data
-    sketch = "data:image/png;base64," + base64.b64encode(shot).decode()
+    front, sketch = _front_view_sketch(api, gid)
     for version in (2, 3):
         edited = api.json("POST", f"/api/garments/{gid}/edit", {"sketch": sketch,
                                                                  "camera": front})
@@ -509,9 +514,7 @@ def test_a_top_s_drawn_neckline_is_stored_shown_and_given_to_its_edits(tmp_path,
     app = _app(tmp_path, PIPELINE=fake)
     api = ApiClient(_flask_sender(app.test_client()), doc)
     gid = api.upload(sketch_png()).json["id"]
-    front = azimuth_camera(0).to_json()
-    shot = api.json("POST", f"/api/garments/{gid}/capture", {"camera": front}).data
-    sketch = "data:image/png;base64," + base64.b64encode(shot).decode()
+    front, sketch = _front_view_sketch(api, gid)
     assert api.json("POST", f"/api/garments/{gid}/edit",
                     {"sketch": sketch, "camera": front}).status == 200
     assert fake.edit_openings == [fake.opening]
