@@ -23,7 +23,6 @@ hand-drawn doodles are ``benchmarks/doodles.py --checkpoint C``, run once per mo
 from __future__ import annotations
 
 import argparse
-import collections
 import json
 import statistics
 import sys
@@ -35,7 +34,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from silhouette_warp import _line, case_sets  # noqa: E402
+from silhouette_warp import _line, add_set_arguments, by_family, case_sets_of  # noqa: E402
 
 from sketch2cloth.evaluation.metrics import evaluate_pair  # noqa: E402
 from sketch2cloth.pipeline import Pipeline  # noqa: E402
@@ -67,11 +66,9 @@ def report(title: str, rows: list[dict], labels: list[str]) -> None:
             lower = sum(r[label]["chamfer"] < r[base]["chamfer"] for r in rows)
             text += f"  (chamfer lower on {lower} of {len(rows)})"
         print(text)
-    groups = collections.defaultdict(list)
-    for row in rows:
-        groups[row["family"]].append(row)
+    groups = by_family(rows)
     if len(groups) > 1:
-        for family, group in sorted(groups.items()):
+        for family, group in groups.items():
             means = "  ".join(
                 f"{label} {statistics.fmean(r[label]['chamfer'] for r in group) * 1e3:.3f}"
                 for label in labels)
@@ -103,23 +100,13 @@ def main() -> None:
     ap.add_argument("--checkpoint", action="append", required=True,
                     help="model file; give two or more, the first is the baseline "
                          "('shipped': the model in models/)")
-    ap.add_argument("--data", type=Path, help="data set whose test garments to use")
-    ap.add_argument("--limit", type=int, default=116, help="first test garments (116)")
-    ap.add_argument("--doodle", action="store_true",
-                    help="also the --data test garments redrawn doodle-style")
-    ap.add_argument("--real", type=Path, help="folder of real garment meshes")
-    ap.add_argument("--fresh", type=int, default=0, help="fresh garments per family (0)")
+    add_set_arguments(ap)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", type=Path, help="also write every garment's rows here")
     args = ap.parse_args()
     if len(args.checkpoint) < 2:
         ap.error("give at least two --checkpoint files to compare")
-    if args.data is None and args.real is None and args.fresh < 1:
-        ap.error("give at least one of --data, --real, --fresh N")
-    if args.doodle and args.data is None:
-        ap.error("--doodle redraws the --data test garments: give --data")
-    if args.limit < 1:
-        ap.error("--limit must be at least 1")
+    sets = case_sets_of(ap, args)
     for path in args.checkpoint:
         if path != "shipped" and not Path(path).is_file():
             ap.error(f"no model file {path}")
@@ -128,7 +115,7 @@ def main() -> None:
     pipes = {label: Pipeline.load(None if path == "shipped" else path)
              for label, path in zip(labels, args.checkpoint, strict=True)}
     results = {}
-    for title, cases in case_sets(args.data, args.limit, args.doodle, args.real, args.fresh):
+    for title, cases in sets:
         rows = []
         for case in cases:
             rows.append(score(pipes, case))

@@ -36,7 +36,6 @@ Session 28's figures are in the model card ("Session 28: the depth a front view 
 from __future__ import annotations
 
 import argparse
-import collections
 import json
 import statistics
 import sys
@@ -48,7 +47,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from silhouette_warp import Case, real_cases, test_cases  # noqa: E402
+from silhouette_warp import Case, by_family, real_cases, test_cases  # noqa: E402
 
 import sketch2cloth.pipeline as pipeline  # noqa: E402
 from sketch2cloth.dataset.build import load_stored_mesh  # noqa: E402
@@ -202,11 +201,9 @@ def report(title: str, rows: list[dict], methods: list[str]) -> None:
         for who in ("ours", "knn"):
             print(f"  depth over width per band, mean |log error|: {who} "
                   f"{statistics.fmean(r['aspect error'][who] for r in rows):.4f}")
-    groups = collections.defaultdict(list)
-    for row in rows:
-        groups[row["family"]].append(row)
+    groups = by_family(rows)
     if len(groups) > 1:
-        for family, group in sorted(groups.items()):
+        for family, group in groups.items():
             cells = "  ".join(
                 f"{m} " + " / ".join(f"{statistics.fmean(r[m][way] for r in group):.3f}"
                                       for way in WAYS) for m in methods)

@@ -94,6 +94,14 @@ def fresh_cases(per_family: int, seed: int = 900000) -> Iterator[Case]:
                (garment.vertices, garment.faces), int(garment.expected_loops))
 
 
+def by_family(rows: list[dict]) -> dict[str, list[dict]]:
+    """The rows grouped by their ``family``, families in alphabetical order."""
+    groups = collections.defaultdict(list)
+    for row in rows:
+        groups[row["family"]].append(row)
+    return dict(sorted(groups.items()))
+
+
 def case_sets(data: Path | None, limit: int, doodle: bool, real: Path | None,
               fresh: int) -> list[tuple[str, Iterator[Case]]]:
     """(title, cases) of each set asked for: ``data``'s first ``limit`` test garments,
@@ -109,6 +117,29 @@ def case_sets(data: Path | None, limit: int, doodle: bool, real: Path | None,
         sets.append((f"fresh garments ({fresh} per family, seeds 900000+)",
                      fresh_cases(fresh)))
     return sets
+
+
+def add_set_arguments(ap: argparse.ArgumentParser) -> None:
+    """The options that choose the sets (``case_sets``): --data, --limit, --doodle, --real,
+    --fresh."""
+    ap.add_argument("--data", type=Path, help="data set whose test garments to use")
+    ap.add_argument("--limit", type=int, default=116, help="first test garments (116)")
+    ap.add_argument("--doodle", action="store_true",
+                    help="also the --data test garments redrawn doodle-style")
+    ap.add_argument("--real", type=Path, help="folder of real garment meshes")
+    ap.add_argument("--fresh", type=int, default=0, help="fresh garments per family (0)")
+
+
+def case_sets_of(ap: argparse.ArgumentParser, args: argparse.Namespace
+                 ) -> list[tuple[str, Iterator[Case]]]:
+    """``case_sets`` of ``add_set_arguments``' options, checked (``ap.error`` if unusable)."""
+    if args.data is None and args.real is None and args.fresh < 1:
+        ap.error("give at least one of --data, --real, --fresh N")
+    if args.doodle and args.data is None:
+        ap.error("--doodle redraws the --data test garments: give --data")
+    if args.limit < 1:
+        ap.error("--limit must be at least 1")
+    return case_sets(args.data, args.limit, args.doodle, args.real, args.fresh)
 
 
 def score(pipe: pipeline.Pipeline, case: Case, fit: bool) -> dict:
@@ -147,11 +178,9 @@ def report(title: str, rows: list[dict], fit: bool) -> None:
         lower = sum(r[on]["chamfer"] < r[off]["chamfer"] for r in rows)
         print(f"  {off:8s} {_line(rows, off)}")
         print(f"  {on:8s} {_line(rows, on)}  (chamfer lower on {lower} of {len(rows)})")
-    groups = collections.defaultdict(list)
-    for row in rows:
-        groups[row["family"]].append(row)
+    groups = by_family(rows)
     if len(groups) > 1:
-        for family, group in sorted(groups.items()):
+        for family, group in groups.items():
             means = "  ".join(
                 f"{way} {statistics.fmean(r[way]['chamfer'] for r in group) * 1e3:.3f}"
                 for pair in pairs for way in pair)
@@ -168,26 +197,15 @@ def report(title: str, rows: list[dict], fit: bool) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--data", type=Path, help="data set whose test garments to use")
-    ap.add_argument("--limit", type=int, default=116, help="first test garments (116)")
-    ap.add_argument("--doodle", action="store_true",
-                    help="also the --data test garments redrawn doodle-style")
-    ap.add_argument("--real", type=Path, help="folder of real garment meshes")
-    ap.add_argument("--fresh", type=int, default=0, help="fresh garments per family (0)")
+    add_set_arguments(ap)
     ap.add_argument("--fit", action="store_true", help="also score generate(fit=True)")
     ap.add_argument("--checkpoint", help="model file (default: the shipped model)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", type=Path, help="also write every garment's rows here")
     args = ap.parse_args()
-    if args.data is None and args.real is None and args.fresh < 1:
-        ap.error("give at least one of --data, --real, --fresh N")
-    if args.limit < 1:
-        ap.error("--limit must be at least 1")
+    sets = case_sets_of(ap, args)
     torch.set_num_threads(args.threads)
     pipe = pipeline.Pipeline.load(args.checkpoint)
-    if args.doodle and args.data is None:
-        ap.error("--doodle redraws the --data test garments: give --data")
-    sets = case_sets(args.data, args.limit, args.doodle, args.real, args.fresh)
     results = {}
     for title, cases in sets:
         rows = []
