@@ -46,7 +46,6 @@ TIP_REACH_PX = 3
 """The region's lowest row lies at most this many pixels below the front neckline's line at the
 middle (a neckline's lowest point is at the middle, as drawn)."""
 
-
 LINE_HALF_WIDTH_PX = 1.0
 """The drawn neckline is the middle of its 2-pixel line: the region is widened by this much."""
 
