@@ -21,7 +21,7 @@ def _front(garment) -> np.ndarray:
     return prepare_sketch(render_sketch(garment.vertices, garment.faces, azimuth_camera(0)))
 
 
-def _neck_bottom(v: np.ndarray, faces: np.ndarray) -> float:
+def neck_bottom(v: np.ndarray, faces: np.ndarray) -> float:
     """Height of the lowest front point of the neck opening (the highest boundary loop)."""
     neck = v[max(boundary_loops(faces), key=lambda loop: v[loop, 1].mean())]
     return float(neck[neck[:, 2] > np.median(neck[:, 2]), 1].min())
@@ -44,7 +44,7 @@ def test_a_v_neck_s_sketch_gives_its_neck_opening(v_necks):
         assert neck is not None and neck.closed
         # It ends at the V's tip, within four pixels of the truth's (0.0078 a pixel: the
         # renderer draws a V's sharp tip a few pixels short)...
-        assert neck.y[-1] == pytest.approx(_neck_bottom(garment.vertices, garment.faces),
+        assert neck.y[-1] == pytest.approx(neck_bottom(garment.vertices, garment.faces),
                                            abs=0.031)
         assert neck.left[-1] == pytest.approx(neck.right[-1])
         assert abs(neck.left[-1]) < 0.02  # at the middle
@@ -93,14 +93,14 @@ def test_a_shallow_mesh_is_cut_to_the_drawn_v_and_keeps_its_loops(v_necks):
     neck = read_neckline(sketch)
     crew = generate_garment("tshirt", 717171, CREW_NECK)
     # The premise: the crew neck is shallow.
-    assert _neck_bottom(crew.vertices, crew.faces) > neck.y[-1] + 0.15
+    assert neck_bottom(crew.vertices, crew.faces) > neck.y[-1] + 0.15
     faces = cut_front_opening(crew.vertices, crew.faces, neck)
     assert faces is not None and len(faces) < len(crew.faces)
     assert len(boundary_loops(faces)) == len(boundary_loops(crew.faces)) == 4
     assert connected_components(faces)[0] == 1
     used = np.unique(faces)
     vertices = crew.vertices
-    assert _neck_bottom(vertices, faces) == pytest.approx(neck.y[-1], abs=0.03)
+    assert neck_bottom(vertices, faces) == pytest.approx(neck.y[-1], abs=0.03)
     # Only front cloth went: the back panel above the V's tip is all there.
     back = vertices[:, 2] < np.median(vertices[:, 2])
     high = vertices[:, 1] > neck.y[-1]

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import pytest
 import trimesh
+from test_neckline import neck_bottom
 
 from sketch2cloth.cli import main
 from sketch2cloth.garments.families import FAMILIES
@@ -408,12 +409,6 @@ def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches
     assert tee is None or tee.closed
 
 
-def _neck_bottom(vertices: np.ndarray, faces: np.ndarray) -> float:
-    """Height of the lowest front point of the neck opening (the highest boundary loop)."""
-    neck = vertices[max(boundary_loops(faces), key=lambda loop: vertices[loop, 1].mean())]
-    return float(neck[neck[:, 2] > np.median(neck[:, 2]), 1].min())
-
-
 def test_a_v_neck_comes_out_as_deep_as_drawn_and_its_edits_keep_it(pipe):
     """The decoder draws a deep V as a crew neck; generate reads the neck opening the sketch
     draws and cuts the front to it: the V goes down to the drawn tip, with the t-shirt's four
@@ -425,10 +420,10 @@ def test_a_v_neck_comes_out_as_deep_as_drawn_and_its_edits_keep_it(pipe):
     g = pipe.generate(sketch)
     assert g.opening is not None and g.opening.closed
     own = pipe.mesh_from_latent(g.latent)
-    own_bottom = _neck_bottom(own.vertices * g.box_scale + g.box_offset, own.faces)
-    tip = _neck_bottom(truth.vertices, truth.faces)
+    own_bottom = neck_bottom(own.vertices * g.box_scale + g.box_offset, own.faces)
+    tip = neck_bottom(truth.vertices, truth.faces)
     assert own_bottom > tip + 0.1  # the premise: the decoder's own neck is shallow
-    assert _neck_bottom(g.vertices, g.faces) == pytest.approx(tip, abs=0.04)
+    assert neck_bottom(g.vertices, g.faces) == pytest.approx(tip, abs=0.04)
     assert len(boundary_loops(g.faces)) == 4 and g.stats()["components"] == 1
     assert g.stats()["non_manifold_edges"] == 0
     side = azimuth_camera(90)
@@ -437,7 +432,7 @@ def test_a_v_neck_comes_out_as_deep_as_drawn_and_its_edits_keep_it(pipe):
                      settings=EditSettings.for_steps(4), box=(g.box_scale, g.box_offset),
                      opening=g.opening.to_json(), warp=g.warp)
     assert kept.opening is not None and kept.opening.closed
-    assert _neck_bottom(kept.vertices, kept.faces) < own_bottom - 0.1
+    assert neck_bottom(kept.vertices, kept.faces) < own_bottom - 0.1
     assert len(boundary_loops(kept.faces)) == 4
 
 
@@ -460,9 +455,9 @@ def test_a_neckline_redrawn_deeper_from_the_front_is_cut_deeper(pipe):
                        mesh=(g.vertices, g.faces), settings=settings, box=box,
                        opening=g.opening, warp=g.warp)
     assert edited.opening is not None and edited.opening.closed
-    tip = _neck_bottom(deep.vertices, deep.faces)
-    assert _neck_bottom(g.vertices, g.faces) > tip + 0.05  # the premise
-    assert _neck_bottom(edited.vertices, edited.faces) == pytest.approx(tip, abs=0.04)
+    tip = neck_bottom(deep.vertices, deep.faces)
+    assert neck_bottom(g.vertices, g.faces) > tip + 0.05  # the premise
+    assert neck_bottom(edited.vertices, edited.faces) == pytest.approx(tip, abs=0.04)
     assert len(boundary_loops(edited.faces)) == 4
     same = pipe.edit(g.latent, render_sketch(g.vertices, g.faces, front), front,
                      mesh=(g.vertices, g.faces), settings=settings, box=box,

@@ -354,6 +354,19 @@ def box_fit(vertices: np.ndarray, prepared: np.ndarray,
     return out, scale
 
 
+def opening_reader(kind: str | None, opening: FrontOpening | None = None
+                   ) -> Callable[[np.ndarray], FrontOpening | None] | None:
+    """What reads the opening a garment's front view draws: a jacket's front edges
+    (``read_front_opening``) for a garment with a jacket's opening or whose code reads as one
+    of ``OPENING_KINDS``, else its neck opening (``read_neckline``) for one with a neckline or
+    whose code reads as one of ``NECKLINE_KINDS``; None for the others."""
+    if (opening is not None and not opening.closed) or kind in OPENING_KINDS:
+        return read_front_opening
+    if opening is not None or kind in NECKLINE_KINDS:
+        return read_neckline
+    return None
+
+
 def open_front(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening,
                warp: SilhouetteWarp | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A mesh with a front opening cut into it (``cut_front_opening``), unused vertices dropped;
@@ -631,11 +644,9 @@ class Pipeline:
         neck opening.
         """
         t = time.perf_counter()
-        kind = self.kind(garment.latent)
-        if kind in OPENING_KINDS:
-            garment.opening = read_front_opening(prepared)
-        elif kind in NECKLINE_KINDS:
-            garment.opening = read_neckline(prepared)
+        reader = opening_reader(self.kind(garment.latent))
+        if reader is not None:
+            garment.opening = reader(prepared)
         if garment.opening is not None:
             garment.vertices, garment.faces = open_front(garment.vertices, garment.faces,
                                                          garment.opening, garment.warp)
@@ -951,12 +962,7 @@ class Pipeline:
                 vertices, faces = open_front(vertices, faces, cut, warp)
             return vertices, faces
 
-        kind = self.kind(latent)
-        reader = None
-        if (opening is not None and not opening.closed) or kind in OPENING_KINDS:
-            reader = read_front_opening
-        elif opening is not None or kind in NECKLINE_KINDS:
-            reader = read_neckline
+        reader = opening_reader(self.kind(latent), opening)
         drawn = read_front_opening_in_view(ink, camera, reader) if reader else None
         if drawn is not None:  # a front view: the opening moves as its drawn lines moved
             if mesh is None:
