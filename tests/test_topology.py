@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from sketch2cloth.geometry.topology import (
+    FaceSubsets,
     InvalidMeshError,
     as_faces,
     as_vertices,
@@ -147,6 +148,33 @@ def test_three_triangles_on_one_edge():
     assert non_manifold_vertices(faces) == 2  # the two ends of the shared edge
     assert not is_consistently_oriented(faces)
     assert connected_components(faces)[0] == 1
+
+
+def test_face_subsets_answer_as_the_functions_do_on_the_kept_faces():
+    """A sheet with holes, two flaps on one of its rim's edges (three faces on it) and a lone
+    triangle; random parts of it, the whole and none."""
+    v, f = grid(8, 6, skip=frozenset({(2, 2), (5, 3), (5, 4)}))
+    n = len(v)
+    fins = np.array([[0, 1, n], [n, 1, n + 1], [1, 0, n + 5]])  # two flaps on the rim edge 0-1
+    lone = np.array([[n + 2, n + 3, n + 4]])
+    faces = np.concatenate([f, fins, lone])
+    assert non_manifold_edges(faces) == 1
+    subsets = FaceSubsets(faces)
+    rng = np.random.default_rng(0)
+    keeps = [np.ones(len(faces), bool), np.zeros(len(faces), bool)]
+    keeps += [rng.random(len(faces)) < share for share in (0.3, 0.7, 0.9, 0.97)]
+    for keep in keeps:
+        part = faces[keep]
+        assert np.array_equal(subsets.boundary_edges(keep), boundary_edges(part))
+        loops, expected = subsets.boundary_loops(keep), boundary_loops(part)
+        assert len(loops) == len(expected)
+        assert all(np.array_equal(a, b) for a, b in zip(loops, expected, strict=True))
+        count, labels = subsets.connected_components(keep)
+        want_count, want_labels = connected_components(part)
+        assert count == want_count and np.array_equal(labels, want_labels)
+    assert subsets.connected_components(keeps[0])[0] == 2  # the flaps join the sheet
+    with pytest.raises(InvalidMeshError, match="keep must have shape"):
+        subsets.boundary_edges(np.ones(3, bool))
 
 
 def test_manifold_sheet_has_no_non_manifold_elements():

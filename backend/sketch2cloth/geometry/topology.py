@@ -96,8 +96,15 @@ def _edges(faces: np.ndarray) -> _Edges:
     lo, hi = half.min(axis=1), half.max(axis=1)
     n = int(faces.max()) + 1
     keys = lo * n + hi
+    # One sort gives all of np.unique's answers (which would sort the keys again).
     order = np.argsort(keys, kind="stable")
-    unique_keys, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    ordered = keys[order]
+    first = np.ones(len(ordered), dtype=bool)
+    first[1:] = ordered[1:] != ordered[:-1]
+    unique_keys = ordered[first]
+    inverse = np.empty(len(keys), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    counts = np.diff(np.append(np.flatnonzero(first), len(ordered)))
     unique = np.stack([unique_keys // n, unique_keys % n], axis=1)
     return _Edges(half, order, unique, inverse, counts)
 
@@ -169,7 +176,11 @@ def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
         list of (L_i,) int64 arrays of vertex indices; loop i runs from its first vertex to its
         last and closes back to the first. Loops are sorted by their smallest vertex index.
     """
-    edges = boundary_edges(faces)
+    return _walk_loops(boundary_edges(faces))
+
+
+def _walk_loops(edges: np.ndarray) -> list[np.ndarray]:
+    """``boundary_loops``' walk of the boundary edges (B, 2)."""
     ends = edges.reshape(-1)
     by_vertex = np.argsort(ends, kind="stable")
     incident: dict[int, list[int]] = {}
@@ -220,13 +231,67 @@ def connected_components(faces: np.ndarray) -> tuple[int, np.ndarray]:
     if len(faces) == 0:
         return 0, np.zeros(0, dtype=np.int64)
     edges = _edges(faces)
-    sorted_edge = edges.inverse[edges.order]
+    return _components(edges.order, edges.inverse, np.arange(len(faces)), len(faces))
+
+
+def _components(order: np.ndarray, inverse: np.ndarray, rank: np.ndarray, n_faces: int
+                ) -> tuple[int, np.ndarray]:
+    """Components of ``n_faces`` faces from their half-edges sorted by undirected edge
+    (``order``: half-edge rows, ``inverse``: each row's edge); ``rank`` (F,) numbers each
+    face among them (by the row's face, ``row // 3``)."""
+    sorted_edge = inverse[order]
     same = sorted_edge[1:] == sorted_edge[:-1]
-    a = edges.order[:-1][same] // 3
-    b = edges.order[1:][same] // 3
-    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(len(faces),) * 2)
+    a = rank[order[:-1][same] // 3]
+    b = rank[order[1:][same] // 3]
+    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n_faces,) * 2)
     n, labels = _graph_components(graph, directed=False)
     return int(n), labels.astype(np.int64)
+
+
+class FaceSubsets:
+    """Boundary and pieces of parts of one mesh, its edges sorted once.
+
+    Each method answers for ``faces[keep]`` exactly as the function of its name does, but
+    those sort the half-edges of the faces they are given anew each time; a caller that tries
+    many cuts of one mesh (``sketch.opening.cut_front_opening``) has them sorted once.
+
+    Args:
+        faces: (F, 3) int array, the whole mesh.
+    """
+
+    def __init__(self, faces: np.ndarray) -> None:
+        self.faces = as_faces(faces)
+        self._edges = _edges(self.faces) if len(self.faces) else None
+
+    def _keep(self, keep: np.ndarray) -> np.ndarray:
+        keep = np.asarray(keep, dtype=bool)
+        if keep.shape != (len(self.faces),):
+            raise InvalidMeshError(f"keep must have shape ({len(self.faces)},), got "
+                                   f"{keep.shape}")
+        return keep
+
+    def boundary_edges(self, keep: np.ndarray) -> np.ndarray:
+        """``boundary_edges(faces[keep])``: (B, 2) int64, smaller index first, sorted."""
+        keep = self._keep(keep)
+        if self._edges is None or not keep.any():
+            return np.zeros((0, 2), dtype=np.int64)
+        used = np.bincount(self._edges.inverse[np.repeat(keep, 3)],
+                           minlength=len(self._edges.unique))
+        return self._edges.unique[used == 1]
+
+    def boundary_loops(self, keep: np.ndarray) -> list[np.ndarray]:
+        """``boundary_loops(faces[keep])``."""
+        return _walk_loops(self.boundary_edges(keep))
+
+    def connected_components(self, keep: np.ndarray) -> tuple[int, np.ndarray]:
+        """``connected_components(faces[keep])``: the count and (K,) labels of the kept
+        faces, in their order."""
+        keep = self._keep(keep)
+        if self._edges is None or not keep.any():
+            return 0, np.zeros(0, dtype=np.int64)
+        order = self._edges.order[keep[self._edges.order // 3]]
+        rank = np.cumsum(keep) - 1
+        return _components(order, self._edges.inverse, rank, int(keep.sum()))
 
 
 def non_manifold_edges(faces: np.ndarray) -> int:

@@ -21,7 +21,7 @@ import numpy as np
 from scipy import ndimage
 
 from sketch2cloth.extract.repair import ring_perimeter
-from sketch2cloth.geometry.topology import boundary_edges, boundary_loops, connected_components
+from sketch2cloth.geometry.topology import FaceSubsets, connected_components
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.sketch.preprocess import redraw_in_view
 from sketch2cloth.sketch.silhouette import fill_outer_contour, largest_part, true_runs
@@ -318,7 +318,7 @@ def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
     return inside
 
 
-def _restore_holes(faces: np.ndarray, cut: np.ndarray) -> np.ndarray:
+def _restore_holes(mesh: FaceSubsets, cut: np.ndarray) -> np.ndarray:
     """``cut`` without its pieces that only punch holes in the cloth.
 
     A piece of the cut (cut faces joined by edges) that has no edge on the mesh's boundary
@@ -329,8 +329,9 @@ def _restore_holes(faces: np.ndarray, cut: np.ndarray) -> np.ndarray:
     index = np.flatnonzero(cut)
     if len(index) == 0:
         return cut
+    faces = mesh.faces
     n = int(faces.max()) + 1
-    edges = np.sort(boundary_edges(faces), axis=1)
+    edges = mesh.boundary_edges(np.ones(len(faces), dtype=bool))
     open_keys = edges[:, 0] * n + edges[:, 1]
     corners = faces[index]
     sides = np.sort(np.stack([corners, np.roll(corners, -1, axis=1)], axis=2), axis=2)
@@ -343,7 +344,7 @@ def _restore_holes(faces: np.ndarray, cut: np.ndarray) -> np.ndarray:
     return kept
 
 
-def _restore_specks(vertices: np.ndarray, faces: np.ndarray, cut: np.ndarray) -> np.ndarray:
+def _restore_specks(vertices: np.ndarray, mesh: FaceSubsets, cut: np.ndarray) -> np.ndarray:
     """``cut`` without the faces that punch specks: loops shorter than ``SPECK_PERIMETER``.
 
     A face cut beside the strip that meets the opening at a corner only leaves a triangle of a
@@ -352,13 +353,13 @@ def _restore_specks(vertices: np.ndarray, faces: np.ndarray, cut: np.ndarray) ->
     """
     cut = cut.copy()
     for _ in range(8):
-        specks = [loop for loop in boundary_loops(faces[~cut])
+        specks = [loop for loop in mesh.boundary_loops(~cut)
                   if ring_perimeter(vertices, loop) < SPECK_PERIMETER]
         if not specks:
             break
         on_speck = np.zeros(len(vertices), dtype=bool)
         on_speck[np.concatenate(specks)] = True
-        back = cut & on_speck[faces].all(axis=1)
+        back = cut & on_speck[mesh.faces].all(axis=1)
         if not back.any():
             break
         cut &= ~back
@@ -377,8 +378,10 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
     loses nothing. A ``closed`` opening (a drawn neckline) must instead keep the loops as
     many as they were: it deepens the neck opening, it joins it to nothing.
     """
-    before = connected_components(faces)[0]
-    loops = len(boundary_loops(faces))
+    mesh = FaceSubsets(faces)  # the half-edges sorted once for every count below
+    whole = np.ones(len(mesh.faces), dtype=bool)
+    before = mesh.connected_components(whole)[0]
+    loops = len(mesh.boundary_loops(whole))
     # The strip from the highest top once; each try keeps the part below its own top.
     strip = opening_faces(vertices, faces, opening, max(TOP_MARGINS))
     heights = np.asarray(vertices, dtype=np.float64)[faces].mean(axis=1)[:, 1]
@@ -386,14 +389,13 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
         cut = strip & (heights <= opening.y[0] + margin)
         if not cut.any():
             continue
-        cut = _restore_specks(vertices, faces, _restore_holes(faces, cut))
-        kept = faces[~cut]
-        count, labels = connected_components(kept)
+        keep = ~_restore_specks(vertices, mesh, _restore_holes(mesh, cut))
+        count, labels = mesh.connected_components(keep)
         if count > 1:  # slivers the strip cut off its edges
             sizes = np.bincount(labels, minlength=count)
-            kept = kept[sizes[labels] >= 0.01 * len(kept)]
-        after = len(boundary_loops(kept))
-        if (connected_components(kept)[0] <= before
-                and (after == loops if opening.closed else after < loops)):
-            return kept
+            keep[np.flatnonzero(keep)[sizes[labels] < 0.01 * len(labels)]] = False
+            count = mesh.connected_components(keep)[0]
+        after = len(mesh.boundary_loops(keep))
+        if count <= before and (after == loops if opening.closed else after < loops):
+            return mesh.faces[keep]
     return None
