@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -82,6 +83,7 @@ def test_box_fit_stretches_to_the_strokes_box_within_limits():
     np.testing.assert_allclose(upper, [0.496, 0.8], atol=0.005)
     rng = np.random.default_rng(0)
     narrow = rng.uniform(-1, 1, (500, 3)) * [0.45, 0.8, 0.3]  # 10% too narrow
+    narrow = np.concatenate([narrow, narrow * [-1, 1, 1]])  # left-right symmetric
     out, scale = box_fit(narrow, prepared)
     np.testing.assert_allclose(out[:, :2].min(0), lower, atol=1e-9)
     np.testing.assert_allclose(out[:, :2].max(0), upper, atol=1e-9)
@@ -91,6 +93,18 @@ def test_box_fit_stretches_to_the_strokes_box_within_limits():
     thin = narrow * [0.5, 1.0, 1.0]
     out, scale = box_fit(thin, prepared)
     assert scale[0] == BOX_FIT_LIMITS[1] and np.ptp(out[:, 0]) < 0.6 * (upper - lower)[0]
+    # A garment that leans a little is stretched to the box exactly...
+    leaning = narrow[narrow[:, 0] < 0.44]
+    out, _ = box_fit(leaning, prepared)
+    np.testing.assert_allclose(out[:, 0].min(), lower[0], atol=1e-9)
+    np.testing.assert_allclose(out[:, 0].max(), upper[0], atol=1e-9)
+    # ...one that lacks part of its right side (a lost sleeve) as the whole would be, about
+    # its middle: what is left is not moved over into the missing side.
+    lopsided = narrow[narrow[:, 0] < 0.25]
+    out, scale = box_fit(lopsided, prepared)
+    np.testing.assert_allclose(scale[0], (upper - lower)[0] / 0.9, rtol=0.02)
+    np.testing.assert_allclose(out[:, 0].min(), lower[0], atol=0.01)
+    assert out[:, 0].max() < 0.3
     with pytest.raises(PipelineError, match="no strokes"):
         stroke_box(np.zeros((256, 256), np.float32))
 
@@ -612,6 +626,48 @@ def test_a_second_reading_in_more_pieces_is_not_kept(pipe, sketches, tmp_path, m
     assert pipe.generate(path).reading == "outline"  # fewer pieces are allowed
 
 
+def _crumpled_scrap(corner: np.ndarray, side: float = 0.1, cells: int = 10,
+                    fold: float = 0.025) -> tuple[np.ndarray, np.ndarray]:
+    """A square scrap of sheet folded like an accordion (z up and down at every column of
+    vertices): about five times its flat area until smoothed flat."""
+    i, j = np.meshgrid(np.arange(cells + 1), np.arange(cells + 1), indexing="ij")
+    h = side / cells
+    vertices = np.stack([i * h, j * h, fold * (-1.0) ** i], axis=-1).reshape(-1, 3) + corner
+    k = (i[:-1, :-1] * (cells + 1) + j[:-1, :-1]).ravel()
+    faces = np.concatenate([np.stack([k, k + cells + 1, k + 1], 1),
+                            np.stack([k + 1, k + cells + 1, k + cells + 2], 1)])
+    return vertices, faces
+
+
+def test_a_crumpled_scrap_the_smoothing_flattens_is_dropped(pipe, monkeypatch):
+    """The extractor keeps pieces of at least 1% of the area; a scrap of a second layer can
+    hold that much crumpled and much less smoothed flat onto the sheet it doubles. The garment
+    comes out in one piece, its sheet as it was."""
+    from sketch2cloth import pipeline as module
+    from sketch2cloth.geometry.topology import face_areas
+    from sketch2cloth.pipeline import pieces
+
+    code = pipe.info["train_codes"][0]
+    sheet = pipe.mesh_from_latent(code)
+    assert pieces(sheet) == 1
+    front = sheet.vertices[np.argmax(sheet.vertices[:, 2])]
+    sv, sf = _crumpled_scrap(front + [0.0, -0.2, 0.02])
+    total = face_areas(sheet.vertices, sheet.faces).sum()
+    assert face_areas(sv, sf).sum() > 1.2 * module.SCRAP_AREA * total  # kept by the extractor
+    real = module.extract_open_surface(pipe.field(code), resolution=128,
+                                       max_distance=module.OFF_SURFACE_CELLS)
+    with_scrap = dataclasses.replace(
+        real, vertices=np.concatenate([real.vertices, sv]),
+        faces=np.concatenate([real.faces, sf + len(real.vertices)]))
+    monkeypatch.setattr(module, "extract_open_surface", lambda *a, **k: with_scrap)
+    out = pipe.mesh_from_latent(code)
+    assert pieces(out) == 1
+    assert len(out.faces) == len(sheet.faces)
+    np.testing.assert_allclose(out.vertices, sheet.vertices)
+    monkeypatch.setattr(module, "SCRAP_AREA", 0.0)
+    assert pieces(pipe.mesh_from_latent(code)) == 2
+
+
 @pytest.fixture(scope="module")
 def wide_pants():
     """examples/wide_pants.png: the example pants doodle drawn twice as wide, as people draw
@@ -647,6 +703,18 @@ def test_pants_drawn_wide_come_out_with_legs_at_the_drawing_s_proportions(pipe, 
     monkeypatch.setattr(module, "LEG_KINDS", ())
     plain = pipe.generate(wide_pants)
     assert plain.reading == "sketch" and pipe.kind(plain.latent) == "skirt"
+
+
+def test_a_garment_with_legs_in_more_pieces_is_not_taken(pipe, wide_pants, monkeypatch):
+    """The training garment with legs that draws the sketch best is taken only if it is in no
+    more pieces than the encoder's garment: a garment is one sheet."""
+    from sketch2cloth import pipeline as module
+
+    assert pipe.generate(wide_pants).reading == "legs"
+    legs = lambda g: 2 if pipe.kind(g.latent) in module.LEG_KINDS else 1  # noqa: E731
+    monkeypatch.setattr(module, "pieces", legs)
+    g = pipe.generate(wide_pants)
+    assert g.reading == "sketch" and pipe.kind(g.latent) == "skirt"
 
 
 def test_a_model_without_garments_with_legs_reads_drawn_legs_as_it_can(pipe, wide_pants):

@@ -30,7 +30,7 @@ from sketch2cloth.edit.optimize import (
     edit_latent,
     ink_pixels,
 )
-from sketch2cloth.extract.repair import remove_unreferenced_vertices
+from sketch2cloth.extract.repair import remove_small_components, remove_unreferenced_vertices
 from sketch2cloth.extract.udf_to_mesh import close_holes, extract_open_surface
 from sketch2cloth.geometry.topology import connected_components, mesh_stats
 from sketch2cloth.model.checkpoint import load_model
@@ -108,6 +108,13 @@ training jackets' own codes (ens6), the torn skirt sides the tear test closes ha
 
 HOLE_SMOOTHING_ITERATIONS = 10
 """Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
+
+SCRAP_AREA = 0.01
+"""Pieces with less than this share of the smoothed mesh's area are dropped, as the extractor
+drops them before smoothing (``extract_open_surface``'s ``min_component_fraction``): a
+crumpled scrap of a second layer can hold more than that until smoothing flattens it onto
+the sheet it doubles (a version-4 decoder's tank, session 30: 1.2% of the area extracted, 0.4%
+smoothed, a second piece of the garment)."""
 
 FIT_SETTINGS = EditSettings(hold_weight=1.0)
 """How ``Pipeline.fit`` optimises a generated garment's code: an edit's defaults, the side
@@ -332,6 +339,14 @@ def at_aspect(prepared: np.ndarray, aspect: float) -> np.ndarray:
     return prepare_sketch(page)
 
 
+LOPSIDED = 0.1
+"""``box_fit`` takes a mesh's box symmetric about its middle when one half-width falls short of
+the other by more than this share: the decoder drew a side only in part (a fresh dress's
+sleeve lost, session 30: half-widths 0.45 and 0.8; stretched and shifted to fill the sketch's
+box, its chamfer was 7.5 x1e-3, kept about its middle 1.0). Below it the mesh's own box is
+stretched to the sketch's, its small lean corrected with it (a fresh t-shirt's 0.78 and 0.80)."""
+
+
 def box_fit(vertices: np.ndarray, prepared: np.ndarray,
             limits: tuple[float, float] = BOX_FIT_LIMITS) -> tuple[np.ndarray, np.ndarray]:
     """Stretch a garment so its front silhouette's box is the sketch's strokes' box.
@@ -339,6 +354,11 @@ def box_fit(vertices: np.ndarray, prepared: np.ndarray,
     Width and height are scaled about the box centre by factors clipped to ``limits`` (see
     ``BOX_FIT_LIMITS``), and the depth by their geometric mean (a front view cannot show depth,
     and a garment drawn larger than the encoder made it is most likely larger all round).
+    A mesh whose half-widths about its middle, x = 0 (garment space centres every garment's
+    box, so a decoded garment is drawn about it), differ by more than ``LOPSIDED`` lacks part
+    of one side, a sleeve the field lost: its box is then taken symmetric about x = 0, as
+    wide as twice the larger half-width, so the rest is neither stretched nor shifted to
+    fill the sketch's box.
 
     Returns:
         the stretched (V, 3) vertices and the (3,) scale factors applied.
@@ -346,6 +366,9 @@ def box_fit(vertices: np.ndarray, prepared: np.ndarray,
     lower, upper = stroke_box(prepared)
     v = np.asarray(vertices, dtype=np.float64)
     low, high = v[:, :2].min(axis=0), v[:, :2].max(axis=0)
+    half_width = max(-low[0], high[0])
+    if min(-low[0], high[0]) < (1.0 - LOPSIDED) * half_width:
+        low[0], high[0] = -half_width, half_width
     factors = np.clip((upper - lower) / np.maximum(high - low, 1e-9), *limits)
     scale = np.array([factors[0], factors[1], np.sqrt(factors[0] * factors[1])])
     out = v.copy()
@@ -582,6 +605,9 @@ class Pipeline:
             min_perimeter=TINY_HOLE_PERIMETER, tear_flatness=TEAR_FLATNESS)
         if len(faces) > len(res.faces):
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
+        kept = remove_small_components(closed, faces, SCRAP_AREA)
+        if len(kept) < len(faces):
+            closed, faces, _ = remove_unreferenced_vertices(closed, kept)
         return Garment3D(closed, faces, np.asarray(latent, dtype=np.float32),
                          {"extract": t1 - t, "smooth": time.perf_counter() - t1},
                          res.points_evaluated)
@@ -743,7 +769,8 @@ class Pipeline:
                      reading: str, candidates: list[np.ndarray],
                      shows: Reader | None = None) -> Garment3D:
         """``garment``, or the candidate code's garment whose front contour draws the sketch
-        best by shape alone (``SHAPE_ONLY``) if it draws it better than ``garment`` does; it
+        best by shape alone (``SHAPE_ONLY``) if it draws it better than ``garment`` does and
+        is in no more pieces (``pieces``: a garment is one sheet, as for ``_read_again``); it
         is then marked with ``reading`` and stretched by ``FAMILY_BOX_FIT_LIMITS``.
 
         ``shows``: a reader (``read_arms``) that a candidate's own front sketch must satisfy
@@ -774,7 +801,8 @@ class Pipeline:
                 garment.points_evaluated += best.points_evaluated
             except ValueError:  # no surface at full resolution
                 pass
-        if best is None or shape_misfit(best) >= shape_misfit(garment):
+        if (best is None or pieces(best) > pieces(garment)
+                or shape_misfit(best) >= shape_misfit(garment)):
             return garment
         best.reading = reading
         best.misfit_px = drawing_misfit(
