@@ -601,8 +601,8 @@ def test_a_garment_that_misdraws_its_sketch_is_read_again_from_the_outline(
 
 def test_a_second_reading_in_more_pieces_is_not_kept(pipe, sketches, tmp_path, monkeypatch):
     """The outline's reading is kept only if its mesh is in no more pieces than the first
-    reading's: a garment is one sheet, and a doodle's outline can read as two halves apart
-    (``pieces``)."""
+    reading's, and always if in fewer: a garment is one sheet, and a doodle's outline can read
+    as two halves apart (``pieces``)."""
     from sketch2cloth import pipeline as module
     from sketch2cloth.pipeline import Garment3D, pieces, prepare_sketch
     from sketch2cloth.sketch.silhouette import outline_strokes
@@ -624,6 +624,13 @@ def test_a_second_reading_in_more_pieces_is_not_kept(pipe, sketches, tmp_path, m
     assert g.reading == "sketch" and not np.array_equal(g.latent, second)
     monkeypatch.setattr(module, "pieces", lambda g: 3 - in_two(g))  # the first in two
     assert pipe.generate(path).reading == "outline"  # fewer pieces are allowed
+    # ...and taken even where they draw the sketch worse: a garment is one sheet.
+    faces_of_second = len(pipe.mesh_from_latent(second).faces)
+    worse = lambda v, f, p: 2.0 if len(f) == faces_of_second else 1.0  # noqa: E731
+    monkeypatch.setattr(module, "drawing_misfit", worse)
+    assert pipe.generate(path).reading == "outline"
+    monkeypatch.setattr(module, "pieces", lambda g: 1)
+    assert pipe.generate(path).reading == "sketch"  # in as many, the better drawing
 
 
 def _crumpled_scrap(corner: np.ndarray, side: float = 0.1, cells: int = 10,

@@ -685,9 +685,10 @@ class Pipeline:
         ``garment`` is the first reading's unstretched garment; so is the result, with its
         ``reading`` and ``misfit_px`` set. A second reading is made only when the first
         misfits by more than ``MISFIT_PX`` and the sketch has lines inside its outline
-        (``INTERIOR_SHARE``), and kept only if it is in no more pieces than the first
-        (``pieces``: a jacket doodle's outline drew its two fronts as two halves apart, in two
-        pieces, where the first reading was one jacket) and shows the parts the first shows
+        (``INTERIOR_SHARE``), and kept if it is in fewer pieces than the first, or in as many
+        and draws the sketch better (``pieces``: a garment is one sheet; a jacket doodle's
+        outline drew its two fronts as two halves apart, in two pieces, where the first
+        reading was one jacket), and shows the parts the first shows
         (``_loses_drawn_parts``).
         """
         t = time.perf_counter()
@@ -705,7 +706,7 @@ class Pipeline:
             if other is not None:
                 other_misfit = drawing_misfit(box_fit(other.vertices, prepared)[0],
                                               other.faces, prepared)
-                if (other_misfit < misfit and pieces(other) <= pieces(garment)
+                if ((pieces(other), other_misfit) < (pieces(garment), misfit)
                         and not self._loses_drawn_parts(garment, other, prepared)):
                     other.timings = dict(garment.timings)  # its extraction counts in "reading"
                     other.points_evaluated += garment.points_evaluated
