@@ -110,11 +110,11 @@ HOLE_SMOOTHING_ITERATIONS = 10
 """Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
 
 SCRAP_AREA = 0.01
-"""Pieces with less than this share of the smoothed mesh's area are dropped, as the extractor
-drops them before smoothing (``extract_open_surface``'s ``min_component_fraction``): a
-crumpled scrap of a second layer can hold more than that until smoothing flattens it onto
-the sheet it doubles (a version-4 decoder's tank, session 30: 1.2% of the area extracted, 0.4%
-smoothed, a second piece of the garment)."""
+"""Pieces with less than this share of the area are dropped, by the extractor before smoothing
+(``extract_open_surface``'s ``min_component_fraction``) and again after it: a crumpled scrap
+of a second layer can hold more than that until smoothing flattens it onto the sheet it
+doubles (a version-4 decoder's tank, session 30: 1.2% of the area extracted, 0.4% smoothed,
+a second piece of the garment)."""
 
 FIT_SETTINGS = EditSettings(hold_weight=1.0)
 """How ``Pipeline.fit`` optimises a generated garment's code: an edit's defaults, the side
@@ -593,7 +593,8 @@ class Pipeline:
                                 f"got {resolution}")
         t = time.perf_counter()
         udf = self.field(latent)
-        res = extract_open_surface(udf, resolution=int(resolution), max_distance=off_surface)
+        res = extract_open_surface(udf, resolution=int(resolution), max_distance=off_surface,
+                                   min_component_fraction=SCRAP_AREA)
         t1 = time.perf_counter()
         vertices = smooth(res.vertices, res.faces)
         # Holes are told from openings on the smoothed mesh, whose loops are no longer jagged.

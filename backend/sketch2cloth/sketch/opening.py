@@ -318,21 +318,20 @@ def opening_faces(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpening
     return inside
 
 
-def _restore_holes(mesh: FaceSubsets, cut: np.ndarray) -> np.ndarray:
+def _restore_holes(faces: np.ndarray, rim: np.ndarray, cut: np.ndarray) -> np.ndarray:
     """``cut`` without its pieces that only punch holes in the cloth.
 
     A piece of the cut (cut faces joined by edges) that has no edge on the mesh's boundary
     (its neckline, its hem) opens nothing: it would leave a hole beside the opening, where the
     strip's edges caught a face or a few, or where a bridge of cloth the front test kept
-    splits the strip. Such pieces are put back.
+    splits the strip. Such pieces are put back. ``rim``: the uncut mesh's boundary edges
+    (``boundary_edges``: (B, 2), smaller index first).
     """
     index = np.flatnonzero(cut)
     if len(index) == 0:
         return cut
-    faces = mesh.faces
     n = int(faces.max()) + 1
-    edges = mesh.boundary_edges(np.ones(len(faces), dtype=bool))
-    open_keys = edges[:, 0] * n + edges[:, 1]
+    open_keys = rim[:, 0] * n + rim[:, 1]
     corners = faces[index]
     sides = np.sort(np.stack([corners, np.roll(corners, -1, axis=1)], axis=2), axis=2)
     on_rim = np.isin(sides[..., 0] * n + sides[..., 1], open_keys).any(axis=1)
@@ -382,6 +381,7 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
     whole = np.ones(len(mesh.faces), dtype=bool)
     before = mesh.connected_components(whole)[0]
     loops = len(mesh.boundary_loops(whole))
+    rim = mesh.boundary_edges(whole)  # the uncut mesh's, for every try's _restore_holes
     # The strip from the highest top once; each try keeps the part below its own top.
     strip = opening_faces(vertices, faces, opening, max(TOP_MARGINS))
     heights = np.asarray(vertices, dtype=np.float64)[faces].mean(axis=1)[:, 1]
@@ -389,7 +389,7 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
         cut = strip & (heights <= opening.y[0] + margin)
         if not cut.any():
             continue
-        keep = ~_restore_specks(vertices, mesh, _restore_holes(mesh, cut))
+        keep = ~_restore_specks(vertices, mesh, _restore_holes(mesh.faces, rim, cut))
         count, labels = mesh.connected_components(keep)
         if count > 1:  # slivers the strip cut off its edges
             sizes = np.bincount(labels, minlength=count)
