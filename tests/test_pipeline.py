@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import trimesh
 from test_neckline import neck_bottom
+from test_topology import grid
 
 from sketch2cloth.cli import main
 from sketch2cloth.garments.families import FAMILIES
@@ -635,15 +636,12 @@ def test_a_second_reading_in_more_pieces_is_not_kept(pipe, sketches, tmp_path, m
 
 def _crumpled_scrap(corner: np.ndarray, side: float = 0.1, cells: int = 10,
                     fold: float = 0.025) -> tuple[np.ndarray, np.ndarray]:
-    """A square scrap of sheet folded like an accordion (z up and down at every column of
-    vertices): about five times its flat area until smoothed flat."""
-    i, j = np.meshgrid(np.arange(cells + 1), np.arange(cells + 1), indexing="ij")
-    h = side / cells
-    vertices = np.stack([i * h, j * h, fold * (-1.0) ** i], axis=-1).reshape(-1, 3) + corner
-    k = (i[:-1, :-1] * (cells + 1) + j[:-1, :-1]).ravel()
-    faces = np.concatenate([np.stack([k, k + cells + 1, k + 1], 1),
-                            np.stack([k + 1, k + cells + 1, k + cells + 2], 1)])
-    return vertices, faces
+    """A square scrap of sheet (``test_topology.grid``) folded like an accordion (z up and
+    down at every column of vertices): about five times its flat area until smoothed flat."""
+    vertices, faces = grid(cells, cells)
+    vertices[:, 2] = fold * (-1.0) ** vertices[:, 0]
+    vertices[:, :2] *= side / cells
+    return vertices + corner, faces
 
 
 def test_a_crumpled_scrap_the_smoothing_flattens_is_dropped(pipe, monkeypatch):
