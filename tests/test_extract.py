@@ -583,6 +583,24 @@ def test_a_jackets_opening_winds_round_the_body_and_is_not_taken_for_a_tear():
     assert len(boundary_loops(kept_f)) == 3 and len(kept_v) == len(vertices)
 
 
+def test_short_loops_on_the_mirror_plane_are_closed_and_cuffs_beside_it_kept():
+    from sketch2cloth.extract.udf_to_mesh import close_holes
+
+    # Two rims of perimeter 0.19 the field sees open: on x = 0 a pinhole where a decoder's
+    # halves meet, at x = 0.5 a narrow cuff.
+    tube, faces, udf = _open_tube(0.03, 0.2, 24)
+    for shift, loops in ((0.0, 0), (0.5, 2)):
+        moved = tube + [shift, 0.0, 0.0]
+        probe = FieldProbe(lambda p, s=shift: udf(p - [s, 0.0, 0.0]))
+        v, f = close_holes(probe, moved, faces, 0.25, opening_ratio=0.8, min_perimeter=0.1,
+                           mirror_perimeter=0.3)
+        assert len(boundary_loops(f)) == loops
+        assert len(v) == len(moved) + (2 - loops)
+        if shift == 0.0:  # without the mirror test both stay open, as openings
+            kept = close_holes(probe, moved, faces, 0.25, opening_ratio=0.8, min_perimeter=0.1)
+            assert len(boundary_loops(kept[1])) == 2
+
+
 def test_short_loops_the_field_sees_open_stay_open_unless_tiny():
     from sketch2cloth.extract.udf_to_mesh import close_holes
 

@@ -673,6 +673,65 @@ def test_a_crumpled_scrap_the_smoothing_flattens_is_dropped(pipe, monkeypatch):
     assert pieces(pipe.mesh_from_latent(code)) == 2
 
 
+def test_no_garment_has_an_opening_on_its_mirror_plane_as_short_as_the_pinholes_closed():
+    from sketch2cloth.extract import repair
+    from sketch2cloth.pipeline import MIRROR_HOLE_PERIMETER
+
+    for family in FAMILIES:
+        for seed in (1, 2):
+            g = generate_garment(family, seed)
+            centre = [r for r in repair.boundary_rings(g.faces)
+                      if g.vertices[r, 0].min() < 0.0 < g.vertices[r, 0].max()]
+            assert centre, family  # a neck, a waist or a hem
+            shortest = min(repair.ring_perimeter(g.vertices, r) for r in centre)
+            assert shortest > 1.5 * MIRROR_HOLE_PERIMETER, (family, seed)
+
+
+def test_a_pinhole_on_the_mirror_plane_the_field_sees_open_is_closed(pipe, monkeypatch):
+    """A decoder's field can leave a short loop where its two halves meet (the crotch of
+    trousers) and see no cloth across it, as across a narrow cuff; on the mirror plane no
+    garment has an opening that short, so it is closed (``MIRROR_HOLE_PERIMETER``)."""
+    from sketch2cloth import pipeline as module
+    from sketch2cloth.extract import repair
+
+    code = pipe.info["train_codes"][0]
+    sheet = pipe.mesh_from_latent(code)
+    real = module.extract_open_surface(pipe.field(code), resolution=128,
+                                       max_distance=module.OFF_SURFACE_CELLS,
+                                       min_component_fraction=module.SCRAP_AREA)
+    v = real.vertices
+    rim = v[np.unique(np.concatenate(repair.boundary_rings(real.faces)))]
+    middle = np.flatnonzero((np.abs(v[:, 0]) < 0.02) & (v[:, 2] > 0))  # the front's middle
+    off_rim = np.linalg.norm(v[middle, None] - rim[None], axis=2).min(axis=1)
+    centre = v[middle[np.argmax(off_rim)]]  # as far from every opening as the front allows
+    near = (np.linalg.norm(v[real.faces] - centre, axis=2) < 0.02).any(axis=1)
+    hv, hf, _ = repair.remove_unreferenced_vertices(v, real.faces[~near])
+    holed = dataclasses.replace(real, vertices=hv, faces=hf)
+    rings = repair.boundary_rings(hf)
+    assert len(rings) == len(boundary_loops(sheet.faces)) + 1
+    smoothed = module.smooth(hv, hf)  # holes are told from openings smoothed
+    hole = min(rings, key=lambda r: repair.ring_perimeter(smoothed, r))
+    assert (module.TINY_HOLE_PERIMETER < repair.ring_perimeter(smoothed, hole)
+            < module.MIRROR_HOLE_PERIMETER)
+    assert smoothed[hole, 0].min() < 0.0 < smoothed[hole, 0].max()
+    field = pipe.field
+
+    def open_there(latent):  # the field sees no cloth within 0.04 of the hole's middle
+        udf = field(latent)
+
+        def bumped(points):
+            d, g = udf(points)
+            return d + np.maximum(0.0, 0.04 - np.linalg.norm(points - centre, axis=1)), g
+        return bumped
+
+    monkeypatch.setattr(module, "extract_open_surface", lambda *a, **k: holed)
+    monkeypatch.setattr(pipe, "field", open_there)
+    out = pipe.mesh_from_latent(code)
+    assert len(boundary_loops(out.faces)) == len(boundary_loops(sheet.faces))
+    monkeypatch.setattr(module, "MIRROR_HOLE_PERIMETER", 0.0)
+    assert len(boundary_loops(pipe.mesh_from_latent(code).faces)) == len(rings)
+
+
 @pytest.fixture(scope="module")
 def wide_pants():
     """examples/wide_pants.png: the example pants doodle drawn twice as wide, as people draw

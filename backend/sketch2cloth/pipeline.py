@@ -73,6 +73,16 @@ as 0.14 (their centroid ratio 0.9 to 1.2), and an edit that moves a sleeve can s
 the field says: no garment has an opening that small, and such specks (in the crotch of
 trousers) can have any ratio."""
 
+MIRROR_HOLE_PERIMETER = 0.3
+"""Loops shorter than this that cross the garment's mirror plane (x = 0) are closed whatever
+the field says. A garment's openings on its centre line are its neck, waist, hem and open front,
+none shorter than 0.53 on 2,400 procedural garments (a long-sleeve top's neck; predicted ones
+on the test split, real-dev, fresh garments and the dev doodles are all longer than 0.5), while
+the decoder
+trained on generator version 4 leaves pinholes of 0.11 to 0.24 at the crotch of trousers and
+shorts drawn as doodles, where the field's two halves meet and sees no cloth across (ratio up to
+0.92, so ``OPENING_RATIO`` keeps them open)."""
+
 OFF_SURFACE_CELLS = 0.5
 """Extraction drops faces where the field is this many cells above its value on the surface."""
 
@@ -603,7 +613,8 @@ class Pipeline:
             udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio,
             tear_ratio=TEAR_FIELD_RATIO if field_tests else 0.0, tear_fill=TEAR_FILL_RATIO,
             tear_up=(0.0, 1.0, 0.0), opening_ratio=OPENING_RATIO if field_tests else 0.0,
-            min_perimeter=TINY_HOLE_PERIMETER, tear_flatness=TEAR_FLATNESS)
+            min_perimeter=TINY_HOLE_PERIMETER, tear_flatness=TEAR_FLATNESS,
+            mirror_perimeter=MIRROR_HOLE_PERIMETER)
         if len(faces) > len(res.faces):
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
         kept = remove_small_components(closed, faces, SCRAP_AREA)

@@ -252,7 +252,8 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
                 tear_ratio: float = 0.0, tear_fill: float = 0.0,
                 tear_up: tuple[float, float, float] | None = None,
                 opening_ratio: float = 0.0, min_perimeter: float = 0.0,
-                tear_flatness: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                tear_flatness: float = 0.0, mirror_perimeter: float = 0.0
+                ) -> tuple[np.ndarray, np.ndarray]:
     """Close the boundary loops of a mesh that are holes, not openings.
 
     Args:
@@ -285,13 +286,18 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
             hole in one sheet, while an opening's rim may wind around the body (a jacket's
             neckline, front edges and hem are one loop, whose fan runs through the torso near
             the cloth). 0: no limit.
+        mirror_perimeter: loops that cross the plane x = 0 (a garment's mirror plane) and are
+            shorter than this are closed whatever the field says: the openings a garment has
+            on its centre line (neck, waist, hem, an open front) are long, while a learned
+            field can leave a pinhole where its two halves meet (the crotch of trousers).
+            0: off.
 
     Returns:
         vertices and faces with a fan around a new vertex in each closed loop (the centroid,
         moved onto the field's sheet where the field gives gradients).
     """
     tears = tear_ratio > 0 and tear_fill > 0
-    if max_perimeter <= 0 and field_ratio <= 0 and not tears:
+    if max_perimeter <= 0 and field_ratio <= 0 and not tears and mirror_perimeter <= 0:
         return vertices, faces
     probe = udf if isinstance(udf, FieldProbe) else FieldProbe(udf)
     rings = repair.boundary_rings(faces)
@@ -301,12 +307,14 @@ def close_holes(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndar
     centres = np.stack([vertices[r].mean(axis=0) for r in rings])
     radius = np.array([np.linalg.norm(vertices[r] - c, axis=1).mean()
                        for r, c in zip(rings, centres, strict=True)])
-    close = perimeter <= max_perimeter
+    mirror = (perimeter <= mirror_perimeter) & np.array(
+        [vertices[r, 0].min() < 0.0 < vertices[r, 0].max() for r in rings])
+    close = (perimeter <= max_perimeter) | mirror
     if field_ratio > 0 or tears or opening_ratio > 0:
         d, g = probe(centres.astype(np.float32))
         ratio = d / np.maximum(radius, 1e-12)
         if opening_ratio > 0:
-            close &= (perimeter <= min_perimeter) | (ratio < opening_ratio)
+            close &= (perimeter <= min_perimeter) | (ratio < opening_ratio) | mirror
         across = np.zeros(len(rings), bool)
         if field_ratio > 0:
             across |= (perimeter <= max_field_perimeter) & (ratio < field_ratio)
