@@ -77,11 +77,11 @@ MIRROR_HOLE_PERIMETER = 0.3
 """Loops shorter than this that cross the garment's mirror plane (x = 0) are closed whatever
 the field says. A garment's openings on its centre line are its neck, waist, hem and open front,
 none shorter than 0.53 on 2,400 procedural garments (a long-sleeve top's neck; predicted ones
-on the test split, real-dev, fresh garments and the dev doodles are all longer than 0.5), while
-the decoder
-trained on generator version 4 leaves pinholes of 0.11 to 0.24 at the crotch of trousers and
-shorts drawn as doodles, where the field's two halves meet and sees no cloth across (ratio up to
-0.92, so ``OPENING_RATIO`` keeps them open)."""
+on the test split, real-dev, fresh garments and the dev doodles are all longer than 0.5). The
+decoder trained on generator version 4 (v4dec12, session 29) leaves pinholes of 0.11 to
+0.24 at the crotch of trousers and shorts drawn as doodles, where the field's two halves meet
+and it sees no cloth across (centroid ratio up to 0.92, so ``OPENING_RATIO`` kept them open:
+5 of the 25 dev doodles had a fourth loop)."""
 
 OFF_SURFACE_CELLS = 0.5
 """Extraction drops faces where the field is this many cells above its value on the surface."""
