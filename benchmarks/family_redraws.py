@@ -4,7 +4,7 @@ with and without a reading of the drawn legs or sleeves (``Pipeline._read_legs``
 
     .venv/bin/python benchmarks/family_redraws.py (--data DATA | --arm-angle LO,HI)
         [--reading legs] [--families trousers,shorts] [--offset 0] [--limit 80] [--wide 2.0]
-        [--flare 1.0] [--seed 7] [--json ROWS.json]
+        [--flare 1.0] [--seed 7] [--checkpoint MODEL.pt] [--json ROWS.json]
 
 For the test garments of the given families (``--offset`` and ``--limit`` pick a slice of
 them, in split order), the front view's contour maps are redrawn doodle-style
@@ -103,6 +103,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--arm-angle", help="LO,HI: fresh garments with their arms this low")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--checkpoint", help="a model file (the shipped one by default)")
     ap.add_argument("--json", type=Path, help="also write every sketch's row here")
     args = ap.parse_args()
     if not (args.data or args.arm_angle):
@@ -116,7 +117,7 @@ def main() -> None:
     else:
         ids = [g for g in json.loads((args.data / "split.json").read_text())["test"]
                if g.split("_", 1)[1] in families][args.offset:args.offset + args.limit]
-    pipe = pipeline.Pipeline.load()
+    pipe = pipeline.Pipeline.load(args.checkpoint)
     constant, off, reader = READINGS[args.reading]
     shipped = getattr(pipeline, constant)
     rng = np.random.default_rng(args.seed)

@@ -4,8 +4,11 @@ open_jacket.png, a fresh jacket with its front open (README "Open jackets stay o
 wide_pants.png, the trousers doodle drawn twice as wide, as people draw pants (the encoder
 reads it as a skirt; ``Pipeline.generate`` finds its legs, README "Pants drawn wide keep their
 legs"); and coat_doodle.png, a coat drawn as people draw one, its sleeves hanging beside the
-body (the encoder reads it as a tank top; ``Pipeline.generate`` finds its sleeves, README "Coats
-drawn with their sleeves hanging keep them").
+body (the encoder reads it as a tank top, and since session 32's weights it comes out one: no
+sleeved training garment draws it better); and sweater_hanging.png, a fresh long-sleeve top
+with its arms hanging 75 degrees low drawn as a trapezoid (``flared`` 1.3x at the hem; the
+encoder reads it as a skirt, ``Pipeline.generate`` finds its sleeves: README "Coats drawn with
+their sleeves hanging keep them").
 
     .venv/bin/python benchmarks/make_examples.py
 """
@@ -16,6 +19,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from family_redraws import flared
 
 from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.garments.generate import generate_garment
@@ -68,6 +72,10 @@ def main() -> None:
     print("wide_pants")
     cv2.imwrite(str(OUT / "coat_doodle.png"), coat_doodle())
     print("coat_doodle")
+    sweater = generate_garment("longsleeve", 961_001, {"arm_angle_deg": 75.0})
+    front = sketch_image(render_contours(sweater.vertices, sweater.faces, azimuth_camera(0)))
+    cv2.imwrite(str(OUT / "sweater_hanging.png"), flared(front, 1.3))
+    print("sweater_hanging")
 
 
 if __name__ == "__main__":

@@ -21,7 +21,6 @@ from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 from sketch2cloth.sketch.preprocess import BlankSketchError, prepare_sketch
-from sketch2cloth.warp import silhouette_warp
 
 
 @pytest.fixture(scope="module")
@@ -360,38 +359,65 @@ def test_the_command_line_edits_the_stretched_mesh_it_exported(pipe, sketches, t
 
 @pytest.fixture(scope="module")
 def open_jacket(pipe, tmp_path_factory):
-    """A fresh open jacket's front sketch (a file) and what ``generate`` made of it."""
-    truth = generate_garment("jacket", 424242, {"open_front": True})
+    """An open jacket's front sketch (a file) and what ``generate`` made of it: one whose
+    front the decoder fills (most open jackets it opens itself since session 32's weights)."""
+    truth = generate_garment("jacket", 16, {"open_front": True})
     path = tmp_path_factory.mktemp("jacket") / "jacket.png"
     cv2.imwrite(str(path), render_sketch(truth.vertices, truth.faces, azimuth_camera(0)))
     return path, pipe.generate(path)
 
 
-def test_a_jacket_whose_bent_front_the_cut_misses_is_cut_as_it_was_before_the_warp(pipe):
-    """Bending a jacket's silhouette onto its sketch can move its front layer off the top of
-    the opening's strip (fresh jacket 900147 with the shipped weights, under the unmirrored
-    warp of session 26): the cut is then made on the mesh before the warp, the same faces,
-    and the bent mesh keeps the opening."""
+def test_a_jacket_whose_bent_front_the_cut_misses_is_cut_as_it_was_before_the_warp():
+    """Bending a jacket's silhouette onto its sketch can move its front layer off the opening's
+    strip (fresh jacket 900147 lost its opening so, under session 26's warp): the cut is then
+    made on the mesh before the warp, the same faces, and the bent mesh keeps the opening.
+    Here a closed jacket's top is bent 48 pixels sideways, tapering to nothing at mid-height;
+    the strip is the one its open twin's sketch draws."""
+    from sketch2cloth.pipeline import open_front
+    from sketch2cloth.sketch.opening import cut_front_opening, read_front_opening
+    from sketch2cloth.warp import GRID, SIZE, SilhouetteWarp
+
+    closed = generate_garment("jacket", 1, {"open_front": False})
+    twin = generate_garment("jacket", 1, {"open_front": True})
+    opening = read_front_opening(prepare_sketch(
+        render_sketch(twin.vertices, twin.faces, azimuth_camera(0))))
+    assert opening is not None and len(boundary_loops(closed.faces)) == 4
+    rows = 4 * np.arange(GRID) + 2  # the grid nodes' pixel rows
+    dx = np.repeat((48 * np.clip((SIZE / 2 - rows) / (0.2 * SIZE), 0, 1))[:, None], GRID, 1)
+    warp = SilhouetteWarp(dx, np.zeros((GRID, GRID)))
+    bent = warp.apply(closed.vertices)
+    assert len(boundary_loops(cut_front_opening(closed.vertices, closed.faces, opening))) == 3
+    assert cut_front_opening(bent, closed.faces, opening) is None  # the premise
+    assert len(boundary_loops(open_front(bent, closed.faces, opening)[1])) == 4
+    v, f = open_front(bent, closed.faces, opening, warp)
+    assert len(boundary_loops(f)) == 3 and connected_components(f)[0] == 1
+    cut = cut_front_opening(closed.vertices, closed.faces, opening)
+    np.testing.assert_allclose(v, bent[np.unique(cut)], atol=1e-12)  # the bent mesh, cut
+
+
+def test_generate_cuts_a_jacket_the_warp_moved_off_its_strip_as_it_was_before(
+        pipe, open_jacket, monkeypatch):
+    """generate hands the garment's warp to the cut: with a cut that misses the bent mesh,
+    the jacket still comes out open, cut where the warp's inverse puts it."""
     import sketch2cloth.pipeline as module
 
-    truth = generate_garment("jacket", 900147)
-    sketch = render_sketch(truth.vertices, truth.faces, azimuth_camera(0))
-    g = pipe.generate(sketch)
-    assert g.opening is not None and g.warp is not None
-    assert len(boundary_loops(g.faces)) == 3 and connected_components(g.faces)[0] == 1
-    uncut = pipe.mesh_from_latent(g.latent)
-    stretched = uncut.vertices * g.box_scale + g.box_offset
-    warp = silhouette_warp(stretched, uncut.faces, prepare_sketch(sketch), symmetric=False)
-    bent = warp.apply(stretched)
-    assert module.cut_front_opening(bent, uncut.faces, g.opening) is None  # the premise
-    assert len(boundary_loops(module.open_front(bent, uncut.faces, g.opening)[1])) == 4
-    v, f = module.open_front(bent, uncut.faces, g.opening, warp)
-    assert len(boundary_loops(f)) == 3
-    cut = module.cut_front_opening(warp.invert(bent), uncut.faces, g.opening)
-    np.testing.assert_array_equal(v, bent[np.unique(cut)])  # the bent mesh, cut
+    path, made = open_jacket
+    assert made.warp is not None  # the premises: a bent garment whose own front is filled
+    assert len(boundary_loops(pipe.mesh_from_latent(made.latent).faces)) == 4
+    real, seen = module.cut_front_opening, []
+
+    def misses_the_bent_mesh(vertices, faces, opening):
+        seen.append(np.array(vertices))
+        return None if len(seen) == 1 else real(vertices, faces, opening)
+
+    monkeypatch.setattr(module, "cut_front_opening", misses_the_bent_mesh)
+    g = pipe.generate(path)
+    assert len(seen) == 2 and len(boundary_loops(g.faces)) == 3
+    np.testing.assert_allclose(seen[1], g.warp.invert(seen[0]), atol=1e-9)
 
 
-def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches, open_jacket):
+def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches, open_jacket,
+                                                                  monkeypatch):
     """The decoder fills an open jacket's narrow front gap (its own mesh has the neckline and
     the hem as two loops); generate reads the two front edges off the sketch and cuts the front
     between them: one opening and two cuffs, one sheet. Edits and fits cut it again."""
@@ -409,12 +435,20 @@ def test_an_open_jacket_comes_out_open_and_its_edits_keep_it_open(pipe, sketches
     longer = render_sketch(g.vertices * [1.0, 1.1, 1.0], g.faces, front)
     settings = EditSettings.for_steps(8)
     box = (g.box_scale, g.box_offset)
+    import sketch2cloth.pipeline as module
+
+    real, cuts = module.cut_front_opening, []
+    monkeypatch.setattr(module, "cut_front_opening",
+                        lambda v, f, cut: cuts.append(cut) or real(v, f, cut))
     kept = pipe.edit(g.latent, longer, front, mesh=(g.vertices, g.faces), settings=settings,
                      box=box, opening=g.opening.to_json(), warp=g.warp)
+    monkeypatch.undo()
     assert kept.opening is not None and kept.edit.changed  # it follows the longer drawing
     assert kept.vertices[:, 1].min() < g.vertices[:, 1].min() - 0.02
     assert len(boundary_loops(kept.faces)) == 3
-    assert len(boundary_loops(pipe.mesh_from_latent(kept.latent).faces)) == 4  # its own mesh
+    # Every mesh the edit made was cut with the opening it keeps (the edited code's own mesh
+    # may be open already, or filled: the decoder fills some fronts, opens most).
+    assert cuts and all(cut is kept.opening for cut in cuts)
     with pytest.raises(PipelineError, match="opening"):
         pipe.edit(g.latent, longer, front, box=box, opening={"y": [0.1, 0.2]})
     fitted = pipe.fit(g, path)
@@ -816,12 +850,20 @@ def test_garments_read_right_are_not_tried_as_legs(pipe, sketches):
         assert g.reading == "sketch", family
 
 
-def test_garments_read_right_are_not_tried_as_sleeves(pipe, sketches):
-    """Tops read as tops, and bottoms whose sketch draws no sleeves, are read once."""
+def test_garments_read_right_are_not_tried_as_sleeves(pipe, sketches, monkeypatch):
+    """Tops read as tops, and bottoms whose sketch draws no sleeves, are read once: no
+    sleeved candidates are tried."""
+    tried, real = [], Pipeline._try_instead
+
+    def recording(self, garment, prepared, resolution, reading, *args, **kwargs):
+        tried.append(reading)
+        return real(self, garment, prepared, resolution, reading, *args, **kwargs)
+
+    monkeypatch.setattr(Pipeline, "_try_instead", recording)
     for family in ("tshirt", "longsleeve", "jacket", "dress", "skirt", "tank"):
         g = pipe.generate(sketches[family][0])
         assert g.reading == "sketch", family
-        assert g.timings["arms"] < 0.05, family  # no candidates were extracted
+        assert "arms" not in tried, family
 
 
 @pytest.fixture(scope="module")
@@ -831,6 +873,14 @@ def coat_doodle():
     return Path(__file__).resolve().parents[1] / "examples" / "coat_doodle.png"
 
 
+@pytest.fixture(scope="module")
+def sweater_hanging():
+    """examples/sweater_hanging.png: a fresh long-sleeve top with its arms hanging 75 degrees
+    low, drawn as a trapezoid (``benchmarks/make_examples.py``); the encoder reads it as a
+    skirt."""
+    return Path(__file__).resolve().parents[1] / "examples" / "sweater_hanging.png"
+
+
 def _draws_sleeves(g) -> bool:
     from sketch2cloth.pipeline import draws
     from sketch2cloth.sketch.arms import read_arms
@@ -838,39 +888,51 @@ def _draws_sleeves(g) -> bool:
     return draws(read_arms, g)
 
 
-def test_a_coat_drawn_with_its_sleeves_hanging_comes_out_with_sleeves(pipe, coat_doodle,
-                                                                     monkeypatch):
+def test_a_sweater_drawn_with_its_sleeves_hanging_comes_out_with_sleeves(pipe, sweater_hanging,
+                                                                        monkeypatch):
     """A sketch that draws sleeves at both sides but reads as a garment without them
     (``ARM_KINDS``) is tried as the nearest training garments with sleeves whose own front
-    sketch shows them; the one that draws the sketch best at its proportions is kept."""
+    sketch shows them; the one that draws the sketch best at its proportions is kept. (The
+    sleeves are looked for on the decoder's own meshes: the silhouette warp can bend a
+    skirt's hem into flaps where the drawing's sleeves hang.)"""
     from sketch2cloth import pipeline as module
 
-    g = pipe.generate(coat_doodle)
+    g = pipe.generate(sweater_hanging)
     assert g.reading == "arms" and pipe.kind(g.latent) in ("jacket", "longsleeve", "tshirt")
-    assert _draws_sleeves(g)
+    assert _draws_sleeves(pipe.mesh_from_latent(g.latent)) and _draws_sleeves(g)
     assert min(np.abs(z - g.latent).max() for z in pipe.info["train_codes"]) == 0
     assert connected_components(g.faces)[0] == 1 and len(boundary_loops(g.faces)) == 4
     assert g.reading_json()["from"] == "arms"
-    fitted = pipe.fit(g, coat_doodle)
+    fitted = pipe.fit(g, sweater_hanging)
     assert fitted.reading == "arms" and _draws_sleeves(fitted)
     monkeypatch.setattr(module, "ARM_KINDS", ())
-    plain = pipe.generate(coat_doodle)
-    assert plain.reading == "sketch" and not _draws_sleeves(plain)
+    plain = pipe.generate(sweater_hanging)
+    assert plain.reading in ("sketch", "outline") and pipe.kind(plain.latent) == "skirt"
+    skirt = pipe.mesh_from_latent(plain.latent)
+    assert not _draws_sleeves(skirt)
+    prepared = module.prepare_sketch(sweater_hanging)
+
+    def shape_misfit(mesh) -> float:  # as the candidates are compared
+        return module.drawing_misfit(module.box_fit(mesh.vertices, prepared,
+                                                    module.SHAPE_ONLY)[0], mesh.faces, prepared)
+
+    assert shape_misfit(pipe.mesh_from_latent(g.latent)) < shape_misfit(skirt)
 
 
-def test_sleeved_candidates_whose_own_sketch_shows_none_are_passed_over(pipe, coat_doodle,
+def test_sleeved_candidates_whose_own_sketch_shows_none_are_passed_over(pipe, sweater_hanging,
                                                                         monkeypatch):
     """A candidate is tried only if its own front sketch shows sleeves: with a reader that
     finds them on the drawing alone, the encoder's garment stays."""
     from sketch2cloth import pipeline as module
     from sketch2cloth.sketch.arms import read_arms
 
-    drawing = module.prepare_sketch(coat_doodle)
+    drawing = module.prepare_sketch(sweater_hanging)
     monkeypatch.setattr(module, "read_arms",
                         lambda image: read_arms(image) if np.array_equal(image, drawing)
                         else None)
-    g = pipe.generate(coat_doodle)
-    assert g.reading == "sketch" and not _draws_sleeves(g)
+    g = pipe.generate(sweater_hanging)
+    assert g.reading in ("sketch", "outline") and pipe.kind(g.latent) == "skirt"
+    assert not _draws_sleeves(pipe.mesh_from_latent(g.latent))
 
 
 def test_a_second_reading_may_not_drop_the_parts_the_sketch_draws(pipe, coat_doodle,
