@@ -919,6 +919,30 @@ def test_a_sweater_drawn_with_its_sleeves_hanging_comes_out_with_sleeves(pipe, s
     assert shape_misfit(pipe.mesh_from_latent(g.latent)) < shape_misfit(skirt)
 
 
+def test_the_warp_is_dropped_where_it_would_lose_the_drawn_sleeves(pipe, sketches, monkeypatch):
+    """A t-shirt drawn doodle-style with its arms hanging 55-70 degrees low (fresh seed 960000,
+    as ``benchmarks/family_redraws.py --arm-angle 55,70`` draws its first): bent onto the
+    drawing, its sleeves fold into the torso's outline, so the warp is dropped and the
+    garment keeps them, as stretched. A t-shirt drawn as the training sketches are is bent."""
+    from sketch2cloth import pipeline as module
+    from sketch2cloth.render.contours import render_contours
+    from sketch2cloth.sketch.augment import augment_sketch
+
+    rng = np.random.default_rng(7)
+    truth = generate_garment("tshirt", 960000, {"arm_angle_deg": float(rng.uniform(55, 70))})
+    maps = render_contours(truth.vertices, truth.faces, azimuth_camera(0))
+    drawing = augment_sketch(maps.outline, maps.interior, maps.mask, rng, p_doodle=1.0)
+    kept = pipe.generate(drawing)
+    assert kept.warp is None and _draws_sleeves(kept)
+    monkeypatch.setattr(module, "WARP_KEEPS_PARTS", False)
+    bent = pipe.generate(drawing)
+    assert bent.warp is not None and not _draws_sleeves(bent)  # the premise
+    np.testing.assert_allclose(bent.warp.invert(bent.vertices), kept.vertices, atol=1e-4)
+    monkeypatch.undo()
+    tee = pipe.generate(sketches["tshirt"][0])
+    assert tee.warp is not None and _draws_sleeves(tee)
+
+
 def test_sleeved_candidates_whose_own_sketch_shows_none_are_passed_over(pipe, sweater_hanging,
                                                                         monkeypatch):
     """A candidate is tried only if its own front sketch shows sleeves: with a reader that

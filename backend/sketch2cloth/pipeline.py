@@ -17,6 +17,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 
 import cv2
 import numpy as np
@@ -186,6 +187,17 @@ FOLLOW_SILHOUETTE = True
 sketch's (``silhouette_warp``: row by row, then column by column, depth kept), so the hem,
 the sleeves and the legs lie where they are drawn, not only the garment's box. Measured in
 session 26 (see the model card)."""
+
+WARP_KEEPS_PARTS = True
+"""The silhouette warp is dropped (the garment kept as stretched, ``warp`` None) when the
+garment's own front sketch shows the legs or sleeves the sketch draws and the warped
+garment's does not (``Pipeline._loses_drawn_parts``, as for a second reading): bending a
+t-shirt onto a drawing whose sleeves hang beside the body can pull its sleeves into the
+torso's outline. Session 32 (v4dec12, one run each, with the rule and without): doodle-style
+redraws of fresh tops with their arms 55-70 degrees low show sleeves 48 -> 49 of 60 (chamfer to
+the garment drawn 10.78 -> 10.70) and, held out, 48 -> 51 (11.21 -> 11.18); 116 test
+garments' front sketches 2.582 -> 2.576 (one pair of shorts kept its legs, 1.56 -> 0.87); the
+25 dev doodles unchanged. 20-30 ms on a sketch that draws sleeves or legs."""
 
 KIND_NEIGHBOURS = 5
 """``Pipeline.kind`` reads a code's family from this many nearest training codes."""
@@ -663,14 +675,17 @@ class Pipeline:
         """Bend ``garment``'s front silhouette onto the sketch's (in place; ``warp``).
 
         ``garment`` is stretched to the sketch's box already; nothing changes when
-        ``FOLLOW_SILHOUETTE`` is off.
+        ``FOLLOW_SILHOUETTE`` is off, or when the warp would lose the legs or sleeves the
+        sketch draws and the garment shows (``WARP_KEEPS_PARTS``).
         """
         if not FOLLOW_SILHOUETTE:
             return
         t = time.perf_counter()
         warp = silhouette_warp(garment.vertices, garment.faces, prepared)
-        garment.vertices = warp.apply(garment.vertices)
-        garment.warp = warp
+        bent = SimpleNamespace(vertices=warp.apply(garment.vertices), faces=garment.faces)
+        if not (WARP_KEEPS_PARTS and Pipeline._loses_drawn_parts(garment, bent, prepared)):
+            garment.vertices = bent.vertices
+            garment.warp = warp
         garment.timings["warp"] = time.perf_counter() - t
 
     def _open_front(self, garment: Garment3D, prepared: np.ndarray) -> None:
@@ -734,8 +749,9 @@ class Pipeline:
         ``ARM_KINDS`` empty: not looked for). A second reading that draws the sketch's
         outline better but drops parts the sketch draws is not kept."""
         for kinds, reader in ((LEG_KINDS, read_legs), (ARM_KINDS, read_arms)):
-            if (kinds and reader(prepared) is not None and draws(reader, first)
-                    and not draws(reader, second)):
+            # ``second`` first: where it shows the parts (most garments), one sketch is drawn.
+            if (kinds and reader(prepared) is not None and not draws(reader, second)
+                    and draws(reader, first)):
                 return True
         return False
 
