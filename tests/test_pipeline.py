@@ -386,12 +386,12 @@ def test_a_jacket_whose_bent_front_the_cut_misses_is_cut_as_it_was_before_the_wa
     dx = np.repeat((48 * np.clip((SIZE / 2 - rows) / (0.2 * SIZE), 0, 1))[:, None], GRID, 1)
     warp = SilhouetteWarp(dx, np.zeros((GRID, GRID)))
     bent = warp.apply(closed.vertices)
-    assert len(boundary_loops(cut_front_opening(closed.vertices, closed.faces, opening))) == 3
+    cut = cut_front_opening(closed.vertices, closed.faces, opening)
+    assert len(boundary_loops(cut)) == 3
     assert cut_front_opening(bent, closed.faces, opening) is None  # the premise
     assert len(boundary_loops(open_front(bent, closed.faces, opening)[1])) == 4
     v, f = open_front(bent, closed.faces, opening, warp)
     assert len(boundary_loops(f)) == 3 and connected_components(f)[0] == 1
-    cut = cut_front_opening(closed.vertices, closed.faces, opening)
     np.testing.assert_allclose(v, bent[np.unique(cut)], atol=1e-12)  # the bent mesh, cut
 
 
@@ -911,12 +911,8 @@ def test_a_sweater_drawn_with_its_sleeves_hanging_comes_out_with_sleeves(pipe, s
     skirt = pipe.mesh_from_latent(plain.latent)
     assert not _draws_sleeves(skirt)
     prepared = module.prepare_sketch(sweater_hanging)
-
-    def shape_misfit(mesh) -> float:  # as the candidates are compared
-        return module.drawing_misfit(module.box_fit(mesh.vertices, prepared,
-                                                    module.SHAPE_ONLY)[0], mesh.faces, prepared)
-
-    assert shape_misfit(pipe.mesh_from_latent(g.latent)) < shape_misfit(skirt)
+    assert (module.shape_misfit(pipe.mesh_from_latent(g.latent), prepared)
+            < module.shape_misfit(skirt, prepared))  # as the candidates are compared
 
 
 def test_the_warp_is_dropped_where_it_would_lose_the_drawn_sleeves(pipe, sketches, monkeypatch):

@@ -329,6 +329,14 @@ def drawing_misfit(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarray
     return image_chamfer(prepared > 0.5, drawn)
 
 
+def shape_misfit(garment: Garment3D, prepared: np.ndarray) -> float:
+    """``drawing_misfit`` of ``garment`` stretched to the sketch's box by shape alone
+    (``box_fit`` with ``SHAPE_ONLY``): how candidate readings are compared, at the sketch's
+    proportions."""
+    return drawing_misfit(box_fit(garment.vertices, prepared, SHAPE_ONLY)[0], garment.faces,
+                          prepared)
+
+
 Reader = Callable[[np.ndarray], object]
 """A sketch reader (``read_legs``, ``read_arms``): a front sketch (1 = ink) -> what it finds,
 or None."""
@@ -807,10 +815,6 @@ class Pipeline:
         if not candidates:  # none for a model trained on garments of other families
             return garment
 
-        def shape_misfit(g: Garment3D) -> float:
-            return drawing_misfit(box_fit(g.vertices, prepared, SHAPE_ONLY)[0], g.faces,
-                                  prepared)
-
         # The candidates are ranked on coarse meshes, the best of them then compared with
         # the encoder's garment at the resolution asked for.
         ranked = []
@@ -822,7 +826,7 @@ class Pipeline:
             garment.points_evaluated += coarse.points_evaluated
             if shows is not None and not draws(shows, coarse):
                 continue
-            ranked.append((shape_misfit(coarse), index))
+            ranked.append((shape_misfit(coarse, prepared), index))
         best = None
         if ranked:
             try:
@@ -831,7 +835,7 @@ class Pipeline:
             except ValueError:  # no surface at full resolution
                 pass
         if (best is None or pieces(best) > pieces(garment)
-                or shape_misfit(best) >= shape_misfit(garment)):
+                or shape_misfit(best, prepared) >= shape_misfit(garment, prepared)):
             return garment
         best.reading = reading
         best.misfit_px = drawing_misfit(
