@@ -401,6 +401,39 @@ def test_fresh_encoder_retrains_only_the_encoder_on_a_model_s_codes(dataset, tra
         tiny_config(dataset, tmp_path / "x", fresh_encoder=True)
 
 
+def test_fresh_encoder_from_an_ensemble_trains_one_encoder_to_add_to_it(dataset, trained,
+                                                                          tmp_path):
+    # An ensemble of the trained model's encoder and a fresh one (as the shipped model is).
+    second = tmp_path / "second"
+    train(tiny_config(dataset, second, stages=("encoder",), init_from=trained,
+                      fresh_encoder=True, epochs={"encoder": 1}, seed=3))
+    pair = combine_encoders([trained, second / "model.pt"], tmp_path / "pair.pt", float16=False)
+    assert load_model(pair)[0].config.encoders == 2
+    # A fresh encoder started from the ensemble is one network, not a pair trained together.
+    third = tmp_path / "third"
+    result = train(tiny_config(dataset, third, stages=("encoder",), init_from=pair,
+                               fresh_encoder=True, epochs={"encoder": 1}, seed=5))
+    assert result.finished
+    model, _ = load_model(third / "model.pt")
+    assert model.config.encoders == 1
+    before, after = load_checkpoint(pair), load_checkpoint(third / "model.pt")
+    assert torch.equal(before["extra"]["codes"], after["extra"]["codes"])
+    assert all(torch.equal(v, after["model"][k]) for k, v in before["model"].items()
+               if k.startswith("decoder."))
+    note = next(json.loads(x) for x in (third / "log.jsonl").read_text().splitlines()
+                if json.loads(x)["event"] == "init_from")
+    assert note["encoders_of_model"] == 2
+    # So it joins the pair's members: three encoders on the one decoder and codes.
+    three, _ = load_model(combine_encoders([pair, third / "model.pt"], tmp_path / "three.pt",
+                                           float16=False))
+    assert three.config.encoders == 3
+    x = torch.rand(2, 1, 256, 256)
+    with torch.no_grad():
+        members = [m(x) for m in three.encoder.members]
+        assert torch.allclose(three.encode(x), torch.stack(members).mean(0), atol=1e-5)
+        assert torch.allclose(members[2], model.encode(x), atol=1e-5)
+
+
 def test_freeze_codes_trains_the_decoder_and_keeps_every_code(dataset, trained, tmp_path):
     before = load_checkpoint(trained)
     more = tmp_path / "more"

@@ -183,8 +183,10 @@ class TrainConfig:
         trained further (another boundary weight, more epochs) without retraining the encoder.
     fresh_encoder: with ``init_from``, the encoder starts from new random weights (seeded)
         rather than the model's: to retrain it, with other augmentation or more epochs, on a
-        decoder and codes kept as they are. When ``init_from`` knows a code for every training
-        garment, its decoder stage counts as done, so ``--stage encoder`` can run at once.
+        decoder and codes kept as they are. From an ensemble it is one encoder (the run's
+        model holds it alone), which ``combine_encoders`` can add to the ensemble's members.
+        When ``init_from`` knows a code for every training garment, its decoder stage counts
+        as done, so ``--stage encoder`` can run at once.
     new_codes_only: with ``init_from``, the decoder stage fits only the codes of the training
         garments the model has none for: the decoder is frozen (``freeze_decoder`` is implied)
         and every known code stays exactly as it was, so growing a data set costs steps for
@@ -592,13 +594,23 @@ class Trainer:
             self.inherited = ["decoder"]
             if has_encoder and not self.cfg.fresh_encoder:
                 self.inherited.append("encoder")
+        members = self.model.config.encoders
         if self.cfg.fresh_encoder:
+            # One fresh encoder, also from an ensemble: the run's model then holds it alone,
+            # with the decoder and codes its members read, and ``combine-encoders`` adds it to
+            # them (training a fresh ensemble through its mean would cost a pass per member).
+            if members > 1:
+                single = Sketch2ClothModel(replace(self.model.config, encoders=1))
+                single.decoder.load_state_dict(self.model.decoder.state_dict())
+                self.model = single
             torch.manual_seed(self.cfg.seed)
             fresh = Sketch2ClothModel(self.model.config).encoder
             self.model.encoder.load_state_dict(fresh.state_dict())
         self.init_note = {"model": str(path), "known_codes": len(hits),
                           "new_codes": len(self.new_rows),
                           "fresh_encoder": self.cfg.fresh_encoder,
+                          **({"encoders_of_model": members}
+                             if self.cfg.fresh_encoder and members > 1 else {}),
                           **({"new_codes_start": start} if self.cfg.new_codes_only else {})}
 
     def _state(self, optimizer: torch.optim.Optimizer | None) -> dict:
@@ -1102,7 +1114,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fresh-encoder", action="store_true",
                         help="with --init-from: start the encoder from new random weights (the "
                              "decoder and codes kept), e.g. --stage encoder with other "
-                             "augmentation")
+                             "augmentation; from an ensemble, one encoder, to add to its "
+                             "members with combine-encoders")
     parser.add_argument("--boundary-share", type=float, default=BOUNDARY_SHARE,
                         help=f"share of the points drawn from the boundary band, on data sets "
                              f"that have one (default {BOUNDARY_SHARE})")
