@@ -596,16 +596,13 @@ class Trainer:
                 self.inherited.append("encoder")
         members = self.model.config.encoders
         if self.cfg.fresh_encoder:
-            # One fresh encoder, also from an ensemble: the run's model then holds it alone,
-            # with the decoder and codes its members read, and ``combine-encoders`` adds it to
-            # them (training a fresh ensemble through its mean would cost a pass per member).
-            if members > 1:
-                single = Sketch2ClothModel(replace(self.model.config, encoders=1))
-                single.decoder.load_state_dict(self.model.decoder.state_dict())
-                self.model = single
+            # One fresh encoder, also from an ensemble: the run's model holds it alone, with
+            # the decoder and codes its members read, and ``combine-encoders`` adds it to them
+            # (training a fresh ensemble through its mean would cost a pass per member).
             torch.manual_seed(self.cfg.seed)
-            fresh = Sketch2ClothModel(self.model.config).encoder
-            self.model.encoder.load_state_dict(fresh.state_dict())
+            fresh = Sketch2ClothModel(replace(self.model.config, encoders=1))
+            fresh.decoder.load_state_dict(self.model.decoder.state_dict())
+            self.model = fresh
         self.init_note = {"model": str(path), "known_codes": len(hits),
                           "new_codes": len(self.new_rows),
                           "fresh_encoder": self.cfg.fresh_encoder,
