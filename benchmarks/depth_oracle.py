@@ -18,7 +18,11 @@ is scored three ways with one sampling seed (chamfer x1e-3, the Sketch2Mesh prot
 - ``best factor``: of ``FACTORS`` (0.6 to 1.6), the depth factor whose mesh lies nearest the
   truth, chosen on another sampling (seed 1) than the one it is scored on;
 - ``depth per band``: each band's depth and middle set to the truth's, interpolated between
-  band centres (a band's extent can mislead: a dress's long sleeves widen its bands' depth).
+  band centres (a band's extent can mislead: a dress's long sleeves widen its bands' depth);
+- ``band depths only``, ``band middles only``: the two halves of that apart, each band's
+  depth scaled to the truth's about its own middle, or its middle moved to the truth's with
+  its depth kept. A cross-section that lies off its middle (a worn top's front sloping back
+  over the shoulders while its back hangs straight) shows in the second (session 34).
 
 What the last two take off is error no reading of the front sketch can remove: it is an
 upper bound on what predicting depth better could gain. Methods: ``ours`` (the shipped
@@ -59,7 +63,8 @@ from sketch2cloth.evaluation.metrics import (  # noqa: E402
 )
 
 BANDS = 8
-WAYS = ("as made", "truth's depth", "best factor", "depth per band")
+WAYS = ("as made", "truth's depth", "best factor", "depth per band", "band depths only",
+        "band middles only")
 FACTORS = np.geomspace(0.6, 1.6, 21)
 """The depth factors ``best factor`` tries."""
 
@@ -124,6 +129,10 @@ def depth_ways(pred: tuple[np.ndarray, np.ndarray],
         "best factor": scaled(best),
         "depth per band": with_depth(v, low, high, true_depth / np.maximum(depth, 1e-6),
                                      middle, true_middle - middle),
+        "band depths only": with_depth(v, low, high, true_depth / np.maximum(depth, 1e-6),
+                                       middle, np.zeros(BANDS)),
+        "band middles only": with_depth(v, low, high, np.ones(BANDS), middle,
+                                        true_middle - middle),
     }
     out = {way: chamfer_of(vertices, 0) for way, vertices in meshes.items()}
     out.update({"truth's factor": one, "best of the factors": float(best)})

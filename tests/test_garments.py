@@ -256,10 +256,46 @@ def test_a_garment_s_torso_holds_its_body():
     assert inside_before >= 3
 
 
+def _in_cm(garment) -> np.ndarray:
+    return garment.vertices / garment.scale + garment.center_cm
+
+
+def test_a_top_s_front_slopes_back_above_the_bust():
+    """Version 5: over the shoulders a top's front lies nearer its middle than its back
+    does (version 4's were as deep in front as behind); below the bust, its back, and
+    everything else about the garment are version 4's."""
+    from sketch2cloth.garments.generate import FRONT_SLOPE
+
+    for family in ("tshirt", "tank", "longsleeve", "dress", "jacket"):
+        for seed in range(2):
+            old, new = (generate_garment(family, seed, version=v) for v in (4, 5))
+            assert FRONT_SLOPE[0] <= new.params["front_slope"] <= FRONT_SLOPE[1]
+            assert "front_slope" not in old.params
+            a, b, body = _in_cm(old), _in_cm(new), new.body
+            assert new.scale == old.scale and new.faces.shape == old.faces.shape
+            below = a[:, 1] < body["armpit_y"] - 6.0
+            assert np.abs(a[below] - b[below]).max() < 1e-3, (family, seed)  # cm
+            top = ((a[:, 1] > body["shoulder_y"] - 3.0)
+                   & (np.abs(a[:, 0]) < body["neck_half_width"] + 4.0))
+            # the back stays; the front comes back by at least a quarter of its depth
+            assert np.isclose(b[top, 2].min(), a[top, 2].min(), atol=1e-6), (family, seed)
+            assert b[top, 2].max() < 0.75 * a[top, 2].max(), (family, seed)
+            assert b[top, 2].max() < 0.8 * -b[top, 2].min(), (family, seed)
+            # a slope of 1 is no slope: the garment is version 4's, parameters and all
+            flat = generate_garment(family, seed, params={"front_slope": 1.0})
+            assert np.array_equal(flat.vertices, old.vertices), (family, seed)
+
+
+def test_version_5_leaves_skirts_trousers_and_shorts_as_they_were():
+    for family in ("skirt", "trousers", "shorts"):
+        old, new = (generate_garment(family, 3, version=v) for v in (4, 5))
+        assert np.array_equal(old.vertices, new.vertices) and old.params == new.params
+
+
 def test_version_3_garments_are_still_made_and_unknown_versions_refused():
     old = generate_garment("tshirt", 5, version=3)
     assert np.array_equal(old.vertices, generate_garment("tshirt", 5, version=3).vertices)
-    for bad in (2, 5, True, "4"):
+    for bad in (2, 6, True, "4"):
         with pytest.raises(GarmentError, match="generator version"):
             generate_garment("tshirt", 5, version=bad)
 

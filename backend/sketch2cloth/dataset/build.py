@@ -53,6 +53,7 @@ GENERATOR_CHANGES: dict[int, tuple[str, ...]] = {
     2: ("tshirt", "dress", "skirt"),
     3: ("tshirt", "longsleeve", "dress"),
     4: tuple(FAMILIES),
+    5: tuple(name for name, family in FAMILIES.items() if family.kind == "top"),
 }
 N_VIEWS = 36
 IMAGE_SIZE = 256

@@ -258,7 +258,7 @@ class Pattern:
     flute_length: float = 1.0
 
 
-def _smoothstep(lo: float, hi: float, x: np.ndarray) -> np.ndarray:
+def smoothstep(lo: float, hi: float, x: np.ndarray) -> np.ndarray:
     t = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
     return t * t * (3 - 2 * t)
 
@@ -343,13 +343,13 @@ def _top_pattern(p: dict, body: Body, family: str) -> Pattern:
     k_torso, k_sleeve = p["torso_aspect"], p.get("sleeve_aspect", p["torso_aspect"])
 
     def aspect(pts: np.ndarray) -> np.ndarray:
-        k = k_torso + (k_sleeve - k_torso) * _smoothstep(w_arm - 2.0, w_arm + 6.0,
+        k = k_torso + (k_sleeve - k_torso) * smoothstep(w_arm - 2.0, w_arm + 6.0,
                                                           np.abs(pts[:, 0]))
         if long_skirt:  # skirts round out toward the hem
-            k = k + 0.15 * _smoothstep(body.hip_y, hem_y, pts[:, 1])
+            k = k + 0.15 * smoothstep(body.hip_y, hem_y, pts[:, 1])
         elif p.get("hem_round", 0.0):  # a loose hem hangs rounder than the chest
-            torso = 1.0 - _smoothstep(w_arm - 2.0, w_arm + 6.0, np.abs(pts[:, 0]))
-            k = k + p["hem_round"] * torso * _smoothstep(armpit[1] - 8.0, hem_y, pts[:, 1])
+            torso = 1.0 - smoothstep(w_arm - 2.0, w_arm + 6.0, np.abs(pts[:, 0]))
+            k = k + p["hem_round"] * torso * smoothstep(armpit[1] - 8.0, hem_y, pts[:, 1])
         return k
 
     back = PanelSpec(mirror_half(outline(front=False)), -1, aspect)
@@ -416,7 +416,7 @@ def _skirt_pattern(p: dict, body: Body) -> Pattern:
     k_hem = min(0.98, k0 + p["hem_round"])
 
     def aspect(pts: np.ndarray) -> np.ndarray:
-        return k0 + (k_hem - k0) * _smoothstep(waist_y, hem_y, pts[:, 1])
+        return k0 + (k_hem - k0) * smoothstep(waist_y, hem_y, pts[:, 1])
 
     return Pattern(
         panels=[PanelSpec(mirror_half(outline(True)), 1, aspect),
@@ -481,7 +481,7 @@ def _trouser_pattern(p: dict, body: Body) -> Pattern:
     k_hip, k_leg = p["depth_aspect"], p["leg_aspect"]
 
     def aspect(pts: np.ndarray) -> np.ndarray:
-        return k_hip + (k_leg - k_hip) * _smoothstep(crotch_y + 6.0, crotch_y - 8.0, pts[:, 1])
+        return k_hip + (k_leg - k_hip) * smoothstep(crotch_y + 6.0, crotch_y - 8.0, pts[:, 1])
 
     # The right half ends at the crotch apex on x = 0; mirror_half completes the left leg.
     return Pattern(

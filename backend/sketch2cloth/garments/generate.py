@@ -27,7 +27,13 @@ from sketch2cloth.garments.cloth import (
     taubin_smooth,
     warp,
 )
-from sketch2cloth.garments.families import FAMILIES, Pattern, build_pattern, sample_params
+from sketch2cloth.garments.families import (
+    FAMILIES,
+    Pattern,
+    build_pattern,
+    sample_params,
+    smoothstep,
+)
 from sketch2cloth.garments.outline import is_simple, sample_outline, signed_area
 from sketch2cloth.garments.panels import (
     PanelError,
@@ -124,6 +130,15 @@ _CLEARANCE_MIDDLE = 0.45  # a row is read where it has cloth this share of the b
 #                           from the centre line (a neckline's or waistband's edge rows do not)
 _CLEARANCE_MAX_FACTOR = 1.6  # version 3's flattest torso needed about 1.35
 
+#: A top's front depth at the neck's height over what its pattern gives there (generator
+#: version 5, ``slope_front``), drawn uniformly per garment: the chest stands out at the bust,
+#: and above it the front slopes back to the collarbones while the back hangs straight from
+#: the shoulder blades, so a worn top's cross-section over the shoulders lies behind its
+#: middle (the real t-shirts of ``../shared/data/real-dev`` lie 0.2-0.3 of their depth behind
+#: it in the top eighth of their height; version 4's are centred).
+FRONT_SLOPE = (0.25, 0.6)
+_SLOPE_FADE_CM = 4.0  # the slope fades out over this much of a sleeve past its start
+
 
 def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: float
               ) -> np.ndarray:
@@ -172,10 +187,32 @@ def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: flo
     return depth * f
 
 
+def slope_front(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: float,
+                slope: float) -> np.ndarray:
+    """A top's front panel depth, sloping back above the bust: scaled by 1 at the armpit's
+    height and below, ``slope`` at the neck's and above, along a smoothstep between; sleeves
+    keep their depth past ``sleeve_start_x`` (the slope fades out over ``_SLOPE_FADE_CM``:
+    they hang from the arms). The back panel is left as it is.
+
+    Args:
+        xy: (V, 2) panel positions (cm); depth: (V,) their depth (>= 0).
+    Returns:
+        (V,) the new depth (never more than ``depth``).
+    """
+    factor = 1.0 - (1.0 - slope) * smoothstep(body.armpit_y, body.neck_y, xy[:, 1])
+    if np.isfinite(sleeve_start_x):
+        fade = np.clip((sleeve_start_x + _SLOPE_FADE_CM - np.abs(xy[:, 0])) / _SLOPE_FADE_CM,
+                       0.0, 1.0)
+        factor = 1.0 + (factor - 1.0) * fade
+    return depth * factor
+
+
 def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params: dict,
-              body: Body | None = None):
+              body: Body | None = None, front_slope: float | None = None):
     """The stitched sheet (V, 3) vertices and faces of a pattern; ``body``: the body proxy
-    its torso is made to hold (``hold_body``), None for none (generator version 3)."""
+    its torso is made to hold (``hold_body``), None for none (generator version 3);
+    ``front_slope``: how far a top's front slopes back above the bust (``slope_front``), None
+    for not at all (version 4 and before, and garments that are not tops)."""
     detail = sample_detail(rng, params["fold_amplitude"], params["wrinkle_amplitude"],
                            params["sag_cm"], pattern.loose_width)
     verts3, faces_all, stitched_all = [], [], []
@@ -194,6 +231,8 @@ def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params
                                                      pattern.hang_length)
             if body is not None:
                 d = hold_body(xy, d, body, pattern.sleeve_start_x)
+                if front_slope is not None and panel.side > 0:
+                    d = slope_front(xy, d, body, pattern.sleeve_start_x, front_slope)
             moved = warp(xy, detail, pattern.hang_top_y, pattern.hang_length,
                          pattern.sleeve_start_x, pattern.arm_dir)
             lifted = np.column_stack([moved, panel.side * d])
@@ -264,9 +303,16 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
         raise GarmentError(f"unknown garment family {family!r}; known: {sorted(FAMILIES)}")
     rng = np.random.default_rng([int(seed), sorted(FAMILIES).index(family)])
     body = body or sample_body(rng)
+    # Drawn from a stream of its own, so a version 4 garment's other parameters, body and
+    # cloth detail are the same in version 5.
+    slope = (float(np.random.default_rng([int(seed), sorted(FAMILIES).index(family), 5])
+                   .uniform(*FRONT_SLOPE))
+             if version >= 5 and FAMILIES[family].kind == "top" else None)
     last_error = "no valid pattern"
     for _attempt in range(25):
         p = sample_params(family, rng)
+        if slope is not None:
+            p["front_slope"] = slope
         if params:
             p.update(params)
         pattern = build_pattern(family, p, body)
@@ -275,7 +321,8 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
             continue
         spacing = _spacing(pattern)
         try:
-            v, f = _assemble(pattern, spacing, rng, p, body if version >= 4 else None)
+            v, f = _assemble(pattern, spacing, rng, p, body if version >= 4 else None,
+                             p.get("front_slope") if version >= 5 else None)
         except PanelError as exc:  # draw the other parameters and the cloth detail again
             last_error = str(exc)
             continue

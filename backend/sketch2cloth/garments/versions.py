@@ -8,7 +8,10 @@
 #: waist, was 16) and dresses' sleeves reach the wrist (8-60 cm, was 8-24). 4: a garment's torso
 #: holds its body (``generate.hold_body``): no cross-section is less deep than the body's
 #: plus ``generate.BODY_CLEARANCE_CM`` (in version 3 the chests of about half the t-shirts and
-#: dresses ran inside the body); garments that were deep enough are unchanged.
-GENERATOR_VERSION = 4
+#: dresses ran inside the body); garments that were deep enough are unchanged. 5: a top's front
+#: slopes back above the bust (``generate.slope_front``: its depth at the neck's height 0.25-0.6
+#: of what the pattern gives, ``FRONT_SLOPE``), as worn tops' fronts do; skirts, trousers and
+#: shorts are unchanged, and a top's other parameters are those of version 4.
+GENERATOR_VERSION = 5
 #: The versions this generator can still make (``generate_garment(version=...)``).
-GENERATOR_VERSIONS = (3, 4)
+GENERATOR_VERSIONS = (3, 4, 5)
