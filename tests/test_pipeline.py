@@ -360,8 +360,10 @@ def test_the_command_line_edits_the_stretched_mesh_it_exported(pipe, sketches, t
 @pytest.fixture(scope="module")
 def open_jacket(pipe, tmp_path_factory):
     """An open jacket's front sketch (a file) and what ``generate`` made of it: one whose
-    front the decoder fills (most open jackets it opens itself since session 32's weights)."""
-    truth = generate_garment("jacket", 16, {"open_front": True})
+    front the decoder fills (most open jackets it opens itself since session 32's weights;
+    since session 34's, 38 of the first 40 seeds' jackets, so this one's gap is the narrowest
+    a jacket has, 1 cm)."""
+    truth = generate_garment("jacket", 16, {"open_front": True, "front_gap_cm": 1.0})
     path = tmp_path_factory.mktemp("jacket") / "jacket.png"
     cv2.imwrite(str(path), render_sketch(truth.vertices, truth.faces, azimuth_camera(0)))
     return path, pipe.generate(path)
