@@ -344,7 +344,7 @@ def _top_pattern(p: dict, body: Body, family: str) -> Pattern:
 
     def aspect(pts: np.ndarray) -> np.ndarray:
         k = k_torso + (k_sleeve - k_torso) * smoothstep(w_arm - 2.0, w_arm + 6.0,
-                                                          np.abs(pts[:, 0]))
+                                                         np.abs(pts[:, 0]))
         if long_skirt:  # skirts round out toward the hem
             k = k + 0.15 * smoothstep(body.hip_y, hem_y, pts[:, 1])
         elif p.get("hem_round", 0.0):  # a loose hem hangs rounder than the chest

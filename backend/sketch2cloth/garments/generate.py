@@ -322,7 +322,7 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
         spacing = _spacing(pattern)
         try:
             v, f = _assemble(pattern, spacing, rng, p, body if version >= 4 else None,
-                             p.get("front_slope") if version >= 5 else None)
+                             p.get("front_slope") if slope is not None else None)
         except PanelError as exc:  # draw the other parameters and the cloth detail again
             last_error = str(exc)
             continue
