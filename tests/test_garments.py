@@ -227,9 +227,14 @@ def test_a_garment_goes_back_to_centimetres_around_its_body():
     assert np.allclose((cm - trousers.center_cm) * trousers.scale, trousers.vertices)
 
 
+def _in_cm(garment) -> np.ndarray:
+    """The garment's vertices in centimetres, around its body proxy."""
+    return garment.vertices / garment.scale + garment.center_cm
+
+
 def _chest_half_depth_over_body(garment) -> float:
     """The garment's half-depth on its centre line 6 cm below the armpit, over its body's."""
-    cm = garment.vertices / garment.scale + garment.center_cm
+    cm = _in_cm(garment)
     body = garment.body
     strip = cm[(np.abs(cm[:, 1] - (body["armpit_y"] - 6.0)) < 2.0)
                & (np.abs(cm[:, 0]) < 0.2 * body["chest_half_width"])]
@@ -254,10 +259,6 @@ def test_a_garment_s_torso_holds_its_body():
             assert now >= before - 1e-3, (family, seed)  # depth is only ever added
             inside_before += before < 1.0
     assert inside_before >= 3
-
-
-def _in_cm(garment) -> np.ndarray:
-    return garment.vertices / garment.scale + garment.center_cm
 
 
 def test_a_top_s_front_slopes_back_above_the_bust():

@@ -137,7 +137,7 @@ _CLEARANCE_MAX_FACTOR = 1.6  # version 3's flattest torso needed about 1.35
 #: middle (the real t-shirts of ``../shared/data/real-dev`` lie 0.2-0.3 of their depth behind
 #: it in the top eighth of their height; version 4's are centred).
 FRONT_SLOPE = (0.25, 0.6)
-_SLOPE_FADE_CM = 4.0  # the slope fades out over this much of a sleeve past its start
+_SLEEVE_FADE_CM = 4.0  # a torso's depth factor fades out over this much of a sleeve
 
 
 def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: float
@@ -180,19 +180,26 @@ def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: flo
     padded = np.pad(spread, _CLEARANCE_SMOOTH_ROWS, mode="edge")
     smooth = np.maximum(np.convolve(padded, kernel, mode="valid"), factor)
     centres = low + (np.arange(rows) + 0.5) * _CLEARANCE_ROW_CM
-    f = np.interp(xy[:, 1], centres, smooth)
-    if np.isfinite(sleeve_start_x):
-        fade = np.clip((sleeve_start_x + 4.0 - np.abs(xy[:, 0])) / 4.0, 0.0, 1.0)
-        f = 1.0 + (f - 1.0) * fade
-    return depth * f
+    return depth * _off_the_sleeves(np.interp(xy[:, 1], centres, smooth), xy, sleeve_start_x)
+
+
+def _off_the_sleeves(factor: np.ndarray, xy: np.ndarray, sleeve_start_x: float) -> np.ndarray:
+    """A torso's depth ``factor`` faded out to 1 over ``_SLEEVE_FADE_CM`` of a sleeve past
+    ``sleeve_start_x`` (np.inf: no sleeves, the factor as it is): sleeves hang from the arms,
+    not the torso."""
+    if not np.isfinite(sleeve_start_x):
+        return factor
+    fade = np.clip((sleeve_start_x + _SLEEVE_FADE_CM - np.abs(xy[:, 0])) / _SLEEVE_FADE_CM,
+                   0.0, 1.0)
+    return 1.0 + (factor - 1.0) * fade
 
 
 def slope_front(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: float,
                 slope: float) -> np.ndarray:
     """A top's front panel depth, sloping back above the bust: scaled by 1 at the armpit's
     height and below, ``slope`` at the neck's and above, along a smoothstep between; sleeves
-    keep their depth past ``sleeve_start_x`` (the slope fades out over ``_SLOPE_FADE_CM``:
-    they hang from the arms). The back panel is left as it is.
+    keep their depth past ``sleeve_start_x`` (``_off_the_sleeves``). The back panel is left
+    as it is.
 
     Args:
         xy: (V, 2) panel positions (cm); depth: (V,) their depth (>= 0).
@@ -200,11 +207,7 @@ def slope_front(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: f
         (V,) the new depth (never more than ``depth``).
     """
     factor = 1.0 - (1.0 - slope) * smoothstep(body.armpit_y, body.neck_y, xy[:, 1])
-    if np.isfinite(sleeve_start_x):
-        fade = np.clip((sleeve_start_x + _SLOPE_FADE_CM - np.abs(xy[:, 0])) / _SLOPE_FADE_CM,
-                       0.0, 1.0)
-        factor = 1.0 + (factor - 1.0) * fade
-    return depth * factor
+    return depth * _off_the_sleeves(factor, xy, sleeve_start_x)
 
 
 def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params: dict,
@@ -301,12 +304,12 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
                            f"versions {', '.join(map(str, GENERATOR_VERSIONS))}")
     if family not in FAMILIES:
         raise GarmentError(f"unknown garment family {family!r}; known: {sorted(FAMILIES)}")
-    rng = np.random.default_rng([int(seed), sorted(FAMILIES).index(family)])
+    stream = [int(seed), sorted(FAMILIES).index(family)]
+    rng = np.random.default_rng(stream)
     body = body or sample_body(rng)
     # Drawn from a stream of its own, so a version 4 garment's other parameters, body and
     # cloth detail are the same in version 5.
-    slope = (float(np.random.default_rng([int(seed), sorted(FAMILIES).index(family), 5])
-                   .uniform(*FRONT_SLOPE))
+    slope = (float(np.random.default_rng([*stream, 5]).uniform(*FRONT_SLOPE))
              if version >= 5 and FAMILIES[family].kind == "top" else None)
     last_error = "no valid pattern"
     for _attempt in range(25):
