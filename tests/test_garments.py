@@ -283,20 +283,49 @@ def test_a_top_s_front_slopes_back_above_the_bust():
             assert b[top, 2].max() < 0.75 * a[top, 2].max(), (family, seed)
             assert b[top, 2].max() < 0.8 * -b[top, 2].min(), (family, seed)
             # a slope of 1 is no slope: the garment is version 4's, parameters and all
-            flat = generate_garment(family, seed, params={"front_slope": 1.0})
+            flat = generate_garment(family, seed, params={"front_slope": 1.0}, version=5)
             assert np.array_equal(flat.vertices, old.vertices), (family, seed)
 
 
-def test_version_5_leaves_skirts_trousers_and_shorts_as_they_were():
+def test_a_top_s_shoulders_lie_behind_its_chest():
+    """Version 6: over the shoulders a top's whole cross-section, back and front, sits
+    further back than version 5's, by its drawn share of the chest depth at the neck; below
+    the bust it is version 5's, and its front view is unchanged (a shear along the depth)."""
+    from sketch2cloth.garments.generate import SHOULDERS_BACK
+
+    for family in ("tshirt", "tank", "longsleeve", "dress", "jacket"):
+        for seed in range(2):
+            old, new = (generate_garment(family, seed, version=v) for v in (5, 6))
+            back = new.params["shoulders_back"]
+            assert SHOULDERS_BACK[0] <= back <= SHOULDERS_BACK[1]
+            assert "shoulders_back" not in old.params
+            assert old.params == {k: v for k, v in new.params.items() if k != "shoulders_back"}
+            a, b, body = _in_cm(old), _in_cm(new), new.body
+            assert new.faces.shape == old.faces.shape
+            below = a[:, 1] < body["armpit_y"] - 6.0
+            assert np.abs(a[below] - b[below]).max() < 0.05, (family, seed)  # cm
+            # width and height stay where they were: the front sketch is the same drawing
+            assert np.abs(a[:, :2] - b[:, :2]).max() < 0.05, (family, seed)
+            top = a[:, 1] > body["neck_y"] - 1.0
+            moved = (a[top, 2] - b[top, 2]) / (2.0 * body["chest_half_depth"])
+            assert np.all(np.abs(moved - back) < 0.01), (family, seed)
+            assert b[top, 2].max() < a[top, 2].max() and b[top, 2].min() < a[top, 2].min()
+            # no shift is version 5's garment
+            same = generate_garment(family, seed, params={"shoulders_back": 0.0})
+            assert np.array_equal(same.vertices, old.vertices), (family, seed)
+
+
+def test_versions_5_and_6_leave_skirts_trousers_and_shorts_as_they_were():
     for family in ("skirt", "trousers", "shorts"):
-        old, new = (generate_garment(family, 3, version=v) for v in (4, 5))
+        old, new, newest = (generate_garment(family, 3, version=v) for v in (4, 5, 6))
         assert np.array_equal(old.vertices, new.vertices) and old.params == new.params
+        assert np.array_equal(old.vertices, newest.vertices) and old.params == newest.params
 
 
 def test_version_3_garments_are_still_made_and_unknown_versions_refused():
     old = generate_garment("tshirt", 5, version=3)
     assert np.array_equal(old.vertices, generate_garment("tshirt", 5, version=3).vertices)
-    for bad in (2, 6, True, "4"):
+    for bad in (2, 7, True, "4"):
         with pytest.raises(GarmentError, match="generator version"):
             generate_garment("tshirt", 5, version=bad)
 

@@ -54,6 +54,7 @@ GENERATOR_CHANGES: dict[int, tuple[str, ...]] = {
     3: ("tshirt", "longsleeve", "dress"),
     4: tuple(FAMILIES),
     5: tuple(name for name, family in FAMILIES.items() if family.kind == "top"),
+    6: tuple(name for name, family in FAMILIES.items() if family.kind == "top"),
 }
 N_VIEWS = 36
 IMAGE_SIZE = 256

@@ -139,6 +139,16 @@ _CLEARANCE_MAX_FACTOR = 1.6  # version 3's flattest torso needed about 1.35
 FRONT_SLOPE = (0.25, 0.6)
 _SLEEVE_FADE_CM = 4.0  # a torso's depth factor fades out over this much of a sleeve
 
+#: How far a top's shoulders and neck lie behind its chest, at the neck's height, over the
+#: body's chest depth (generator version 6, ``shift_shoulders_back``), drawn uniformly per
+#: garment: a standing body's neck and shoulders sit behind the middle of its chest, and a
+#: worn top hangs from them, so its whole cross-section over the shoulders, back and front,
+#: lies further back than version 5's (which only thinned the front): the real t-shirts of
+#: ``../shared/data/real-dev`` still lie 0.1-0.2 of their depth behind version 5's in the top
+#: eighth of their height (``benchmarks/depth_oracle.py``'s band middles). 0.16 of a chest
+#: depth is about 3.8 cm.
+SHOULDERS_BACK = (0.04, 0.16)
+
 
 def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: float
               ) -> np.ndarray:
@@ -208,6 +218,17 @@ def slope_front(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: f
     """
     factor = 1.0 - (1.0 - slope) * smoothstep(body.armpit_y, body.neck_y, xy[:, 1])
     return depth * _off_the_sleeves(factor, xy, sleeve_start_x)
+
+
+def shift_shoulders_back(v: np.ndarray, body: Body, back: float) -> np.ndarray:
+    """A top's vertices (V, 3, cm) with everything above the armpit moved back: by 0 at the
+    armpit's height and below, ``back`` times the body's chest depth at the neck's and
+    above, along a smoothstep between. A shear along the depth axis: sleeves move with the
+    shoulders they hang from, nothing tears, and the front view is unchanged."""
+    out = np.array(v, dtype=np.float64)
+    out[:, 2] -= (back * 2.0 * body.chest_half_depth
+                  * smoothstep(body.armpit_y, body.neck_y, out[:, 1]))
+    return out
 
 
 def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params: dict,
@@ -307,15 +328,20 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
     stream = [int(seed), sorted(FAMILIES).index(family)]
     rng = np.random.default_rng(stream)
     body = body or sample_body(rng)
-    # Drawn from a stream of its own, so a version 4 garment's other parameters, body and
-    # cloth detail are the same in version 5.
+    # Drawn from streams of their own, so a version 4 garment's other parameters, body and
+    # cloth detail are the same in versions 5 and 6 (and version 5's slope in version 6).
+    top = FAMILIES[family].kind == "top"
     slope = (float(np.random.default_rng([*stream, 5]).uniform(*FRONT_SLOPE))
-             if version >= 5 and FAMILIES[family].kind == "top" else None)
+             if version >= 5 and top else None)
+    back = (float(np.random.default_rng([*stream, 6]).uniform(*SHOULDERS_BACK))
+            if version >= 6 and top else None)
     last_error = "no valid pattern"
     for _attempt in range(25):
         p = sample_params(family, rng)
         if slope is not None:
             p["front_slope"] = slope
+        if back is not None:
+            p["shoulders_back"] = back
         if params:
             p.update(params)
         pattern = build_pattern(family, p, body)
@@ -329,6 +355,8 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
         except PanelError as exc:  # draw the other parameters and the cloth detail again
             last_error = str(exc)
             continue
+        if back is not None:
+            v = shift_shoulders_back(v, body, p["shoulders_back"])
         v = taubin_smooth(v, f, _boundary_vertices(f, len(v)))
         v, center, scale = normalize(v)
         return Garment(v, f, family, p, int(seed), FAMILIES[family].loops(p), body.to_json(),

@@ -11,7 +11,10 @@
 #: dresses ran inside the body); garments that were deep enough are unchanged. 5: a top's front
 #: slopes back above the bust (``generate.slope_front``: its depth at the neck's height 0.25-0.6
 #: of what the pattern gives, ``FRONT_SLOPE``), as worn tops' fronts do; skirts, trousers and
-#: shorts are unchanged, and a top's other parameters are those of version 4.
-GENERATOR_VERSION = 5
+#: shorts are unchanged, and a top's other parameters are those of version 4. 6: a top's
+#: shoulders and neck lie behind its chest (``generate.shift_shoulders_back``: everything above
+#: the armpit moved back, up to 0.04-0.16 of the body's chest depth at the neck's height,
+#: ``SHOULDERS_BACK``), as a standing body's do; the rest is version 5's.
+GENERATOR_VERSION = 6
 #: The versions this generator can still make (``generate_garment(version=...)``).
-GENERATOR_VERSIONS = (3, 4, 5)
+GENERATOR_VERSIONS = (3, 4, 5, 6)
