@@ -338,7 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "jackets' fronts too wide (models/MODEL_CARD.md)")
     b.add_argument("--generator", type=int, default=GENERATOR_VERSION, metavar="V",
                    help=f"garment generator version, one of {GENERATOR_VERSIONS} (default "
-                        f"{GENERATOR_VERSION}; the shipped model's decoder learned version 5's "
+                        f"{GENERATOR_VERSION}; the shipped model's decoder learned version 6's "
                         f"garments, its encoders version 3's sketches)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=_dataset_build)
