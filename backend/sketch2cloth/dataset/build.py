@@ -44,6 +44,8 @@ from sketch2cloth.garments.generate import generate_garment, write_obj
 from sketch2cloth.garments.versions import GENERATOR_VERSION, GENERATOR_VERSIONS
 from sketch2cloth.geometry.topology import mesh_stats
 
+_TOPS = tuple(name for name, family in FAMILIES.items() if family.kind == "top")
+
 FORMAT_VERSION = 1
 #: The families each generator version changed (``GENERATOR_VERSION``'s history is in
 #: ``sketch2cloth.garments.versions``); the others' garments are bit-identical to the version
@@ -53,8 +55,8 @@ GENERATOR_CHANGES: dict[int, tuple[str, ...]] = {
     2: ("tshirt", "dress", "skirt"),
     3: ("tshirt", "longsleeve", "dress"),
     4: tuple(FAMILIES),
-    5: tuple(name for name, family in FAMILIES.items() if family.kind == "top"),
-    6: tuple(name for name, family in FAMILIES.items() if family.kind == "top"),
+    5: _TOPS,
+    6: _TOPS,
 }
 N_VIEWS = 36
 IMAGE_SIZE = 256

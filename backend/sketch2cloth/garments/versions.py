@@ -13,7 +13,7 @@
 #: of what the pattern gives, ``FRONT_SLOPE``), as worn tops' fronts do; skirts, trousers and
 #: shorts are unchanged, and a top's other parameters are those of version 4. 6: a top's
 #: shoulders and neck lie behind its chest (``generate.shift_shoulders_back``: everything above
-#: the armpit moved back, up to 0.04-0.16 of the body's chest depth at the neck's height,
+#: the armpit moved back, by 0.04-0.16 of the body's chest depth at the neck's height,
 #: ``SHOULDERS_BACK``), as a standing body's do; the rest is version 5's.
 GENERATOR_VERSION = 6
 #: The versions this generator can still make (``generate_garment(version=...)``).
