@@ -655,8 +655,12 @@ def test_a_second_reading_in_more_pieces_is_not_kept(pipe, sketches, tmp_path, m
 
     path = _folded(sketches["tshirt"][0], tmp_path / "folded.png")
     second = pipe.encode(outline_strokes(prepare_sketch(path) > 0.5))
+    faces_of_second = len(pipe.mesh_from_latent(second).faces)
     monkeypatch.setattr(module, "MISFIT_PX", 0.0)
-    assert pipe.generate(path).reading == "outline"  # the outline draws this sketch better
+    # the outline's reading made to draw this sketch better (whether it does is the model's)
+    better = lambda v, f, p: 1.0 if len(f) == faces_of_second else 2.0  # noqa: E731
+    monkeypatch.setattr(module, "drawing_misfit", better)
+    assert pipe.generate(path).reading == "outline"
     in_two = lambda g: 2 if np.array_equal(g.latent, second) else 1  # noqa: E731
     monkeypatch.setattr(module, "pieces", in_two)
     g = pipe.generate(path)
@@ -664,7 +668,6 @@ def test_a_second_reading_in_more_pieces_is_not_kept(pipe, sketches, tmp_path, m
     monkeypatch.setattr(module, "pieces", lambda g: 3 - in_two(g))  # the first in two
     assert pipe.generate(path).reading == "outline"  # fewer pieces are allowed
     # ...and taken even where they draw the sketch worse: a garment is one sheet.
-    faces_of_second = len(pipe.mesh_from_latent(second).faces)
     worse = lambda v, f, p: 2.0 if len(f) == faces_of_second else 1.0  # noqa: E731
     monkeypatch.setattr(module, "drawing_misfit", worse)
     assert pipe.generate(path).reading == "outline"
@@ -746,9 +749,11 @@ def test_a_pinhole_on_the_mirror_plane_the_field_sees_open_is_closed(pipe, monke
     hv, hf, _ = repair.remove_unreferenced_vertices(v, real.faces[~near])
     holed = dataclasses.replace(real, vertices=hv, faces=hf)
     rings = repair.boundary_rings(hf)
-    assert len(rings) == len(boundary_loops(sheet.faces)) + 1
+    # one ring more than the field's own extraction (which may hold small holes of its own
+    # that the repairs close: session 35's decoder's does)
+    assert len(rings) == len(repair.boundary_rings(real.faces)) + 1
     smoothed = module.smooth(hv, hf)  # holes are told from openings smoothed
-    hole = min(rings, key=lambda r: repair.ring_perimeter(smoothed, r))
+    hole = min(rings, key=lambda r: np.linalg.norm(smoothed[r].mean(axis=0) - centre))
     assert (module.TINY_HOLE_PERIMETER < repair.ring_perimeter(smoothed, hole)
             < module.MIRROR_HOLE_PERIMETER)
     assert smoothed[hole, 0].min() < 0.0 < smoothed[hole, 0].max()
@@ -766,8 +771,9 @@ def test_a_pinhole_on_the_mirror_plane_the_field_sees_open_is_closed(pipe, monke
     monkeypatch.setattr(pipe, "field", open_there)
     out = pipe.mesh_from_latent(code)
     assert len(boundary_loops(out.faces)) == len(boundary_loops(sheet.faces))
-    monkeypatch.setattr(module, "MIRROR_HOLE_PERIMETER", 0.0)
-    assert len(boundary_loops(pipe.mesh_from_latent(code).faces)) == len(rings)
+    monkeypatch.setattr(module, "MIRROR_HOLE_PERIMETER", 0.0)  # without the rule it stays
+    assert len(boundary_loops(pipe.mesh_from_latent(code).faces)) == len(
+        boundary_loops(sheet.faces)) + 1
 
 
 @pytest.fixture(scope="module")
