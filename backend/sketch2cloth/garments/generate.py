@@ -148,6 +148,8 @@ _SLEEVE_FADE_CM = 4.0  # a torso's depth factor fades out over this much of a sl
 #: eighth of their height (``benchmarks/depth_oracle.py``'s band middles). 0.16 of a chest
 #: depth is about 3.8 cm.
 SHOULDERS_BACK = (0.04, 0.16)
+#: A top's parameters added by later generator versions: (name, the version, its range).
+_ADDED_TOP_PARAMS = (("front_slope", 5, FRONT_SLOPE), ("shoulders_back", 6, SHOULDERS_BACK))
 
 
 def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: float
@@ -328,20 +330,15 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
     stream = [int(seed), sorted(FAMILIES).index(family)]
     rng = np.random.default_rng(stream)
     body = body or sample_body(rng)
-    # Drawn from streams of their own, so a version 4 garment's other parameters, body and
-    # cloth detail are the same in versions 5 and 6 (and version 5's slope in version 6).
-    top = FAMILIES[family].kind == "top"
-    slope = (float(np.random.default_rng([*stream, 5]).uniform(*FRONT_SLOPE))
-             if version >= 5 and top else None)
-    back = (float(np.random.default_rng([*stream, 6]).uniform(*SHOULDERS_BACK))
-            if version >= 6 and top else None)
+    # The tops' parameters that later versions added, each drawn from a stream of its own
+    # (the version that added it), so a version 4 garment's other parameters, body and cloth
+    # detail are the same in versions 5 and 6, and version 5's slope in version 6.
+    added = {name: float(np.random.default_rng([*stream, since]).uniform(*bounds))
+             for name, since, bounds in _ADDED_TOP_PARAMS
+             if version >= since and FAMILIES[family].kind == "top"}
     last_error = "no valid pattern"
     for _attempt in range(25):
-        p = sample_params(family, rng)
-        if slope is not None:
-            p["front_slope"] = slope
-        if back is not None:
-            p["shoulders_back"] = back
+        p = {**sample_params(family, rng), **added}
         if params:
             p.update(params)
         pattern = build_pattern(family, p, body)
@@ -351,11 +348,11 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
         spacing = _spacing(pattern)
         try:
             v, f = _assemble(pattern, spacing, rng, p, body if version >= 4 else None,
-                             p.get("front_slope") if slope is not None else None)
+                             p["front_slope"] if "front_slope" in added else None)
         except PanelError as exc:  # draw the other parameters and the cloth detail again
             last_error = str(exc)
             continue
-        if back is not None:
+        if "shoulders_back" in added:
             v = shift_shoulders_back(v, body, p["shoulders_back"])
         v = taubin_smooth(v, f, _boundary_vertices(f, len(v)))
         v, center, scale = normalize(v)
