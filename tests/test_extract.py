@@ -614,3 +614,116 @@ def test_short_loops_the_field_sees_open_stay_open_unless_tiny():
     assert len(boundary_loops(kept[1])) == 2 and len(kept[0]) == len(tube)
     tiny = close_holes(probe, tube, faces, 0.25, opening_ratio=0.8, min_perimeter=0.2)
     assert len(boundary_loops(tiny[1])) == 0
+
+
+def _band(radius: float = 0.2, height: float = 0.3, n_around: int = 96, n_up: int = 16):
+    """A grid tube along +y (a strap's band: two rims) and its exact UDF, with the angular
+    step between its vertex columns."""
+    theta = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
+    ys = np.linspace(0.0, height, n_up)
+    grid = np.stack(np.meshgrid(theta, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+    vertices = np.stack([radius * np.cos(grid[:, 0]), grid[:, 1], radius * np.sin(grid[:, 0])],
+                        axis=1)
+    faces = []
+    for i in range(n_around):
+        for j in range(n_up - 1):
+            a, b = i * n_up + j, ((i + 1) % n_around) * n_up + j
+            faces += [(a, a + 1, b), (b, a + 1, b + 1)]
+
+    def udf(points):
+        rho = np.linalg.norm(points[:, [0, 2]], axis=1)
+        over = np.maximum(np.abs(points[:, 1] - height / 2) - height / 2, 0)
+        return np.hypot(rho - radius, over)
+
+    return vertices, np.array(faces, np.int64), udf, 2 * np.pi * radius / n_around
+
+
+def _cut(vertices, faces, top: float, columns: int = 1):
+    """The band with ``columns`` columns of faces from angle 0 removed from its bottom rim up
+    to ``top`` (a slit: right through the band when ``top`` is above it)."""
+    mid = vertices[faces].mean(axis=1)
+    angle = np.arctan2(mid[:, 2], mid[:, 0])
+    slit = (angle > 0) & (angle < columns * 2 * np.pi / 96) & (mid[:, 1] < top)
+    return faces[~slit]
+
+
+def test_a_slit_the_field_has_cloth_across_is_zipped_and_its_loops_come_back():
+    from sketch2cloth.extract.udf_to_mesh import close_holes, zip_slits
+
+    vertices, faces, udf, step = _band()
+    # Cut right through, as a tank's strap was: the two rims become one loop.
+    through = _cut(vertices, faces, 1.0)
+    assert len(boundary_loops(through)) == 1
+    zipped, count = zip_slits(FieldProbe(udf), vertices, through, 2 * step, 0.5 * step)
+    assert count == 1 and len(zipped) > len(through)
+    np.testing.assert_array_equal(zipped[:len(through)], through)
+    assert len(boundary_loops(zipped)) == 2
+    assert non_manifold_edges(zipped) == 0 and non_manifold_vertices(zipped) == 0
+    assert is_consistently_oriented(zipped) and connected_components(zipped)[0] == 1
+    # The strip lies in the slit: each new face is a sliver of the band, not a fan across it.
+    new = vertices[zipped[len(through):]]
+    assert np.linalg.norm(new - new.mean(axis=1, keepdims=True), axis=2).max() < 2 * step
+    # A notch halfway up: zipped too; what is left at its tip is a small hole for close_holes.
+    notch = _cut(vertices, faces, 0.15)
+    assert len(boundary_loops(notch)) == 2
+    zipped, count = zip_slits(FieldProbe(udf), vertices, notch, 2 * step, 0.5 * step)
+    assert count == 1 and non_manifold_edges(zipped) == 0 and is_consistently_oriented(zipped)
+    rims = sorted(repair.ring_perimeter(vertices, r) for r in repair.boundary_rings(zipped))
+    assert len(rims) == 3 and rims[0] < 12 * step  # the tip's hole, then the two rims
+    assert rims[1] > 2 * np.pi * 0.2 * 0.98
+    closed_v, closed_f = close_holes(FieldProbe(udf), vertices, zipped, 12 * step)
+    assert len(boundary_loops(closed_f)) == 2
+    # Asked to zip only slits between two openings, it leaves the notch and zips the cut.
+    assert zip_slits(udf, vertices, notch, 2 * step, 0.5 * step, min_opening=0.18)[1] == 0
+    assert zip_slits(udf, vertices, through, 2 * step, 0.5 * step, min_opening=0.18)[1] == 1
+    # Either limit 0 zips nothing.
+    assert zip_slits(udf, vertices, through, 0.0, 0.5 * step) == (through, 0)
+    assert zip_slits(udf, vertices, through, 2 * step, 0.0) == (through, 0)
+
+
+def test_a_narrow_real_opening_and_a_folded_hem_are_not_zipped():
+    from sketch2cloth.extract.udf_to_mesh import zip_slits
+    from sketch2cloth.geometry.distance import unsigned_distance
+
+    vertices, faces, _, step = _band()
+    # A slot two columns wide that is really there: across it the nearest cloth is its rim,
+    # half a slot (a column) away. (One a column wide is as near its rim as the limit: no
+    # field tells a real opening that narrow from a slit.)
+    slot = _cut(vertices, faces, 1.0, columns=2)
+
+    def slotted(points):
+        return unsigned_distance(points, vertices, slot)
+
+    kept, count = zip_slits(FieldProbe(slotted), vertices, slot, 2 * step, 0.5 * step)
+    assert count == 0 and kept is slot
+    # Read at twice the cloth limit, the same slot is zipped: the field decides.
+    assert zip_slits(FieldProbe(slotted), vertices, slot, 2 * step, 1.2 * step)[1] == 1
+
+    # A strip folded back on itself (a hairpin, its two layers 1.5 steps apart): its rims
+    # come back within the gap far along the loop, with cloth halfway between under a loose
+    # limit, but both sides point the same way (down, or out at the open end): not a slit.
+    n, h = 40, 0.02
+    xs, ys, gap = np.linspace(0.0, 1.0, n), np.linspace(0.0, 0.2, 11), 1.5 * h
+    def column(x, z):
+        return np.stack([np.full(11, x), ys, np.full(11, z)], axis=1)
+
+    bend = np.linspace(0, np.pi, 7)[1:-1]
+    fold = np.concatenate([column(x, 0.0) for x in xs]
+                          + [column(1.0 + gap / 2 * np.sin(t), gap / 2 * (1 - np.cos(t)))
+                             for t in bend]
+                          + [column(x, gap) for x in xs[::-1]])
+    strip = []
+    for c in range(len(fold) // 11 - 1):
+        a, b = c * 11, (c + 1) * 11
+        for j in range(10):
+            strip += [(a + j, b + j, a + j + 1), (b + j, b + j + 1, a + j + 1)]
+    strip = orient_faces(fold, np.array(strip, np.int64))
+    assert len(boundary_loops(strip)) == 1 and non_manifold_edges(strip) == 0
+
+    def folded(points):
+        return unsigned_distance(points, fold, strip)
+
+    probe = FieldProbe(folded)
+    assert zip_slits(probe, fold, strip, 2 * h, h)[1] == 0
+    # Without the rule on the sides' directions the hem would be zipped to itself.
+    assert zip_slits(probe, fold, strip, 2 * h, h, facing=-1.5)[1] >= 1

@@ -487,6 +487,40 @@ def test_a_v_neck_comes_out_as_deep_as_drawn_and_its_edits_keep_it(pipe):
     assert len(boundary_loops(kept.faces)) == 4
 
 
+def test_a_tank_top_keeps_both_straps_where_the_extraction_slit_one(pipe, monkeypatch):
+    """The decoder is unsure where a tank's front strap lies (its slope back over the shoulder
+    does not show from the front): the field has two close sheets there, and the extraction
+    slit one strap right through (a fresh tank, seed 900002: its neckline and an armhole one
+    loop). The slit is zipped shut: neckline, two armholes and the hem, in one sheet."""
+    import sketch2cloth.pipeline as module
+
+    truth = generate_garment("tank", 900002)
+    sketch = render_sketch(truth.vertices, truth.faces, azimuth_camera(0))
+    g = pipe.generate(sketch)
+    assert len(boundary_loops(g.faces)) == 4 == truth.expected_loops
+    assert g.stats()["components"] == 1 and g.stats()["non_manifold_edges"] == 0
+    monkeypatch.setattr(module, "SLIT_GAP_CELLS", 0.0)
+    assert len(boundary_loops(pipe.generate(sketch).faces)) == 3  # the premise: one strap cut
+
+
+def test_a_top_read_as_a_jacket_whose_sketch_draws_no_front_edges_gets_its_drawn_neck(
+        pipe, monkeypatch):
+    """A code can read as a jacket (the nearest training codes) where the sketch draws a
+    closed top: no front edges to cut, but the neck opening it draws is cut as for a top (a
+    closed jacket has a neck too). A test long-sleeve top read as a jacket came out with its
+    neck filled (session 36)."""
+    truth = generate_garment("longsleeve", 424244, {"neck_shape": 1.15, "neck_depth_cm": 16.0})
+    sketch = render_sketch(truth.vertices, truth.faces, azimuth_camera(0))
+    monkeypatch.setattr(pipe, "kind", lambda latent, neighbours=5: "jacket")
+    g = pipe.generate(sketch)
+    assert g.opening is not None and g.opening.closed  # a neck opening, not a front's
+    own = pipe.mesh_from_latent(g.latent)
+    tip = neck_bottom(truth.vertices, truth.faces)
+    assert neck_bottom(own.vertices * g.box_scale + g.box_offset, own.faces) > tip + 0.1
+    assert neck_bottom(g.vertices, g.faces) == pytest.approx(tip, abs=0.04)
+    assert len(boundary_loops(g.faces)) == 4 and g.stats()["components"] == 1
+
+
 def test_a_neckline_redrawn_deeper_from_the_front_is_cut_deeper(pipe):
     """A V-neck t-shirt's front view redrawn with a deeper V: the edit moves the neckline as
     far as the drawn V lies from the shown one, so the edited mesh's V goes down to the new

@@ -32,7 +32,7 @@ from sketch2cloth.edit.optimize import (
     ink_pixels,
 )
 from sketch2cloth.extract.repair import remove_small_components, remove_unreferenced_vertices
-from sketch2cloth.extract.udf_to_mesh import close_holes, extract_open_surface
+from sketch2cloth.extract.udf_to_mesh import close_holes, extract_open_surface, zip_slits
 from sketch2cloth.geometry.topology import connected_components, mesh_stats
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
@@ -116,6 +116,28 @@ the torso passes near the front panels and the back, so the two tests above took
 and closed it with a fan through the body (session 20). On the 116 test garments and 16
 training jackets' own codes (ens6), the torn skirt sides the tear test closes have a spread of
 0.04 to 0.10, the jackets' openings it closed 0.20 to 0.39."""
+
+SLIT_GAP_CELLS = 2.0
+SLIT_CLOTH_CELLS = 0.5
+"""Slits up to this many cells wide, where the field is below ``SLIT_CLOTH_CELLS`` cells
+halfway across, are zipped shut before holes are closed (``extract.udf_to_mesh.zip_slits``).
+Where the decoder is unsure which of two close sheets a tank top's front strap lies on (the
+strap's slope back over the shoulder, which a front view does not show), the extraction left a
+slit of one to one and a half cells through the strap on one side: 3 of the 12 fresh tanks of
+``benchmarks/compare_models.py --fresh 12`` and one of the 14 test tanks lost a strap (their
+neckline and an armhole one loop), and 3 more fresh tanks had a notch into one. Halfway across
+those slits the field was 0.05 to 0.31 cells (median per slit); the one narrow real gap found
+beside them (a test tank's neckline) had 0.95, and the one hem that came back within two cells
+of itself (a fluted skirt) did not face itself."""
+
+SLIT_MIN_OPENING = 0.6
+"""Only slits right through the cloth between two openings are zipped, each of the two loops
+zipping leaves at least this long (garment units): the sheets either side of a slit overlap a
+little, so the strip is a small step in the cloth, worth it where a strap is cut through, not
+for a notch into it. The cut tank straps left loops of 1.7 to 2.5 (neckline, armhole);
+zipping a slit into a test tank's armhole that left a loop of 0.53 (which ``close_holes`` then
+closed as a tear) turned a flap into a crease (chamfer 0.935 -> 0.989), and notches leave
+0.09 to 0.21."""
 
 HOLE_SMOOTHING_ITERATIONS = 10
 """Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
@@ -281,21 +303,33 @@ ARM_CANDIDATES = 2
 """How many training codes of each of ``ARM_KINDS`` are tried on such a sketch."""
 
 SMOOTHING_ITERATIONS = 30
-"""Taubin smoothing (lambda 0.5, mu -0.53) of extracted meshes: it removes marching cubes'
-terraces without shrinking the garment. On 16 test garments it lowered EMD from 8.2 to 6.2
-x1e-2 and chamfer from 1.59 to 1.48 x1e-3, in 0.02 s."""
+"""Smoothing steps on extracted meshes: they remove marching cubes' terraces. On 16 test
+garments they lowered EMD from 8.2 to 6.2 x1e-2 and chamfer from 1.59 to 1.48 x1e-3, in
+0.02 s. The steps are trimesh's ``filter_taubin`` with lambda 0.5 and ``nu`` -0.53; trimesh
+subtracts ``nu`` times the Laplacian, so given mu's sign (as here since the first release) its
+dilating steps smooth too: each of the 30 moves a vertex half (or 0.53) of the way to its
+neighbours' mean, and the mesh shrinks a little (a sphere of radius 0.5: 0.479), which the box
+fit's stretch to the sketch then mostly undoes. Session 36 measured the Taubin filter the
+call was meant to be (``nu`` 0.53; one run, v6dec12, the plain path): the 116 test garments'
+chamfer 0.889 -> 0.875 x1e-3, F@0.01 0.301 -> 0.314, loops right 114 -> 115, but EMD 5.08 ->
+5.25 x1e-2; 48 fresh garments 1.260 -> 1.241, EMD 5.29 -> 5.49; real-dev 4.872 -> 4.759, EMD
+8.74 -> 8.23. Mixed, and with less pull on the rims the slit through a tank's strap stays
+wider than ``SLIT_GAP_CELLS`` and a fitted test t-shirt lies further from its sketch (2.26 px
+against the test's 1.8; four more tests' figures moved): the smoothing stays as it was
+shipped and measured."""
 
 
 def smooth(vertices: np.ndarray, faces: np.ndarray, iterations: int = SMOOTHING_ITERATIONS
            ) -> np.ndarray:
-    """Taubin-smoothed vertices (V, 3) float64 of a mesh (faces (F, 3) int64 unchanged)."""
+    """Smoothed vertices (V, 3) float64 of a mesh (faces (F, 3) int64 unchanged; the steps of
+    ``SMOOTHING_ITERATIONS``)."""
     import trimesh
     from trimesh.smoothing import filter_taubin
 
     if iterations <= 0 or len(faces) == 0:
         return vertices
     mesh = trimesh.Trimesh(vertices, faces, process=False)
-    filter_taubin(mesh, lamb=0.5, nu=-0.53, iterations=iterations)
+    filter_taubin(mesh, lamb=0.5, nu=-0.53, iterations=iterations)  # see SMOOTHING_ITERATIONS
     return np.asarray(mesh.vertices, dtype=np.float64)
 
 
@@ -627,15 +661,19 @@ class Pipeline:
                                    min_component_fraction=SCRAP_AREA)
         t1 = time.perf_counter()
         vertices = smooth(res.vertices, res.faces)
-        # Holes are told from openings on the smoothed mesh, whose loops are no longer jagged.
+        # Slits and holes are told from openings on the smoothed mesh, whose loops are no
+        # longer jagged.
+        cell = 2.0 / int(resolution)
+        zipped, _ = zip_slits(udf, vertices, res.faces, SLIT_GAP_CELLS * cell,
+                              SLIT_CLOTH_CELLS * cell, min_opening=SLIT_MIN_OPENING)
         field_tests = hole_field_ratio > 0
         closed, faces = close_holes(
-            udf, vertices, res.faces, HOLE_PERIMETER, hole_field_ratio,
+            udf, vertices, zipped, HOLE_PERIMETER, hole_field_ratio,
             tear_ratio=TEAR_FIELD_RATIO if field_tests else 0.0, tear_fill=TEAR_FILL_RATIO,
             tear_up=(0.0, 1.0, 0.0), opening_ratio=OPENING_RATIO if field_tests else 0.0,
             min_perimeter=TINY_HOLE_PERIMETER, tear_flatness=TEAR_FLATNESS,
             mirror_perimeter=MIRROR_HOLE_PERIMETER)
-        if len(faces) > len(res.faces):
+        if len(faces) > len(zipped):  # fans round new vertices; a zip's strip needs none
             closed = smooth(closed, faces, HOLE_SMOOTHING_ITERATIONS)
         kept = remove_small_components(closed, faces, SCRAP_AREA)
         if len(kept) < len(faces):
@@ -701,13 +739,15 @@ class Pipeline:
 
         ``garment`` is the final, stretched garment of ``prepared`` (``prepare_sketch``'s
         array); nothing changes unless its code reads as a jacket (``OPENING_KINDS``) and the
-        sketch draws a front opening, or as a top (``NECKLINE_KINDS``) and the sketch draws a
-        neck opening.
+        sketch draws a front opening or a neck opening (a closed jacket has a neck too), or as
+        a top (``NECKLINE_KINDS``) and the sketch draws a neck opening.
         """
         t = time.perf_counter()
         reader = opening_reader(self.kind(garment.latent))
         if reader is not None:
             garment.opening = reader(prepared)
+            if garment.opening is None and reader is read_front_opening:
+                garment.opening = read_neckline(prepared)
         if garment.opening is not None:
             garment.vertices, garment.faces = open_front(garment.vertices, garment.faces,
                                                          garment.opening, garment.warp)

@@ -446,3 +446,170 @@ def extract_open_surface(
         timings=clock.finish(),
         collapsed_vertices=collapsed,
     )
+
+
+def _ring_outward(vertices: np.ndarray, faces: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """(k, 3) unit directions at a boundary ring's vertices, in the cloth's tangent plane,
+    perpendicular to the ring and pointing away from the cloth (past the rim).
+
+    ``ring`` runs in the direction of its half-edges, so the cloth lies to the left of it seen
+    from the faces' normal side and the outward direction is tangent x normal.
+    """
+    around = faces[np.isin(faces, ring).any(axis=1)]  # the faces at the ring
+    tri = vertices[around]
+    face_normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normals = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(normals, around[:, k], face_normals)
+    p = vertices[ring]
+    tangent = np.roll(p, -1, axis=0) - np.roll(p, 1, axis=0)
+    out = np.cross(tangent, normals[ring])
+    return out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-20)
+
+
+def _slit_runs(pairs: np.ndarray, k: int, min_length: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Runs of facing vertex pairs (i, j), i < j, of one ring of ``k`` vertices: chains of
+    consecutive i whose partners j step back along the ring (a slit's two sides run against
+    each other). Returns (A, B) ring positions per run: A ascending, B descending, disjoint."""
+    partner = np.full(k, -1, dtype=np.int64)
+    partner[pairs[:, 0]] = pairs[:, 1]
+    runs, i = [], 0
+    while i < k:
+        if partner[i] < 0:
+            i += 1
+            continue
+        start = i
+        while i + 1 < k and partner[i + 1] >= 0 and 0 <= partner[i] - partner[i + 1] <= 3:
+            i += 1
+        a = np.arange(start, i + 1)
+        b = np.arange(partner[start], partner[i] - 1, -1)
+        if len(a) >= min_length and b[-1] > a[-1] + 1:
+            runs.append((a, b))
+        i += 1
+    return runs
+
+
+def _ladder(vertices: np.ndarray, a: np.ndarray, b: np.ndarray) -> list[list[int]]:
+    """Triangles joining chain ``a`` (vertex ids, its boundary half-edges a[k] -> a[k+1]) to
+    chain ``b`` (its half-edges b[m+1] -> b[m]): each step advances the chain whose next
+    diagonal is shorter; the faces run against both chains' half-edges."""
+    faces, k, m = [], 0, 0
+    while k < len(a) - 1 or m < len(b) - 1:
+        step_a = k < len(a) - 1 and (
+            m == len(b) - 1
+            or np.linalg.norm(vertices[a[k + 1]] - vertices[b[m]])
+            <= np.linalg.norm(vertices[a[k]] - vertices[b[m + 1]]))
+        if step_a:
+            faces.append([a[k + 1], a[k], b[m]])
+            k += 1
+        else:
+            faces.append([a[k], b[m], b[m + 1]])
+            m += 1
+    return faces
+
+
+def zip_slits(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndarray,
+              gap: float, cloth: float, facing: float = 0.0, min_length: int = 3,
+              min_opening: float = 0.0) -> tuple[np.ndarray, int]:
+    """Zip shut the slits an extraction leaves in a sheet where the field has cloth.
+
+    Where a learned field is unsure which of two close sheets the cloth lies on (a tank top's
+    front strap, whose slope a front view does not show), the extraction can switch between
+    them and leave a slit of a cell or two across the cloth: a notch into the strap, or a cut
+    right through it, which joins the neckline and an armhole into one loop. Its two sides are
+    the rims of the two sheets, a cell or two apart and often overlapping a little. A slit is
+    where a boundary loop comes back within ``gap`` of itself, far along it (at least four
+    times the gap's width and three ``gap``), its two sides' outward directions (in the cloth,
+    away from it) pointing against each other (their dot product at most ``-facing``) and the
+    field below ``cloth`` halfway between them. A hem that folds onto itself is not a slit (both
+    its sides point down), nor is a narrow real opening (the field halfway across it is its
+    half-width).
+    Runs of at least ``min_length`` such pairs are joined by a strip of triangles (``_ladder``);
+    the small hole left at a notch's tip is for ``close_holes``. With ``min_opening``, only
+    slits right through the cloth between two openings are zipped: the loop must fall into two
+    loops at least that long. (The sheets on either side of a slit overlap a little, so the
+    strip is a small step in the cloth: worth it where a strap is cut, not for a notch.)
+
+    Args:
+        udf: the field (or a ``FieldProbe``). vertices: (V, 3) float. faces: (F, 3) int64,
+            consistently oriented.
+        gap: widest slit zipped (garment units). cloth: largest field value halfway across it.
+            Either 0: nothing is zipped.
+        facing, min_length, min_opening: see above.
+
+    Returns:
+        faces with the strips added (the vertices are unchanged), and how many slits were
+        zipped.
+    """
+    from scipy.spatial import cKDTree
+
+    if gap <= 0 or cloth <= 0:
+        return faces, 0
+    probe = udf if isinstance(udf, FieldProbe) else FieldProbe(udf)
+    added, zipped, n, used = [], 0, len(vertices), set()
+    known: set[int] | None = None  # the mesh's edge keys lo * n + hi, once a slit is found
+    for ring in repair.boundary_rings(faces):
+        p = vertices[ring]
+        pairs = cKDTree(p).query_pairs(gap, output_type="ndarray")
+        if not len(pairs):
+            continue
+        step = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+        arc = np.concatenate([[0.0], np.cumsum(step)[:-1]])
+        along = np.abs(arc[pairs[:, 1]] - arc[pairs[:, 0]])
+        along = np.minimum(along, step.sum() - along)
+        width = np.linalg.norm(p[pairs[:, 1]] - p[pairs[:, 0]], axis=1)
+        far = along >= np.maximum(4.0 * width, 3.0 * gap)
+        if not far.any():
+            continue
+        pairs, width = pairs[far], width[far]
+        out = _ring_outward(vertices, faces, ring)
+        facing_pairs = (out[pairs[:, 0]] * out[pairs[:, 1]]).sum(axis=1) <= -facing
+        if not facing_pairs.any():
+            continue
+        pairs, width = pairs[facing_pairs], width[facing_pairs]
+        d, _ = probe(((p[pairs[:, 0]] + p[pairs[:, 1]]) / 2).astype(np.float32))
+        pairs, width = pairs[d < cloth], width[d < cloth]
+        if not len(pairs):
+            continue
+        # The ring is turned to start off every pair, so no run wraps round its end; each i
+        # keeps its nearest partner j > i.
+        free = np.setdiff1d(np.arange(len(ring)), pairs.ravel())
+        if not len(free):
+            continue
+        turned = np.roll(ring, -int(free[0]))
+        pairs = np.sort((pairs - int(free[0])) % len(ring), axis=1)
+        pairs = pairs[np.lexsort((width, pairs[:, 0]))]
+        pairs = pairs[np.concatenate([[True], pairs[1:, 0] != pairs[:-1, 0]])]
+        length = np.linalg.norm(vertices[np.roll(turned, -1)] - vertices[turned], axis=1)
+        for a, b in _slit_runs(pairs, len(ring), min_length):
+            inner = length[a[-1]:b[-1]].sum()  # round the far end, a[-1] to b[-1]
+            if min(inner, length.sum() - inner) < min_opening:
+                continue
+            a, b = turned[a], turned[b]
+            if used.intersection(a.tolist()) or used.intersection(b.tolist()):
+                continue  # a run beside one zipped already (the ring it was found on is split)
+            strip = np.asarray(_ladder(vertices, a, b), dtype=np.int64)
+            new = np.sort(strip[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+            keys = set((new[:, 0] * n + new[:, 1]).tolist()) - _chain_keys(a, b, n)
+            if known is None:
+                edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]],
+                                                faces[:, [2, 0]]]), axis=1)
+                known = set((edges[:, 0] * n + edges[:, 1]).tolist())
+            if keys & known:
+                continue  # a diagonal the mesh has already: zipping would make it non-manifold
+            known |= keys
+            used.update(a.tolist() + b.tolist())
+            added.append(strip)
+            zipped += 1
+    if not added:
+        return faces, 0
+    return np.concatenate([faces, *added]), zipped
+
+
+def _chain_keys(a: np.ndarray, b: np.ndarray, n: int) -> set[int]:
+    """Edge keys lo * n + hi of the two chains' own boundary edges (a strip reuses them)."""
+    keys = set()
+    for chain in (a, b):
+        lo, hi = np.minimum(chain[:-1], chain[1:]), np.maximum(chain[:-1], chain[1:])
+        keys.update((lo * n + hi).tolist())
+    return keys
