@@ -506,9 +506,9 @@ def test_a_tank_top_keeps_both_straps_where_the_extraction_slit_one(pipe, monkey
 def test_a_top_read_as_a_jacket_whose_sketch_draws_no_front_edges_gets_its_drawn_neck(
         pipe, monkeypatch):
     """A code can read as a jacket (the nearest training codes) where the sketch draws a
-    closed top: no front edges to cut, but the neck opening it draws is cut as for a top (a
-    closed jacket has a neck too). A test long-sleeve top read as a jacket came out with its
-    neck filled (session 36)."""
+    closed top (in session 36 a long-sleeve top and a dress of the first 116 test garments):
+    no front edges to cut, but the neck opening it draws is cut as for a top (a closed jacket
+    has a neck too), down to the V's drawn tip where the decoder's neck is shallow."""
     truth = generate_garment("longsleeve", 424244, {"neck_shape": 1.15, "neck_depth_cm": 16.0})
     sketch = render_sketch(truth.vertices, truth.faces, azimuth_camera(0))
     monkeypatch.setattr(pipe, "kind", lambda latent, neighbours=5: "jacket")
