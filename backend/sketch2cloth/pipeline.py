@@ -125,7 +125,8 @@ Where the decoder is unsure which of two close sheets a tank top's front strap l
 strap's slope back over the shoulder, which a front view does not show), the extraction left a
 slit of one to one and a half cells through the strap on one side: 3 of the 12 fresh tanks of
 ``benchmarks/compare_models.py --fresh 12`` and one of the 14 test tanks lost a strap (their
-neckline and an armhole one loop), and 3 more fresh tanks had a notch into one. Halfway across
+neckline and an armhole one loop; the test tank's slit is not within two cells for three
+vertices running, and stays), and 3 more fresh tanks had a notch into one. Halfway across
 those slits the field was 0.05 to 0.31 cells (median per slit); the one narrow real gap found
 beside them (a test tank's neckline) had 0.95, and the one hem that came back within two cells
 of itself (a fluted skirt) did not face itself."""
@@ -140,7 +141,9 @@ closed as a tear) turned a flap into a crease (chamfer 0.935 -> 0.989), and notc
 0.09 to 0.21."""
 
 HOLE_SMOOTHING_ITERATIONS = 10
-"""Taubin iterations again after holes were closed, to relax the new fans into the cloth."""
+"""Smoothing steps again (those of ``SMOOTHING_ITERATIONS``) after holes were closed, to relax
+the new fans into the cloth. Off, on the 116 test garments (session 36, one run): chamfer 0.889
+-> 0.887 x1e-3, EMD 5.08 -> 5.10, garment by garment either way by up to 0.09; kept."""
 
 SCRAP_AREA = 0.01
 """Pieces with less than this share of the area are dropped, by the extractor before smoothing
