@@ -576,11 +576,11 @@ def zip_slits(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndarra
         free = np.setdiff1d(np.arange(len(ring)), pairs.ravel())
         if not len(free):
             continue
-        turned = np.roll(ring, -int(free[0]))
-        pairs = np.sort((pairs - int(free[0])) % len(ring), axis=1)
+        shift = int(free[0])
+        turned, length = np.roll(ring, -shift), np.roll(step, -shift)
+        pairs = np.sort((pairs - shift) % len(ring), axis=1)
         pairs = pairs[np.lexsort((width, pairs[:, 0]))]
         pairs = pairs[np.concatenate([[True], pairs[1:, 0] != pairs[:-1, 0]])]
-        length = np.linalg.norm(vertices[np.roll(turned, -1)] - vertices[turned], axis=1)
         for a, b in _slit_runs(pairs, len(ring), min_length):
             inner = length[a[-1]:b[-1]].sum()  # round the far end, a[-1] to b[-1]
             if min(inner, length.sum() - inner) < min_opening:
