@@ -512,27 +512,13 @@ def test_tears_the_field_has_cloth_across_are_closed_and_real_openings_stay():
 def test_long_tears_with_cloth_across_their_whole_fan_are_closed_and_long_openings_stay():
     from sketch2cloth.extract.udf_to_mesh import close_holes, fill_ratio
 
-    # An open tube (radius 0.2, rims of perimeter 1.26) with a long slit cut down its side.
-    n_around, n_up = 96, 40
-    theta = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
-    ys = np.linspace(0.0, 0.8, n_up)
-    grid = np.stack(np.meshgrid(theta, ys, indexing="ij"), axis=-1).reshape(-1, 2)
-    vertices = np.stack([0.2 * np.cos(grid[:, 0]), grid[:, 1], 0.2 * np.sin(grid[:, 0])], axis=1)
-    faces = []
-    for i in range(n_around):
-        for j in range(n_up - 1):
-            a, b = i * n_up + j, ((i + 1) % n_around) * n_up + j
-            faces += [(a, a + 1, b), (b, a + 1, b + 1)]
-    faces = np.array(faces)
+    # An open tube (radius 0.2, rims of perimeter 1.26) with a long slit cut down its side;
+    # its exact field is the whole tube's: cloth across the slit.
+    vertices, faces, tube, _ = _band(0.2, 0.8, 96, 40)
     mid = vertices[faces].mean(axis=1)
     slit = (np.abs(np.arctan2(mid[:, 2], mid[:, 0])) < 0.1) & (np.abs(mid[:, 1] - 0.4) < 0.3)
     vertices, faces, _ = remove_unreferenced_vertices(vertices, faces[~slit])
     assert len(boundary_loops(faces)) == 3  # two rims and the slit
-
-    def tube(points):  # the exact field of the whole tube: cloth across the slit
-        rho = np.linalg.norm(points[:, [0, 2]], axis=1)
-        over = np.maximum(np.abs(points[:, 1] - 0.4) - 0.4, 0)
-        return np.hypot(rho - 0.2, over)
 
     probe = FieldProbe(tube)
     rings = repair.boundary_rings(faces)
@@ -617,8 +603,8 @@ def test_short_loops_the_field_sees_open_stay_open_unless_tiny():
 
 
 def _band(radius: float = 0.2, height: float = 0.3, n_around: int = 96, n_up: int = 16):
-    """A grid tube along +y (a strap's band: two rims) and its exact UDF, with the angular
-    step between its vertex columns."""
+    """A grid tube along +y from y = 0 (a strap's band: two rims) and its exact UDF, with the
+    arc between its vertex columns."""
     theta = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
     ys = np.linspace(0.0, height, n_up)
     grid = np.stack(np.meshgrid(theta, ys, indexing="ij"), axis=-1).reshape(-1, 2)
