@@ -1,10 +1,10 @@
 """Doodles of the wrong proportions: doodle-style redraws of test garments, widened or flared,
 with and without a reading of the drawn legs or sleeves (``Pipeline._read_legs``,
-``Pipeline._read_arms``), in one run.
+``Pipeline._read_arms``) or of torn garments (``Pipeline._read_whole``), in one run.
 
     .venv/bin/python benchmarks/family_redraws.py (--data DATA | --arm-angle LO,HI)
-        [--reading legs] [--families trousers,shorts] [--offset 0] [--limit 80] [--wide 2.0]
-        [--flare 1.0] [--seed 7] [--checkpoint MODEL.pt] [--json ROWS.json]
+        [--reading legs|arms|whole] [--families trousers,shorts] [--offset 0] [--limit 80]
+        [--wide 2.0] [--flare 1.0] [--seed 7] [--checkpoint MODEL.pt] [--json ROWS.json]
 
 For the test garments of the given families (``--offset`` and ``--limit`` pick a slice of
 them, in split order), the front view's contour maps are redrawn doodle-style
@@ -20,7 +20,9 @@ changed; for drawings neither widened nor flared (``--wide 1``), also the chamfe
 garment drawn. With ``--arm-angle``, fresh garments of the families are drawn instead (seeds 960000
 upward, none in any data set), their arms lowered to a random angle in [LO, HI] degrees below
 horizontal: the generator makes 0-50, and people draw coats and sweaters with their sleeves
-hanging.
+hanging. ``--reading whole`` switches off both ways ``generate`` treats a torn garment
+(``WHOLE_CANDIDATES``, ``TORN_MISFIT_FACTOR``) and prints how many garments are torn
+(``Pipeline.torn``: boundary loops their kind never has) and in one piece.
 
 Session 23 (legs): the first 80 test trousers and shorts 64 -> 70 of their family, the next 80
 (``--offset 80``) 64 -> 68; 120 of the six other families, legs never tried. Session 24
@@ -52,10 +54,12 @@ from sketch2cloth.sketch.augment import augment_sketch
 from sketch2cloth.sketch.legs import read_legs
 from sketch2cloth.sketch.preprocess import prepare_sketch
 
-READINGS = {"legs": ("LEG_KINDS", (), read_legs), "arms": ("ARM_KINDS", (), read_arms)}
-"""What each ``--reading`` switches off for the baseline (the pipeline's constant, and its
-value then), and the reader of its parts, to tell whether a garment's own front sketch shows
-them."""
+READINGS = {"legs": ((("LEG_KINDS", ()),), read_legs), "arms": ((("ARM_KINDS", ()),), read_arms),
+            "whole": ((("WHOLE_CANDIDATES", 0), ("TORN_MISFIT_FACTOR", 1.0)), None)}
+"""What each ``--reading`` switches off for the baseline (the pipeline's constants, and their
+values then), and the reader of its parts, to tell whether a garment's own front sketch shows
+them ("whole", torn garments weighed and replaced by whole ones, has no parts of its own: its
+figure is how many garments are torn, ``Pipeline.torn``)."""
 
 
 def widened(image: np.ndarray, factor: float) -> np.ndarray:
@@ -118,8 +122,8 @@ def main() -> None:
         ids = [g for g in json.loads((args.data / "split.json").read_text())["test"]
                if g.split("_", 1)[1] in families][args.offset:args.offset + args.limit]
     pipe = pipeline.Pipeline.load(args.checkpoint)
-    constant, off, reader = READINGS[args.reading]
-    shipped = getattr(pipeline, constant)
+    switches, reader = READINGS[args.reading]
+    shipped = {name: getattr(pipeline, name) for name, _ in switches}
     rng = np.random.default_rng(args.seed)
     rows = []
     for gid in ids:
@@ -139,22 +143,26 @@ def main() -> None:
         prepared = prepare_sketch(image)
         drawn = framed(drawing_silhouette(((1 - prepared) * 255).astype(np.uint8)))
         row = {"id": gid, "family": family, "factor": factor, "flare": flare,
-               "drawn": reader(prepared) is not None}
+               "drawn": reader is not None and reader(prepared) is not None}
         truth = (load_stored_mesh(args.data / "garments" / gid)
                  if not args.arm_angle and factor == 1.0 and flare == 1.0 else None)
-        for mode, value in (("base", off), ("read", shipped)):
-            setattr(pipeline, constant, value)
+        for mode, values in (("base", dict(switches)), ("read", shipped)):
+            for name, value in values.items():
+                setattr(pipeline, name, value)
             try:
                 t = time.perf_counter()
                 g = pipe.generate(image)
                 row[mode] = {"kind": pipe.kind(g.latent), "seconds": time.perf_counter() - t,
                              "iou": iou(drawn, framed(front_silhouette(g.vertices, g.faces))),
-                             "reading": g.reading, "parts": pipeline.draws(reader, g)}
+                             "reading": g.reading, "torn": pipe.torn(g),
+                             "pieces": pipeline.pieces(g),
+                             "parts": reader is not None and pipeline.draws(reader, g)}
                 if truth is not None:  # the drawing has the garment's own proportions
                     row[mode]["chamfer"] = evaluate_pair((g.vertices, g.faces), truth,
                                                          np.random.default_rng(0))["chamfer"]
             finally:
-                setattr(pipeline, constant, shipped)
+                for name, value in shipped.items():
+                    setattr(pipeline, name, value)
         rows.append(row)
         if row["base"]["kind"] != row["read"]["kind"]:
             print(f"{gid} widened {factor:.2f} flared {flare:.2f}: {row['base']['kind']} -> "
@@ -171,7 +179,10 @@ def main() -> None:
         parts = sum(r[mode]["parts"] for r in rows)
         drawn = sum(r[mode]["parts"] for r in rows if r["drawn"])
         shown = (f"its front sketch shows {args.reading} {parts}/{len(rows)} ({drawn}/"
-                 f"{sum(r['drawn'] for r in rows)} where the drawing shows them), ")
+                 f"{sum(r['drawn'] for r in rows)} where the drawing shows them), "
+                 if reader is not None else "")
+        shown += (f"torn {sum(r[mode]['torn'] for r in rows)}, in one piece "
+                  f"{sum(r[mode]['pieces'] == 1 for r in rows)}, ")
         chamfers = [r[mode]["chamfer"] for r in rows if "chamfer" in r[mode]]
         if chamfers:
             shown += (f"chamfer x1e-3 {statistics.mean(chamfers) * 1e3:.3f} (median "

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from sketch2cloth.garments.families import FAMILIES, sample_params
+from sketch2cloth.garments.families import FAMILIES, family_loops, sample_params
 from sketch2cloth.garments.generate import GarmentError, generate_garment
 from sketch2cloth.geometry.topology import mesh_stats, self_intersections
 
@@ -41,6 +41,15 @@ def test_one_manifold_sheet_with_the_family_s_openings(garments):
         assert st.non_manifold_vertices == 0
         assert st.oriented
         assert 5_000 <= st.faces <= 30_000
+
+
+def test_a_family_s_loop_counts_are_those_its_garments_have(garments):
+    """``family_loops``: what the pipeline takes for a torn garment of a kind is a count no
+    garment of that family has."""
+    assert {g.expected_loops for g in garments} <= family_loops(garments[0].family)
+    assert family_loops("jacket") == {3, 4} and family_loops("skirt") == {2}
+    with pytest.raises(KeyError):
+        family_loops("cape")
 
 
 def test_no_self_intersections(garments):

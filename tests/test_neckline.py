@@ -107,6 +107,36 @@ def test_a_shallow_mesh_is_cut_to_the_drawn_v_and_keeps_its_loops(v_necks):
     assert np.isin(np.flatnonzero(back & high), used).mean() > 0.99
 
 
+def _neck_filled(garment) -> tuple[np.ndarray, np.ndarray]:
+    """A garment's (vertices, faces) with its neck opening (its highest loop) closed by a fan
+    from the loop's centroid, as the decoder can fill a neck."""
+    neck = max(boundary_loops(garment.faces), key=lambda loop: garment.vertices[loop, 1].mean())
+    centre = len(garment.vertices)
+    vertices = np.vstack([garment.vertices, garment.vertices[neck].mean(axis=0)])
+    fan = np.stack([neck, np.roll(neck, -1), np.full(len(neck), centre)], axis=1)
+    return vertices, np.vstack([garment.faces, fan])
+
+
+def test_a_neck_the_mesh_filled_is_cut_as_a_new_opening(v_necks, monkeypatch):
+    """Where the mesh has no opening at the neck at all, the drawn neckline is cut as one: a
+    loop more, one piece, down to the drawn tip, the back above it kept."""
+    import sketch2cloth.sketch.opening as module
+
+    neck = read_neckline(v_necks[0][1])
+    vertices, faces = _neck_filled(generate_garment("tshirt", 717171, CREW_NECK))
+    assert len(boundary_loops(faces)) == 3  # the premise: hem and sleeves only
+    cut = cut_front_opening(vertices, faces, neck)
+    assert cut is not None and len(boundary_loops(cut)) == 4
+    assert connected_components(cut)[0] == 1
+    assert neck_bottom(vertices, cut) == pytest.approx(neck.y[-1], abs=0.03)
+    back = vertices[:, 2] < np.median(vertices[:, 2])
+    high = vertices[:, 1] > neck.y[-1]
+    assert np.isin(np.flatnonzero(back & high), np.unique(cut)).mean() > 0.99
+    monkeypatch.setattr(module, "FILLED_NECKS", False)
+    after = cut_front_opening(vertices, faces, neck)
+    assert after is None or len(boundary_loops(after)) == 3
+
+
 def test_a_mesh_already_open_to_the_drawn_neckline_loses_nothing(v_necks):
     garment, sketch = v_necks[0]
     neck = read_neckline(sketch)

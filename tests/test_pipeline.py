@@ -20,7 +20,10 @@ from sketch2cloth.geometry.topology import boundary_loops, connected_components
 from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.sketch.doodles import load_quickdraw, rasterize_strokes
 from sketch2cloth.sketch.preprocess import BlankSketchError, prepare_sketch
+
+DOODLES = Path(__file__).resolve().parents[2] / "shared" / "data" / "doodles-dev"
 
 
 @pytest.fixture(scope="module")
@@ -500,6 +503,7 @@ def test_a_tank_top_keeps_both_straps_where_the_extraction_slit_one(pipe, monkey
     assert len(boundary_loops(g.faces)) == 4 == truth.expected_loops
     assert g.stats()["components"] == 1 and g.stats()["non_manifold_edges"] == 0
     monkeypatch.setattr(module, "SLIT_GAP_CELLS", 0.0)
+    monkeypatch.setattr(module, "WHOLE_CANDIDATES", 0)  # no whole training tank tried instead
     assert len(boundary_loops(pipe.generate(sketch).faces)) == 3  # the premise: one strap cut
 
 
@@ -885,6 +889,89 @@ def test_candidates_with_legs_that_decode_to_no_surface_are_passed_over(pipe, wi
     monkeypatch.setattr(Pipeline, "mesh_from_latent", no_coarse_surface)
     g = pipe.generate(wide_pants)
     assert g.reading == "sketch" and pipe.kind(g.latent) == "skirt"
+
+
+def test_a_garment_is_torn_when_its_kind_never_has_its_loops(pipe, sketches):
+    """``Pipeline.torn``: a skirt has a waist and a hem; a hole punched into its cloth makes
+    a third loop, which no skirt has."""
+    g = pipe.generate(sketches["skirt"][0])
+    assert pipe.kind(g.latent) == "skirt" and len(boundary_loops(g.faces)) == 2
+    assert not pipe.torn(g)
+    rim = np.unique(np.concatenate(boundary_loops(g.faces)))
+    far = np.linalg.norm(g.vertices[:, None] - g.vertices[rim][None], axis=2).min(axis=1)
+    centre = int(np.argmax(far))  # the vertex furthest from both openings
+    holed = dataclasses.replace(g, faces=g.faces[~(g.faces == centre).any(axis=1)])
+    assert len(boundary_loops(holed.faces)) == 3
+    assert pipe.torn(holed)
+    info = {**pipe.info, "train_ids": [f"{i.split('_')[0]}_top" for i in pipe.info["train_ids"]]}
+    assert not Pipeline(pipe.model, info).torn(holed)  # a kind no family is: not judged
+
+
+def test_a_whole_garment_with_legs_is_kept_over_a_torn_one_that_draws_a_little_better(
+        pipe, wide_pants, monkeypatch):
+    """Weighing the legs reading against the encoder's garment, a torn garment's misfit counts
+    ``TORN_MISFIT_FACTOR`` times: whole legs that draw the sketch within that of a torn skirt
+    are kept, and a whole skirt stays against legs that draw it only a little better."""
+    from sketch2cloth import pipeline as module
+
+    legs = lambda g: pipe.kind(g.latent) in module.LEG_KINDS  # noqa: E731
+    monkeypatch.setattr(module, "shape_misfit", lambda g, prepared: 10.5 if legs(g) else 10.0)
+    monkeypatch.setattr(Pipeline, "torn", lambda self, g: False)
+    assert pipe.generate(wide_pants).reading == "sketch"  # 10.5 against 10: the skirt stays
+    monkeypatch.setattr(Pipeline, "torn", lambda self, g: not legs(g))
+    g = pipe.generate(wide_pants)
+    assert g.reading == "legs" and pipe.kind(g.latent) in module.LEG_KINDS
+    monkeypatch.setattr(module, "shape_misfit", lambda g, prepared: 9.5 if legs(g) else 10.0)
+    monkeypatch.setattr(Pipeline, "torn", lambda self, g: legs(g))
+    assert pipe.generate(wide_pants).reading == "sketch"  # torn legs: 10.45 against 10
+    monkeypatch.setattr(module, "TORN_MISFIT_FACTOR", 1.0)
+    assert pipe.generate(wide_pants).reading == "legs"
+
+
+def test_a_torn_garment_gives_way_to_a_whole_one_of_its_kind_that_draws_it_nearly_as_well(
+        pipe, sketches, monkeypatch):
+    """A garment still torn after the other readings is tried as the training garments of its
+    kind nearest its code (``WHOLE_CANDIDATES``); a whole one is kept if its misfit is below
+    the torn garment's times ``TORN_MISFIT_FACTOR``, and stretched to the sketch's box."""
+    from sketch2cloth import pipeline as module
+
+    path = sketches["skirt"][0]
+    assert pipe.generate(path).reading == "sketch"
+    codes = pipe.info["train_codes"]
+    trained = lambda g: bool((codes == g.latent).all(axis=1).any())  # noqa: E731
+    monkeypatch.setattr(Pipeline, "torn", lambda self, g: not trained(g))
+    monkeypatch.setattr(module, "shape_misfit", lambda g, p: 10.5 if trained(g) else 10.0)
+    g = pipe.generate(path)
+    assert g.reading == "whole" and trained(g) and pipe.kind(g.latent) == "skirt"
+    assert g.reading_json()["from"] == "whole"
+    lower, upper = module.stroke_box(prepare_sketch(path))
+    size = g.vertices[:, :2].max(axis=0) - g.vertices[:, :2].min(axis=0)
+    np.testing.assert_allclose(size, upper - lower, rtol=0.08)
+    monkeypatch.setattr(module, "shape_misfit", lambda g, p: 11.5 if trained(g) else 10.0)
+    assert pipe.generate(path).reading == "sketch"  # beyond the factor: the torn one stays
+    monkeypatch.setattr(module, "shape_misfit", lambda g, p: 9.0 if trained(g) else 10.0)
+    monkeypatch.setattr(Pipeline, "torn", lambda self, g: True)
+    assert pipe.generate(path).reading == "sketch"  # torn candidates are no answer
+    monkeypatch.setattr(Pipeline, "torn", lambda self, g: not trained(g))
+    monkeypatch.setattr(module, "WHOLE_CANDIDATES", 0)
+    assert pipe.generate(path).reading == "sketch"
+
+
+@pytest.mark.skipif(not DOODLES.is_dir(), reason="shared/data/doodles-dev not present")
+def test_pants_drawn_as_an_h_come_out_as_a_whole_garment_with_legs(pipe, monkeypatch):
+    """The dev pants doodle drawn as an H (Quick, Draw!'s third pants drawing) reads as a
+    chimera of a skirt and shorts with holes torn where they meet (six loops); the shorts
+    its legs reading finds draw it nearly as well, whole."""
+    from sketch2cloth import pipeline as module
+
+    doodle = load_quickdraw(DOODLES / "pants.ndjson")[2]
+    image = rasterize_strokes(doodle.strokes)
+    g = pipe.generate(image)
+    assert g.reading == "legs" and pipe.kind(g.latent) in module.LEG_KINDS
+    assert len(boundary_loops(g.faces)) == 3 and connected_components(g.faces)[0] == 1
+    monkeypatch.setattr(module, "TORN_MISFIT_FACTOR", 1.0)
+    chimera = pipe.generate(image)
+    assert chimera.reading == "sketch" and len(boundary_loops(chimera.faces)) > 3
 
 
 def test_garments_read_right_are_not_tried_as_legs(pipe, sketches):

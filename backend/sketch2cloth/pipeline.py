@@ -33,7 +33,8 @@ from sketch2cloth.edit.optimize import (
 )
 from sketch2cloth.extract.repair import remove_small_components, remove_unreferenced_vertices
 from sketch2cloth.extract.udf_to_mesh import close_holes, extract_open_surface, zip_slits
-from sketch2cloth.geometry.topology import connected_components, mesh_stats
+from sketch2cloth.garments.families import FAMILIES, family_loops
+from sketch2cloth.geometry.topology import boundary_loops, connected_components, mesh_stats
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
@@ -260,6 +261,15 @@ came out of the drawn kind (two pants doodles read as skirts, both trousers now)
 of the first 116 test garments or of real-dev changed. About 1.4-1.8 s more when tried. Empty:
 never."""
 
+TORN_MISFIT_FACTOR = 1.1
+"""Where ``generate`` weighs two readings of a sketch against each other (the outline's, the
+legs', the arms'), a garment whose boundary loops are not those of its kind
+(``family_loops`` of ``Pipeline.kind``: a skirt with six, a chimera of a skirt and shorts with
+holes torn where the two meet) counts its misfit this many times: a whole garment that draws
+the sketch nearly as well is the better answer. The dev pants doodle drawn as an H read as
+such a chimera (misfit 17.67 px, 6 loops); the shorts its legs reading found drew it at 17.89
+px with their 3 loops. 1.0: never."""
+
 SHAPE_ONLY = (1e-3, 1e3)
 """``box_fit`` limits that stretch a garment to any box: its shape alone is compared."""
 
@@ -304,6 +314,18 @@ checked for sleeves, ``Pipeline._loses_drawn_parts``)."""
 
 ARM_CANDIDATES = 2
 """How many training codes of each of ``ARM_KINDS`` are tried on such a sketch."""
+
+WHOLE_CANDIDATES = 3
+"""A garment still torn after the readings above (``Pipeline.torn``: boundary loops its kind
+never has, a strap slit through, a hole into the crotch) is tried as this many training
+garments of its kind nearest its code; the one whose front contour draws the sketch best by
+shape alone (``SHAPE_ONLY``) and that is whole is kept, stretched as the legs' and arms'
+candidates are, if it draws the sketch better than the torn garment's misfit times
+``TORN_MISFIT_FACTOR``. 0: never."""
+
+STRETCHED_READINGS = (*FAMILY_READINGS, "whole")
+"""The readings whose garments ``box_fit`` stretches by ``FAMILY_BOX_FIT_LIMITS``: training
+garments chosen for drawing the sketch best at its proportions."""
 
 SMOOTHING_ITERATIONS = 30
 """Smoothing steps on extracted meshes: they remove marching cubes' terraces. On 16 test
@@ -540,8 +562,10 @@ class Garment3D:
             mesh) + ``box_offset``); None when the garment is not warped.
         reading: what ``generate`` encoded: "sketch" (the sketch as drawn), "outline" (its
             outer contour alone, ``MISFIT_PX``), "legs" (a training garment with legs, for a
-            sketch that draws legs read as a garment without them, ``LEG_KINDS``) or "arms"
-            (the same for sleeves, ``ARM_KINDS``); None for other garments.
+            sketch that draws legs read as a garment without them, ``LEG_KINDS``), "arms"
+            (the same for sleeves, ``ARM_KINDS``) or "whole" (a whole training garment of the
+            kind, for a reading that came out torn, ``WHOLE_CANDIDATES``); None for other
+            garments.
         misfit_px: ``drawing_misfit`` of the chosen reading's stretched mesh (before a fit),
             for a garment made by ``generate``; None otherwise.
         opening: the front opening read off the sketch (``OPENING_KINDS``), or the neck
@@ -710,6 +734,7 @@ class Pipeline:
         garment = self._read_again(garment, prepared, resolution)
         garment = self._read_legs(garment, prepared, resolution)
         garment = self._read_arms(garment, prepared, resolution)
+        garment = self._read_whole(garment, prepared, resolution)
         if fit:
             garment = self._fit(garment, prepared, None, resolution)
         else:
@@ -784,7 +809,8 @@ class Pipeline:
             if other is not None:
                 other_misfit = drawing_misfit(box_fit(other.vertices, prepared)[0],
                                               other.faces, prepared)
-                if ((pieces(other), other_misfit) < (pieces(garment), misfit)
+                if ((pieces(other), other_misfit * self._torn_factor(other))
+                        < (pieces(garment), misfit * self._torn_factor(garment))
                         and not self._loses_drawn_parts(garment, other, prepared)):
                     other.timings = dict(garment.timings)  # its extraction counts in "reading"
                     other.points_evaluated += garment.points_evaluated
@@ -792,6 +818,18 @@ class Pipeline:
                     garment = other
         garment.timings["reading"] = time.perf_counter() - t
         return garment
+
+    def torn(self, garment: Garment3D) -> bool:
+        """Whether ``garment``'s boundary loops are not any its kind has (``Pipeline.kind``,
+        ``family_loops``); False where the kind is unknown (a model without training codes)."""
+        kind = self.kind(garment.latent)
+        if kind not in FAMILIES:
+            return False
+        return len(boundary_loops(garment.faces)) not in family_loops(kind)
+
+    def _torn_factor(self, garment: Garment3D) -> float:
+        """``TORN_MISFIT_FACTOR`` for a torn garment (``torn``), else 1."""
+        return TORN_MISFIT_FACTOR if self.torn(garment) else 1.0
 
     @staticmethod
     def _loses_drawn_parts(first: Garment3D, second: Garment3D, prepared: np.ndarray) -> bool:
@@ -845,16 +883,33 @@ class Pipeline:
         garment.timings["arms"] = time.perf_counter() - t
         return garment
 
+    def _read_whole(self, garment: Garment3D, prepared: np.ndarray,
+                    resolution: int) -> Garment3D:
+        """The garment, or a whole one of its kind if it is torn and that draws the sketch
+        nearly as well (``WHOLE_CANDIDATES``).
+
+        ``garment`` is ``_read_arms``'s (unstretched, with its ``misfit_px``); so is the
+        result."""
+        t = time.perf_counter()
+        if WHOLE_CANDIDATES and self._code_families is not None and self.torn(garment):
+            candidates = self._nearest_codes(garment.latent, (self.kind(garment.latent),),
+                                             WHOLE_CANDIDATES)
+            garment = self._try_instead(garment, prepared, resolution, "whole", candidates,
+                                        whole=True)
+        garment.timings["whole"] = time.perf_counter() - t
+        return garment
+
     def _try_instead(self, garment: Garment3D, prepared: np.ndarray, resolution: int,
                      reading: str, candidates: list[np.ndarray],
-                     shows: Reader | None = None) -> Garment3D:
+                     shows: Reader | None = None, whole: bool = False) -> Garment3D:
         """``garment``, or the candidate code's garment whose front contour draws the sketch
         best by shape alone (``SHAPE_ONLY``) if it draws it better than ``garment`` does and
         is in no more pieces (``pieces``: a garment is one sheet, as for ``_read_again``); it
         is then marked with ``reading`` and stretched by ``FAMILY_BOX_FIT_LIMITS``.
 
         ``shows``: a reader (``read_arms``) that a candidate's own front sketch must satisfy
-        to be tried (``draws``): a sleeveless dress is no answer to drawn sleeves."""
+        to be tried (``draws``): a sleeveless dress is no answer to drawn sleeves.
+        ``whole``: only candidates that are whole (not ``torn``) are tried and kept."""
         if not candidates:  # none for a model trained on garments of other families
             return garment
 
@@ -867,7 +922,7 @@ class Pipeline:
             except ValueError:  # an empty field (EmptySurfaceError): nothing to try
                 continue
             garment.points_evaluated += coarse.points_evaluated
-            if shows is not None and not draws(shows, coarse):
+            if (shows is not None and not draws(shows, coarse)) or (whole and self.torn(coarse)):
                 continue
             ranked.append((shape_misfit(coarse, prepared), index))
         best = None
@@ -877,8 +932,9 @@ class Pipeline:
                 garment.points_evaluated += best.points_evaluated
             except ValueError:  # no surface at full resolution
                 pass
-        if (best is None or pieces(best) > pieces(garment)
-                or shape_misfit(best, prepared) >= shape_misfit(garment, prepared)):
+        if (best is None or pieces(best) > pieces(garment) or (whole and self.torn(best))
+                or shape_misfit(best, prepared) * self._torn_factor(best)
+                >= shape_misfit(garment, prepared) * self._torn_factor(garment)):
             return garment
         best.reading = reading
         best.misfit_px = drawing_misfit(
@@ -917,7 +973,7 @@ class Pipeline:
         """Stretch ``garment`` in place to the front sketch's box (``box_fit``)."""
         t = time.perf_counter()
         own = garment.vertices
-        limits = FAMILY_BOX_FIT_LIMITS if garment.reading in FAMILY_READINGS else BOX_FIT_LIMITS
+        limits = FAMILY_BOX_FIT_LIMITS if garment.reading in STRETCHED_READINGS else BOX_FIT_LIMITS
         garment.vertices, garment.box_scale = box_fit(own, prepared, limits)
         # box_fit is a scale and a shift per axis; the shift, from the means, for edits.
         garment.box_offset = garment.vertices.mean(axis=0) - garment.box_scale * own.mean(axis=0)

@@ -14,6 +14,7 @@ panel outlines plus the depth profile each panel gets when it is wrapped around 
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -181,6 +182,21 @@ FAMILIES: dict[str, Family] = {
         ),
     ]
 }
+
+def family_loops(name: str) -> frozenset[int]:
+    """Every boundary-loop count a garment of family ``name`` can have: its ``loops`` over
+    every combination of its style choices (an open jacket 3, a closed one 4).
+
+    Raises:
+        KeyError: ``name`` is not a family of ``FAMILIES``.
+    """
+    fam = FAMILIES[name]
+    base = {k: 0.5 * (lo + hi) for k, (lo, hi) in fam.ranges.items()}
+    names = list(fam.choices)
+    combos = itertools.product(*(fam.choices[k][0] for k in names))
+    return frozenset(fam.loops({**base, **dict(zip(names, combo, strict=True))})
+                     for combo in combos)
+
 
 # Skirt flare per style: hem half-width / hip half-width.
 _SKIRT_FLARE = {"pencil": (0.88, 1.02), "a-line": (1.2, 1.6), "circle": (1.8, 2.5)}

@@ -75,7 +75,7 @@ _READING_PROPERTY = {"reading": {
                    "alone, or (when the sketch draws two legs, or two sleeves, that the "
                    "encoder missed) a training garment with legs or with sleeves; and how far "
                    "the kept garment's front contour lies from the strokes",
-    "properties": {"from": {"enum": ["sketch", "outline", "legs", "arms"]},
+    "properties": {"from": {"enum": ["sketch", "outline", "legs", "arms", "whole"]},
                    "misfit_px": {"type": ["number", "null"], "minimum": 0}}}}
 _NUMBERS = {"type": "array", "items": {"type": "number"}, "minItems": 2}
 _OPENING_PROPERTY = {"opening": {

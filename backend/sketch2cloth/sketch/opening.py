@@ -70,6 +70,12 @@ with a strip at least 0.02 wide, a top margin of 0.04 and no depth test; 426 at 
 this test and ``TOP_MARGINS`` up to 0.16, cutting a median of 330 faces rather than 344 (the
 test spares single-layer cloth), 430 with the margin of 0.32 as well."""
 
+FILLED_NECKS = True
+"""A drawn neckline (a ``closed`` opening) is cut as a new hole where the mesh has no opening
+at the neck at all (``cut_front_opening``: no boundary within the neckline's width above its
+bottom): the decoder can fill a neck entirely (a test long-sleeve top read as a jacket, its
+neck cloth), and a top without a neck has lost an opening. False: a filled neck stays."""
+
 TOP_MARGINS = (TOP_MARGIN, 0.08, 0.16, 0.32)
 """``cut_front_opening`` runs the cut this far above the lines' top, each in turn until one
 joins the loops: a deep V's front edges can start far below the decoder's shallower neckline
@@ -375,13 +381,16 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
     is tried from each of ``TOP_MARGINS`` above the lines in turn (only front-layer faces where
     the mesh has two layers, so never the back of a neckline). A mesh already open there
     loses nothing. A ``closed`` opening (a drawn neckline) must instead keep the loops as
-    many as they were: it deepens the neck opening, it joins it to nothing.
+    many as they were: it deepens the neck opening, it joins it to nothing; where the mesh has
+    no neck opening at all (``FILLED_NECKS``: no boundary edge within the neckline's width
+    above its bottom), the largest piece of the cut is the neck, one loop more.
     """
     mesh = FaceSubsets(faces)  # the half-edges sorted once for every count below
     whole = np.ones(len(mesh.faces), dtype=bool)
     before = mesh.connected_components(whole)[0]
     loops = len(mesh.boundary_loops(whole))
     rim = mesh.boundary_edges(whole)  # the uncut mesh's, for every try's _restore_holes
+    filled = opening.closed and FILLED_NECKS and not _rim_at_neck(vertices, rim, opening)
     # The strip from the highest top once; each try keeps the part below its own top.
     strip = opening_faces(vertices, faces, opening, max(TOP_MARGINS))
     heights = np.asarray(vertices, dtype=np.float64)[faces].mean(axis=1)[:, 1]
@@ -389,13 +398,34 @@ def cut_front_opening(vertices: np.ndarray, faces: np.ndarray, opening: FrontOpe
         cut = strip & (heights <= opening.y[0] + margin)
         if not cut.any():
             continue
-        keep = ~_restore_specks(vertices, mesh, _restore_holes(mesh.faces, rim, cut))
+        cut = _largest_piece(mesh.faces, cut) if filled else _restore_holes(mesh.faces, rim, cut)
+        keep = ~_restore_specks(vertices, mesh, cut)
         count, labels = mesh.connected_components(keep)
         if count > 1:  # slivers the strip cut off its edges
             sizes = np.bincount(labels, minlength=count)
             keep[np.flatnonzero(keep)[sizes[labels] < 0.01 * len(labels)]] = False
             count = mesh.connected_components(keep)[0]
         after = len(mesh.boundary_loops(keep))
-        if count <= before and (after == loops if opening.closed else after < loops):
+        wanted = after == loops + int(filled) if opening.closed else after < loops
+        if count <= before and wanted:
             return mesh.faces[keep]
     return None
+
+
+def _rim_at_neck(vertices: np.ndarray, rim: np.ndarray, opening: FrontOpening) -> bool:
+    """Whether a boundary edge (``rim``, (B, 2)) has a vertex between a drawn neckline's
+    sides (its widest) above its bottom: the mesh has an opening at the neck."""
+    v = np.asarray(vertices, dtype=np.float64)[np.unique(rim)]
+    return bool(((v[:, 0] >= opening.left.min()) & (v[:, 0] <= opening.right.max())
+                 & (v[:, 1] >= opening.y[-1])).any())
+
+
+def _largest_piece(faces: np.ndarray, cut: np.ndarray) -> np.ndarray:
+    """``cut`` (F,) bool with only its largest piece (cut faces joined by edges)."""
+    index = np.flatnonzero(cut)
+    if len(index) == 0:
+        return cut
+    count, labels = connected_components(faces[index])
+    kept = np.zeros_like(cut)
+    kept[index[labels == np.argmax(np.bincount(labels, minlength=count))]] = True
+    return kept
