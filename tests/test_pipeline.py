@@ -1037,6 +1037,7 @@ def test_a_sweater_drawn_with_its_sleeves_hanging_comes_out_with_sleeves(pipe, s
     fitted = pipe.fit(g, sweater_hanging)
     assert fitted.reading == "arms" and _draws_sleeves(fitted)
     monkeypatch.setattr(module, "ARM_KINDS", ())
+    monkeypatch.setattr(module, "WHOLE_CANDIDATES", 0)  # the encoder's skirt, torn or not
     plain = pipe.generate(sweater_hanging)
     assert plain.reading in ("sketch", "outline") and pipe.kind(plain.latent) == "skirt"
     skirt = pipe.mesh_from_latent(plain.latent)
@@ -1081,6 +1082,7 @@ def test_sleeved_candidates_whose_own_sketch_shows_none_are_passed_over(pipe, sw
     monkeypatch.setattr(module, "read_arms",
                         lambda image: read_arms(image) if np.array_equal(image, drawing)
                         else None)
+    monkeypatch.setattr(module, "WHOLE_CANDIDATES", 0)  # the encoder's skirt, torn or not
     g = pipe.generate(sweater_hanging)
     assert g.reading in ("sketch", "outline") and pipe.kind(g.latent) == "skirt"
     assert not _draws_sleeves(pipe.mesh_from_latent(g.latent))

@@ -321,7 +321,12 @@ never has, a strap slit through, a hole into the crotch) is tried as this many t
 garments of its kind nearest its code; the one whose front contour draws the sketch best by
 shape alone (``SHAPE_ONLY``) and that is whole is kept, stretched as the legs' and arms'
 candidates are, if it draws the sketch better than the torn garment's misfit times
-``TORN_MISFIT_FACTOR``. 0: never."""
+``TORN_MISFIT_FACTOR``. Session 37 (one run, both off as the baseline, ``benchmarks/
+family_redraws.py --reading whole``): of 160 doodle-style redraws of test garments widened
+1-2x, torn 23 -> 12 (of their own family 120 either way); at their own proportions torn 18
+-> 7, chamfer to the garment drawn 6.095 -> 6.229 x1e-3 (median 2.920 -> 2.872; two pairs of
+shorts read as other families rose most); the test split, real-dev and 96 fresh garments
+unchanged (clean sketches draw their own reading closest). 0: never."""
 
 STRETCHED_READINGS = (*FAMILY_READINGS, "whole")
 """The readings whose garments ``box_fit`` stretches by ``FAMILY_BOX_FIT_LIMITS``: training

@@ -74,7 +74,10 @@ FILLED_NECKS = True
 """A drawn neckline (a ``closed`` opening) is cut as a new hole where the mesh has no opening
 at the neck at all (``cut_front_opening``: no boundary within the neckline's width above its
 bottom): the decoder can fill a neck entirely (a test long-sleeve top read as a jacket, its
-neck cloth), and a top without a neck has lost an opening. False: a filled neck stays."""
+neck cloth), and a top without a neck has lost an opening. Session 37 (one run, with and
+without): the first 116 test garments' loops right 114 -> 115 (that top, chamfer 0.385 ->
+0.339 x1e-3; all 0.8891 -> 0.8887), real-dev and 96 fresh garments unchanged. False: a
+filled neck stays."""
 
 TOP_MARGINS = (TOP_MARGIN, 0.08, 0.16, 0.32)
 """``cut_front_opening`` runs the cut this far above the lines' top, each in turn until one
