@@ -349,6 +349,12 @@ against the test's 1.8; four more tests' figures moved): the smoothing stays as 
 shipped and measured."""
 
 
+def _torn_factor(torn: bool) -> float:
+    """What a garment's misfit counts for where readings are weighed: ``TORN_MISFIT_FACTOR``
+    for a torn one (``Pipeline.torn``), else 1."""
+    return TORN_MISFIT_FACTOR if torn else 1.0
+
+
 def smooth(vertices: np.ndarray, faces: np.ndarray, iterations: int = SMOOTHING_ITERATIONS
            ) -> np.ndarray:
     """Smoothed vertices (V, 3) float64 of a mesh (faces (F, 3) int64 unchanged; the steps of
@@ -814,8 +820,8 @@ class Pipeline:
             if other is not None:
                 other_misfit = drawing_misfit(box_fit(other.vertices, prepared)[0],
                                               other.faces, prepared)
-                if ((pieces(other), other_misfit * self._torn_factor(other))
-                        < (pieces(garment), misfit * self._torn_factor(garment))
+                if ((pieces(other), other_misfit * _torn_factor(self.torn(other)))
+                        < (pieces(garment), misfit * _torn_factor(self.torn(garment)))
                         and not self._loses_drawn_parts(garment, other, prepared)):
                     other.timings = dict(garment.timings)  # its extraction counts in "reading"
                     other.points_evaluated += garment.points_evaluated
@@ -831,10 +837,6 @@ class Pipeline:
         if kind not in FAMILIES:
             return False
         return len(boundary_loops(garment.faces)) not in family_loops(kind)
-
-    def _torn_factor(self, garment: Garment3D) -> float:
-        """``TORN_MISFIT_FACTOR`` for a torn garment (``torn``), else 1."""
-        return TORN_MISFIT_FACTOR if self.torn(garment) else 1.0
 
     @staticmethod
     def _loses_drawn_parts(first: Garment3D, second: Garment3D, prepared: np.ndarray) -> bool:
@@ -937,9 +939,12 @@ class Pipeline:
                 garment.points_evaluated += best.points_evaluated
             except ValueError:  # no surface at full resolution
                 pass
-        if (best is None or pieces(best) > pieces(garment) or (whole and self.torn(best))
-                or shape_misfit(best, prepared) * self._torn_factor(best)
-                >= shape_misfit(garment, prepared) * self._torn_factor(garment)):
+        if best is None or pieces(best) > pieces(garment):
+            return garment
+        best_torn = self.torn(best)
+        if (whole and best_torn) or (shape_misfit(best, prepared) * _torn_factor(best_torn)
+                                     >= shape_misfit(garment, prepared)
+                                     * _torn_factor(self.torn(garment))):
             return garment
         best.reading = reading
         best.misfit_px = drawing_misfit(
