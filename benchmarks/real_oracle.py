@@ -1,7 +1,7 @@
 """How far the decoder can draw real garments: the best code for each against the encoder's.
 
     .venv/bin/python benchmarks/real_oracle.py [--real ../shared/data/real-dev]
-        [--checkpoint C] [--steps 400] [--threads 2]
+        [--checkpoint C] [--steps 400] [--threads 2] [--candidates 256]
     .venv/bin/python benchmarks/real_oracle.py --data DATA [--limit 116] [--family skirt]
 
 For every real garment mesh of the folder, the garment is generated from its front sketch
@@ -16,7 +16,17 @@ sampling, seed 0).
 The fitted code sees the garment, so it is not a method: it bounds what a better reading of
 the sketch could give with this decoder. If it is far below the encoder's figure, the gap to
 the real garments is the encoder's (what the sketch is read as), not the decoder's capacity.
-About 2 minutes for the 8 dev garments on 2 threads.
+
+A free code can leave the garments the decoder learned: it may draw a torn or crumpled sheet
+that lies near the garment's surface and scores well. So each best code's mesh is also
+checked for being a garment of the garment's family (``whole``: one piece, and boundary loops
+its family can have, ``family_loops``; the family is the data set's or the file name's), and
+the best *training* code is found too: of the ``--candidates`` training codes nearest the
+encoder's code and as many nearest the fitted one, the one whose field fits the garment's UDF
+samples best (the same clamped L1 on 4,096 fixed samples). That one is a garment the model
+knows, so its chamfer bounds what a perfect choice among them would give (retrieval by the
+field, not by the sketch). ``--candidates 0`` skips it. About 4 minutes for the 8 dev garments
+on 2 threads (2 without the training codes).
 
 With ``--data`` the garments are a data set's test split instead (the first ``--limit``, or
 those of one ``--family``): the sketch is the stored front view and the samples the stored
@@ -35,12 +45,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from sketch2cloth.dataset.build import load_stored_mesh, stored_sketch
+from sketch2cloth.dataset.build import guess_family, load_stored_mesh, stored_sketch
 from sketch2cloth.dataset.ingest import MESH_SUFFIXES, load_garment_mesh
 from sketch2cloth.dataset.samples import sample_udf
 from sketch2cloth.evaluation.metrics import chamfer
+from sketch2cloth.garments.families import FAMILIES, family_loops
+from sketch2cloth.geometry.topology import boundary_loops
 from sketch2cloth.model.losses import clamped_l1
-from sketch2cloth.pipeline import Pipeline
+from sketch2cloth.pipeline import Garment3D, Pipeline, pieces
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 
@@ -48,6 +60,10 @@ REPO = Path(__file__).resolve().parents[1]
 BATCH = 8192
 DELTA = 0.1
 LATENT_WEIGHT = 1e-4
+SCORE_POINTS = 4096
+"""UDF samples the training codes are ranked on (the same ones for every code)."""
+SCORE_BATCH = 32
+"""Training codes decoded at once while ranking them."""
 
 
 def best_code(pipe: Pipeline, start: np.ndarray, points: np.ndarray, distances: np.ndarray,
@@ -72,14 +88,58 @@ def best_code(pipe: Pipeline, start: np.ndarray, points: np.ndarray, distances: 
     return z.detach()[0].numpy(), float(loss.detach())
 
 
+def best_training_code(pipe: Pipeline, near: list[np.ndarray], points: np.ndarray,
+                       distances: np.ndarray, candidates: int) -> tuple[int, float]:
+    """The training code whose field fits a garment's UDF samples best: the index into the
+    model's training codes and its clamped L1, among the ``candidates`` nearest each code of
+    ``near`` (the encoder's, the fitted one), on SCORE_POINTS fixed samples."""
+    codes = np.asarray(pipe.info["train_codes"], dtype=np.float32)
+    pool = np.unique(np.concatenate([
+        np.argsort(((codes - np.asarray(z, np.float32)) ** 2).sum(axis=1))[:candidates]
+        for z in near]))
+    pick = np.random.default_rng(1).choice(len(points), min(SCORE_POINTS, len(points)),
+                                           replace=False)
+    pts = torch.from_numpy(points[pick].astype(np.float32))
+    dist = torch.from_numpy(distances[pick].astype(np.float32))
+    decoder = pipe.model.decoder
+    scores = []
+    with torch.no_grad():
+        for i in range(0, len(pool), SCORE_BATCH):
+            z = torch.from_numpy(codes[pool[i:i + SCORE_BATCH]])
+            pred = decoder.query(decoder.prepare(z), pts.expand(len(z), -1, -1).contiguous())
+            scores.append((pred.clamp(max=DELTA) - dist.clamp(max=DELTA)).abs().mean(dim=1))
+    scores = torch.cat(scores).numpy()
+    best = int(np.argmin(scores))
+    return int(pool[best]), float(scores[best])
+
+
+def whole(garment: Garment3D, family: str | None) -> bool | None:
+    """Whether a mesh is a garment of ``family``: one piece, with boundary loops the family
+    can have; None when the family is not one of the generator's."""
+    if family not in FAMILIES:
+        return None
+    return pieces(garment) == 1 and len(boundary_loops(garment.faces)) in family_loops(family)
+
+
+def _said(flag: bool | None) -> str:
+    return {True: "whole", False: "not whole", None: "family unknown"}[flag]
+
+
+def _share(flags: list[bool | None]) -> str:
+    known = [f for f in flags if f is not None]
+    return f"{sum(known)}/{len(known)}" if known else "n/a"
+
+
 def real_garments(folder: Path):
-    """(name, truth mesh, front sketch, UDF points, distances) of every mesh file of a folder."""
+    """(name, family, truth mesh, front sketch, UDF points, distances) of every mesh file of a
+    folder (the family guessed from the file name, as ``evaluate --real`` does)."""
     paths = sorted(p for p in folder.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
     for path in paths:
         vertices, faces = load_garment_mesh(path)
         samples = sample_udf(vertices, faces, np.random.default_rng(0))
-        yield (path.stem, (vertices, faces), render_sketch(vertices, faces, azimuth_camera(0)),
-               samples.points, samples.distances)
+        yield (path.stem, guess_family(path.stem), (vertices, faces),
+               render_sketch(vertices, faces, azimuth_camera(0)), samples.points,
+               samples.distances)
 
 
 def test_garments(root: Path, limit: int | None, family: str | None):
@@ -90,7 +150,8 @@ def test_garments(root: Path, limit: int | None, family: str | None):
                .get("family") == family]
     for gid in ids[:limit]:
         folder = root / "garments" / gid
-        yield (gid, load_stored_mesh(folder), stored_sketch(folder, 0),
+        family = json.loads((folder / "meta.json").read_text()).get("family")
+        yield (gid, family, load_stored_mesh(folder), stored_sketch(folder, 0),
                np.load(folder / "points.npy").astype(np.float32),
                np.load(folder / "udf.npy").astype(np.float32))
 
@@ -104,9 +165,14 @@ def main() -> None:
     ap.add_argument("--checkpoint")
     ap.add_argument("--steps", type=int, default=400)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--candidates", type=int, default=256,
+                    help="training codes nearest the encoder's and the fitted code ranked by "
+                         "their field's fit (0: skip the best training code)")
     args = ap.parse_args()
     if args.steps < 1:
         ap.error("--steps must be at least 1")
+    if args.candidates < 0:
+        ap.error("--candidates must be at least 0")
     if args.data is not None:
         if not (args.data / "split.json").is_file():
             ap.error(f"{args.data} is not a data set folder (no split.json)")
@@ -119,8 +185,12 @@ def main() -> None:
         what = "real garments"
     torch.set_num_threads(args.threads)
     pipe = Pipeline.load(args.checkpoint)
-    ours, best = [], []
-    for name, truth, sketch, points, distances in garments:
+    known = args.candidates > 0 and pipe.info.get("train_codes") is not None
+    if args.candidates > 0 and not known:
+        print("the model holds no training codes: no best training code", flush=True)
+    ours, best, trained = [], [], []
+    whole_best, whole_trained = [], []
+    for name, family, truth, sketch, points, distances in garments:
         garment = pipe.generate(sketch)
         start = pipe.encode(sketch)
         z, loss = best_code(pipe, start, points, distances, args.steps)
@@ -129,13 +199,29 @@ def main() -> None:
         b = chamfer((fitted.vertices, fitted.faces), truth, rng=np.random.default_rng(0)) * 1e3
         ours.append(a)
         best.append(b)
-        print(f"{name:34s} encoder {a:6.2f}  best code {b:6.2f}  (L1 {loss:.4f}, moved "
-              f"{np.linalg.norm(z - start):.1f})", flush=True)
+        whole_best.append(whole(fitted, family))
+        line = (f"{name:34s} encoder {a:6.2f}  best code {b:6.2f} ({_said(whole_best[-1])}, "
+                f"L1 {loss:.4f}, moved {np.linalg.norm(z - start):.1f})")
+        if known:
+            index, fit = best_training_code(pipe, [start, z], points, distances, args.candidates)
+            mesh = pipe.mesh_from_latent(np.asarray(pipe.info["train_codes"][index], np.float32))
+            c = chamfer((mesh.vertices, mesh.faces), truth, rng=np.random.default_rng(0)) * 1e3
+            trained.append(c)
+            whole_trained.append(whole(mesh, family))
+            ids = pipe.info.get("train_ids")
+            label = ids[index] if ids is not None and len(ids) > index else f"#{index}"
+            line += (f"  best training code {c:6.2f} ({label}, {_said(whole_trained[-1])}, "
+                     f"L1 {fit:.4f})")
+        print(line, flush=True)
     if not ours:
         ap.error("no garments to measure")
-    print(f"\nmodel {args.checkpoint or 'shipped'}: {len(ours)} {what}, chamfer x1e-3 "
-          f"mean: encoder {statistics.fmean(ours):.2f}, best code {statistics.fmean(best):.2f} "
-          f"({args.steps} steps)")
+    summary = (f"\nmodel {args.checkpoint or 'shipped'}: {len(ours)} {what}, chamfer x1e-3 "
+               f"mean: encoder {statistics.fmean(ours):.2f}, best code "
+               f"{statistics.fmean(best):.2f} ({args.steps} steps; whole {_share(whole_best)})")
+    if trained:
+        summary += (f", best training code {statistics.fmean(trained):.2f} (of "
+                    f"{2 * args.candidates} nearest at most; whole {_share(whole_trained)})")
+    print(summary)
 
 
 if __name__ == "__main__":
