@@ -25,8 +25,9 @@ the best *training* code is found too: of the ``--candidates`` training codes ne
 encoder's code and as many nearest the fitted one, the one whose field fits the garment's UDF
 samples best (the same clamped L1 on 4,096 fixed samples). That one is a garment the model
 knows, so its chamfer bounds what a perfect choice among them would give (retrieval by the
-field, not by the sketch). ``--candidates 0`` skips it. About 4 minutes for the 8 dev garments
-on 2 threads (2 without the training codes).
+field, not by the sketch). ``--candidates 0`` skips it. About 2 minutes for the 8 dev garments
+on 2 threads without the training codes; ranking them decodes up to twice ``--candidates``
+codes a garment, about 25 ms each.
 
 With ``--data`` the garments are a data set's test split instead (the first ``--limit``, or
 those of one ``--family``): the sketch is the stored front view and the samples the stored
