@@ -108,8 +108,7 @@ def best_training_code(pipe: Pipeline, near: list[np.ndarray], points: np.ndarra
         for i in range(0, len(pool), SCORE_BATCH):
             z = torch.from_numpy(codes[pool[i:i + SCORE_BATCH]])
             pred = decoder.query(decoder.prepare(z), pts.expand(len(z), -1, -1).contiguous())
-            scores.append((pred.clamp(max=DELTA) - dist.clamp(max=DELTA)).abs().mean(dim=1))
-    scores = torch.cat(scores).numpy()
+            scores += [float(clamped_l1(row[None], dist[None], DELTA)) for row in pred]
     best = int(np.argmin(scores))
     return int(pool[best]), float(scores[best])
 
