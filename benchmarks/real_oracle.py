@@ -89,12 +89,13 @@ def best_code(pipe: Pipeline, start: np.ndarray, points: np.ndarray, distances: 
     return z.detach()[0].numpy(), float(loss.detach())
 
 
-def best_training_code(pipe: Pipeline, near: list[np.ndarray], points: np.ndarray,
-                       distances: np.ndarray, candidates: int) -> tuple[int, float]:
-    """The training code whose field fits a garment's UDF samples best: the index into the
-    model's training codes and its clamped L1, among the ``candidates`` nearest each code of
-    ``near`` (the encoder's, the fitted one), on SCORE_POINTS fixed samples."""
-    codes = np.asarray(pipe.info["train_codes"], dtype=np.float32)
+def best_training_code(pipe: Pipeline, codes: np.ndarray, near: list[np.ndarray],
+                       points: np.ndarray, distances: np.ndarray,
+                       candidates: int) -> tuple[int, float]:
+    """The training code whose field fits a garment's UDF samples best: the index into
+    ``codes`` (the model's (K, L) float32 training codes) and its clamped L1, among the
+    ``candidates`` nearest each code of ``near`` (the encoder's, the fitted one), on
+    SCORE_POINTS fixed samples."""
     pool = np.unique(np.concatenate([
         np.argsort(((codes - np.asarray(z, np.float32)) ** 2).sum(axis=1))[:candidates]
         for z in near]))
@@ -185,7 +186,9 @@ def main() -> None:
         what = "real garments"
     torch.set_num_threads(args.threads)
     pipe = Pipeline.load(args.checkpoint)
-    known = args.candidates > 0 and pipe.info.get("train_codes") is not None
+    codes = pipe.info.get("train_codes")
+    codes = np.asarray(codes, dtype=np.float32) if codes is not None else None
+    known = args.candidates > 0 and codes is not None
     if args.candidates > 0 and not known:
         print("the model holds no training codes: no best training code", flush=True)
     ours, best, trained = [], [], []
@@ -203,8 +206,9 @@ def main() -> None:
         line = (f"{name:34s} encoder {a:6.2f}  best code {b:6.2f} ({_said(whole_best[-1])}, "
                 f"L1 {loss:.4f}, moved {np.linalg.norm(z - start):.1f})")
         if known:
-            index, fit = best_training_code(pipe, [start, z], points, distances, args.candidates)
-            mesh = pipe.mesh_from_latent(np.asarray(pipe.info["train_codes"][index], np.float32))
+            index, fit = best_training_code(pipe, codes, [start, z], points, distances,
+                                            args.candidates)
+            mesh = pipe.mesh_from_latent(codes[index])
             c = chamfer((mesh.vertices, mesh.faces), truth, rng=np.random.default_rng(0)) * 1e3
             trained.append(c)
             whole_trained.append(whole(mesh, family))
