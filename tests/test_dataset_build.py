@@ -32,18 +32,23 @@ from sketch2cloth.garments.generate import generate_garment
 REAL_DEV = Path(__file__).resolve().parents[2] / "shared" / "data" / "real-dev"
 
 
+COUNT = 6
+"""``built``'s garments: a t-shirt, a long sleeve, a tank, a jacket, a dress and a skirt, so
+every generator version changed one of them at least."""
+
+
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     root = tmp_path_factory.mktemp("ds") / "d"
-    report = build_dataset(root, count=4, seed=11, workers=2, progress=False)
+    report = build_dataset(root, count=COUNT, seed=11, workers=2, progress=False)
     return root, report
 
 
 def test_layout_and_contents(built):
     root, report = built
-    assert report.made == 4 and not report.failed
+    assert report.made == COUNT and not report.failed
     ids = sorted(finished_ids(root))
-    assert ids == [garment_id(i) for i in range(4)]
+    assert ids == [garment_id(i) for i in range(COUNT)]
     recipe = json.loads((root / "dataset.json").read_text())
     assert recipe["seed"] == 11 and recipe["views"] == 36
     spec = SampleSpec()
@@ -86,9 +91,9 @@ def test_resume_skips_finished_and_ignores_partial_garments(built, tmp_path):
     # A killed build leaves at most a temporary folder behind; it is not a finished garment.
     (copy / "garments" / ".tmp-000004_tshirt-999").mkdir()
     shutil.rmtree(copy / "garments" / garment_id(2))
-    report = build_dataset(copy, count=5, seed=11, progress=False)
-    assert report.skipped == 3 and report.made == 2
-    assert sorted(finished_ids(copy)) == [garment_id(i) for i in range(5)]
+    report = build_dataset(copy, count=COUNT + 1, seed=11, progress=False)
+    assert report.skipped == COUNT - 1 and report.made == 2
+    assert sorted(finished_ids(copy)) == [garment_id(i) for i in range(COUNT + 1)]
     # The rebuilt garment is bit-identical to the original.
     for name in ("points.npy", "udf.npy", "sketches.npy"):
         a = np.load(root / "garments" / garment_id(2) / name)
@@ -119,7 +124,7 @@ def test_a_set_made_by_an_older_generator_is_not_resumed(built, tmp_path):
 def built_before(tmp_path_factory):
     """``built``'s garments as the generator version before this one makes them."""
     root = tmp_path_factory.mktemp("ds") / "old"
-    build_dataset(root, count=4, seed=11, workers=2, progress=False,
+    build_dataset(root, count=COUNT, seed=11, workers=2, progress=False,
                   generator=GENERATOR_VERSION - 1)
     return root
 
@@ -153,11 +158,11 @@ def test_building_an_older_generator_s_set_and_resuming_it(built, built_before):
     assert sorted(finished_ids(built_before)) == sorted(finished_ids(root))
     # Resumed only as the version it was built with, and the error says how.
     with pytest.raises(DatasetError, match=f"--generator {GENERATOR_VERSION - 1}"):
-        build_dataset(built_before, count=5, seed=11, progress=False)
+        build_dataset(built_before, count=COUNT + 1, seed=11, progress=False)
     with pytest.raises(DatasetError, match="--generator must be one of"):
-        build_dataset(built_before, count=5, seed=11, progress=False, generator=1)
-    assert main(["dataset", "build", "--out", str(built_before), "--count", "5", "--seed",
-                 "11", "--generator", "1", "--quiet"]) == 2
+        build_dataset(built_before, count=COUNT + 1, seed=11, progress=False, generator=1)
+    assert main(["dataset", "build", "--out", str(built_before), "--count", str(COUNT + 1),
+                 "--seed", "11", "--generator", "1", "--quiet"]) == 2
 
 
 def test_a_generator_s_unchanged_garments_are_kept_by_an_upgrade(built, tmp_path):
@@ -165,14 +170,17 @@ def test_a_generator_s_unchanged_garments_are_kept_by_an_upgrade(built, tmp_path
     old = tmp_path / "old"
     _as_older_set(root, old, relabel=True)  # this version's garments, read as the old one's
     report = upgrade_dataset(old, progress=False)
-    assert report.rebuilt == 0 and report.kept == 4 and not report.failed
+    changed = [g for g in finished_ids(old)
+               if g.split("_", 1)[1] in GENERATOR_CHANGES[GENERATOR_VERSION]]
+    # Every garment of a changed family was looked at, and none made otherwise.
+    assert report.rebuilt == 0 and report.kept == len(changed) >= 1 and not report.failed
     for gid in finished_ids(old):
         assert (old / "garments" / gid / "kept").exists(), gid
     assert json.loads((old / "dataset.json").read_text())["generator"] == GENERATOR_VERSION
 
 
 def test_upgrade_builds_only_the_changed_garments_again(built, built_before, tmp_path):
-    root, _ = built  # garments 0-3: tshirt, longsleeve, tank, jacket
+    root, _ = built
     old = tmp_path / "old"
     _as_older_set(built_before, old)
     changed = set(GENERATOR_CHANGES[GENERATOR_VERSION])
@@ -181,8 +189,10 @@ def test_upgrade_builds_only_the_changed_garments_again(built, built_before, tmp
     assert set(report.families) == changed and not report.failed
     ids = sorted(finished_ids(old))
     assert ids == sorted(finished_ids(root))
-    rebuilt = [g for g in ids if g.split("_", 1)[1] in changed and _made_otherwise(g)]
-    assert report.rebuilt == len(rebuilt) >= 1 and report.kept == len(ids) - len(rebuilt)
+    looked_at = [g for g in ids if g.split("_", 1)[1] in changed]
+    rebuilt = [g for g in looked_at if _made_otherwise(g)]
+    # The garments of the families left alone are not even looked at.
+    assert report.rebuilt == len(rebuilt) >= 1 and report.kept == len(looked_at) - len(rebuilt)
     for gid in ids:
         folder = old / "garments" / gid
         assert (folder / "kept").exists() == (gid not in rebuilt), gid
@@ -193,7 +203,7 @@ def test_upgrade_builds_only_the_changed_garments_again(built, built_before, tmp
     recipe = json.loads((old / "dataset.json").read_text())
     assert recipe["generator"] == GENERATOR_VERSION and "upgrading" not in recipe
     # Now it grows as a set of this version does, and a second upgrade has nothing to do.
-    assert build_dataset(old, count=5, seed=11, progress=False).made == 1
+    assert build_dataset(old, count=COUNT + 1, seed=11, progress=False).made == 1
     again = upgrade_dataset(old, progress=False)
     assert again.rebuilt == 0 and again.families == []
 
@@ -272,9 +282,9 @@ def test_upgrade_refuses_a_newer_set_and_a_folder_that_is_not_one(built, tmp_pat
 def test_shards_together_make_the_single_build(built, tmp_path):
     root, _ = built
     shard_root = tmp_path / "sharded"
-    a = build_dataset(shard_root, count=4, seed=11, shard=(0, 2), progress=False)
-    b = build_dataset(shard_root, count=4, seed=11, shard=(1, 2), progress=False)
-    assert a.made == 2 and b.made == 2
+    a = build_dataset(shard_root, count=COUNT, seed=11, shard=(0, 2), progress=False)
+    b = build_dataset(shard_root, count=COUNT, seed=11, shard=(1, 2), progress=False)
+    assert a.made == COUNT // 2 and b.made == COUNT // 2
     assert finished_ids(shard_root) == finished_ids(root)
     gid = garment_id(3)
     assert np.array_equal(np.load(root / "garments" / gid / "udf.npy"),

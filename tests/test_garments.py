@@ -10,6 +10,7 @@ import trimesh
 
 from sketch2cloth.garments.families import FAMILIES, family_loops, sample_params
 from sketch2cloth.garments.generate import GarmentError, generate_garment
+from sketch2cloth.garments.versions import GENERATOR_VERSION
 from sketch2cloth.geometry.topology import mesh_stats, self_intersections
 
 # What a real garment of each family has (conventions.md): neck + 2 cuffs + hem for tops, waist +
@@ -69,9 +70,12 @@ def test_in_garment_space(garments):
 def test_front_faces_plus_z_and_up_is_plus_y(garments):
     for g in garments:
         m = trimesh.Trimesh(g.vertices, g.faces, process=False)
-        # The sheet is oriented outward: the face normals of the front half point to +z.
+        # The sheet is oriented outward: the face normals of the front half point to +z, all
+        # but the sides of deep flutes (a real circle skirt's front: 87%; a flipped sheet's
+        # would be the other way round).
+        assert m.is_winding_consistent
         front = m.triangles_center[:, 2] > 0.05
-        assert (m.face_normals[front, 2] > 0).mean() > 0.9
+        assert (m.face_normals[front, 2] > 0).mean() > 0.8
         # Tops have their neck at the top, trousers their waist: the widest point is not at
         # the very bottom for trousers, and tops are taller at the centre top than the hem.
         if g.family in ("trousers", "shorts", "skirt"):
@@ -136,7 +140,8 @@ def _band_aspect(g, lo, hi):
 
 def test_flared_skirts_hang_in_flutes_that_draw_fold_lines():
     plain = generate_garment("skirt", 4, params={"style": "circle", "flute_amplitude": 0.0})
-    fluted = generate_garment("skirt", 4, params={"style": "circle", "flute_amplitude": 0.18})
+    # the middle of a circle skirt's flute depths (generate.CONE_FLUTES)
+    fluted = generate_garment("skirt", 4, params={"style": "circle", "flute_amplitude": 0.24})
     for g in (plain, fluted):
         st = mesh_stats(g.vertices, g.faces)
         assert (st.boundary_loops, st.components, st.non_manifold_edges) == (2, 1, 0)
@@ -320,7 +325,7 @@ def test_a_top_s_shoulders_lie_behind_its_chest():
             assert np.all(np.abs(moved - back) < 0.01), (family, seed)
             assert b[top, 2].max() < a[top, 2].max() and b[top, 2].min() < a[top, 2].min()
             # no shift is version 5's garment
-            same = generate_garment(family, seed, params={"shoulders_back": 0.0})
+            same = generate_garment(family, seed, params={"shoulders_back": 0.0}, version=6)
             assert np.array_equal(same.vertices, old.vertices), (family, seed)
 
 
@@ -331,10 +336,72 @@ def test_versions_5_and_6_leave_skirts_trousers_and_shorts_as_they_were():
         assert np.array_equal(old.vertices, newest.vertices) and old.params == newest.params
 
 
+def test_skirts_and_dresses_hang_in_cone_flutes():
+    """Version 7: a skirt's and a dress's flutes grow in a straight line below where they
+    start and are one round wave, deeper on flared skirts (``CONE_FLUTES``: the same draw of
+    version 6's range, mapped onto the new one); the rest of the garment is version 6's."""
+    from sketch2cloth.garments.families import SKIRT_FLUTES
+    from sketch2cloth.garments.generate import CONE_FLUTES
+
+    for family, seed in (("skirt", 0), ("skirt", 1), ("skirt", 4), ("dress", 0), ("dress", 1)):
+        old, new = (generate_garment(family, seed, version=v) for v in (6, 7))
+        assert {k: v for k, v in old.params.items() if k != "flute_amplitude"} == \
+            {k: v for k, v in new.params.items() if k != "flute_amplitude"}
+        key = old.params.get("style", "dress")
+        lo, hi = SKIRT_FLUTES[key][0] if family == "skirt" else (0.0, 0.12)
+        share = (old.params["flute_amplitude"] - lo) / (hi - lo)
+        new_lo, new_hi = CONE_FLUTES[key]
+        assert new.params["flute_amplitude"] == pytest.approx(new_lo + share * (new_hi - new_lo))
+        assert new.faces.shape == old.faces.shape
+        st = mesh_stats(new.vertices, new.faces)
+        assert (st.boundary_loops, st.components, st.non_manifold_edges) == \
+            (EXPECTED_LOOPS[family], 1, 0), (family, seed)
+        # Without flutes the two versions make the same garment.
+        flat = [generate_garment(family, seed, params={"flute_amplitude": 0.0}, version=v)
+                for v in (6, 7)]
+        assert np.array_equal(flat[0].vertices, flat[1].vertices), (family, seed)
+    # A circle skirt's flutes are deeper than version 6's.
+    assert CONE_FLUTES["circle"][0] > SKIRT_FLUTES["circle"][0][0]
+    assert CONE_FLUTES["circle"][1] > SKIRT_FLUTES["circle"][0][1]
+
+
+def test_cone_flutes_grow_in_a_line_as_one_round_wave():
+    from sketch2cloth.garments.cloth import flute
+
+    # A cylinder of radius 1 round the y axis, rings every 0.1 from y = 0 down to y = -1.
+    theta = np.linspace(0.0, 2.0 * np.pi, 360, endpoint=False)
+    y = -np.arange(11) / 10.0
+    tt, yy = np.meshgrid(theta, y)
+    v = np.column_stack([np.cos(tt).ravel(), yy.ravel(), np.sin(tt).ravel()])
+    depth = {}
+    for cone in (False, True):
+        out = flute(v, 0.2, 8.0, 0.0, 1.0, np.random.default_rng(3), cone=cone)
+        r = np.hypot(out[:, 0], out[:, 2]).reshape(len(y), len(theta))
+        depth[cone] = r.max(axis=1) - r.min(axis=1)
+        assert np.allclose(out[:, 1], v[:, 1])
+        assert np.allclose(r[0], 1.0)  # nothing above where the flutes start
+    # Straight-line growth: halfway down, half as deep, and three tenths down, three tenths
+    # (a smoothstep's is a fifth there).
+    assert depth[True][5] == pytest.approx(depth[True][10] / 2, rel=0.02)
+    assert depth[False][3] < 0.3 * depth[False][10]
+    assert depth[True][3] == pytest.approx(0.3 * depth[True][10], rel=0.02)
+    # One wave: the bottom ring crosses its mean radius twice per flute, 8 flutes.
+    out = flute(v, 0.2, 8.0, 0.0, 1.0, np.random.default_rng(3), cone=True)
+    ring = np.hypot(out[-360:, 0], out[-360:, 2])
+    crossings = np.count_nonzero(np.diff(np.sign(ring - 1.0)) != 0)
+    assert crossings == 16
+
+
+def test_version_7_leaves_every_other_family_as_it_was():
+    for family in sorted(set(FAMILIES) - {"skirt", "dress"}):
+        old, new = (generate_garment(family, 2, version=v) for v in (6, 7))
+        assert np.array_equal(old.vertices, new.vertices) and old.params == new.params, family
+
+
 def test_version_3_garments_are_still_made_and_unknown_versions_refused():
     old = generate_garment("tshirt", 5, version=3)
     assert np.array_equal(old.vertices, generate_garment("tshirt", 5, version=3).vertices)
-    for bad in (2, 7, True, "4"):
+    for bad in (2, GENERATOR_VERSION + 1, True, "4"):
         with pytest.raises(GarmentError, match="generator version"):
             generate_garment("tshirt", 5, version=bad)
 

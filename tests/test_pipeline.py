@@ -281,7 +281,9 @@ def test_an_edit_of_a_stretched_garment_fits_and_keeps_the_stretch(pipe, sketche
     stretched alike, not as the latent's own mesh."""
     from sketch2cloth.edit.optimize import EditSettings
 
-    made = {f: pipe.generate(sketches[f][0]) for f in ("tshirt", "skirt", "trousers")}
+    # (Not a top: generate cuts its neck opening into the stretched mesh, so its vertices
+    # are not the latent's own mesh stretched and warped.)
+    made = {f: pipe.generate(sketches[f][0]) for f in ("skirt", "trousers")}
     g = max(made.values(), key=lambda x: np.abs(x.box_scale[:2] - 1).max())
     assert np.abs(g.box_scale[:2] - 1).max() > 0.02
     own = pipe.mesh_from_latent(g.latent)

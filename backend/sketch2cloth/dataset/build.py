@@ -57,6 +57,7 @@ GENERATOR_CHANGES: dict[int, tuple[str, ...]] = {
     4: tuple(FAMILIES),
     5: _TOPS,
     6: _TOPS,
+    7: ("dress", "skirt"),
 }
 N_VIEWS = 36
 IMAGE_SIZE = 256

@@ -130,7 +130,7 @@ def taubin_smooth(
 
 
 def flute(vertices: np.ndarray, amplitude: float, count: float, top_y: float, length: float,
-          rng: np.random.Generator) -> np.ndarray:
+          rng: np.random.Generator, cone: bool = False) -> np.ndarray:
     """Radial flutes: the hanging part of a skirt waves in and out around the body's axis.
 
     A flared hem does not hang as a smooth cone: the spare cloth falls in flutes all round,
@@ -145,6 +145,12 @@ def flute(vertices: np.ndarray, amplitude: float, count: float, top_y: float, le
         amplitude, count, top_y, length: the pattern's ``flute_*`` fields (``a``, ``n``, the
             top of the flutes and the length they grow over); amplitude 0 leaves the garment
             as it is and draws nothing from ``rng``.
+        cone: the flutes of a cone of cloth (generator version 7): ``h`` grows in a straight
+            line, as the spare cloth of a flared skirt grows with the distance below where it
+            starts, so the silhouette flares in a straight line instead of a bell's, and the
+            waves are the first one alone: round lobes, as a real circle skirt's hem hangs in,
+            not the zig-zag the second wave (1.6 times as many) adds. The same draws from
+            ``rng`` either way.
     Returns:
         (V, 3) the fluted vertices (a copy).
     """
@@ -152,11 +158,15 @@ def flute(vertices: np.ndarray, amplitude: float, count: float, top_y: float, le
     if amplitude <= 0.0 or count <= 0.0:
         return out
     n = np.array([round(count), round(1.6 * count)], dtype=np.float64)
-    weight = np.array([1.0, 0.45]) * rng.uniform(0.7, 1.0, 2)
+    weight = np.array([1.0, 0.0 if cone else 0.45]) * rng.uniform(0.7, 1.0, 2)
     phase = rng.uniform(0.0, 2.0 * np.pi, 2)
     theta = np.arctan2(vertices[:, 2], vertices[:, 0])
     g = np.sin(theta[:, None] * n + phase) @ weight / weight.sum()
-    scale = 1.0 + min(amplitude, 0.45) * hang(vertices[:, 1], top_y, length) * g
+    if cone:
+        grow = np.clip((top_y - vertices[:, 1]) / length, 0.0, 1.0)
+    else:
+        grow = hang(vertices[:, 1], top_y, length)
+    scale = 1.0 + min(amplitude, 0.45) * grow * g
     out[:, 0] *= scale
     out[:, 2] *= scale
     return out

@@ -203,7 +203,7 @@ _SKIRT_FLARE = {"pencil": (0.88, 1.02), "a-line": (1.2, 1.6), "circle": (1.8, 2.
 # Flared skirts hang in deep flutes, pencil skirts barely fold.
 _SKIRT_FOLDS = {"pencil": (0.01, 0.05), "a-line": (0.08, 0.2), "circle": (0.22, 0.4)}
 # Flutes: radial waves around the body, relative amplitude and how many around the hem.
-_SKIRT_FLUTES = {"pencil": ((0.0, 0.02), (6.0, 10.0)), "a-line": ((0.03, 0.1), (6.0, 11.0)),
+SKIRT_FLUTES = {"pencil": ((0.0, 0.02), (6.0, 10.0)), "a-line": ((0.03, 0.1), (6.0, 11.0)),
                  "circle": ((0.08, 0.2), (7.0, 13.0))}
 # How much rounder than the waist the hem's cross-section is (depth / width added).
 _SKIRT_HEM_ROUND = {"pencil": (0.0, 0.08), "a-line": (0.0, 0.12), "circle": (-0.05, 0.2)}
@@ -222,7 +222,7 @@ def sample_params(family: str, rng: np.random.Generator) -> dict:
         params["hem_flare"] = float(rng.uniform(lo, hi))
         lo, hi = _SKIRT_FOLDS[params["style"]]
         params["fold_amplitude"] = float(rng.uniform(lo, hi))
-        (a_lo, a_hi), (n_lo, n_hi) = _SKIRT_FLUTES[params["style"]]
+        (a_lo, a_hi), (n_lo, n_hi) = SKIRT_FLUTES[params["style"]]
         params["flute_amplitude"] = float(rng.uniform(a_lo, a_hi))
         params["flute_count"] = float(rng.uniform(n_lo, n_hi))
         lo, hi = _SKIRT_HEM_ROUND[params["style"]]
@@ -260,6 +260,8 @@ class Pattern:
         flute_count: how many flutes go round the garment.
         flute_top_y, flute_length: the flutes grow from 0 at ``flute_top_y`` to full depth
             ``flute_length`` below it, cm.
+        flute_cone: the flutes grow in a straight line down a cone of cloth, not along a
+            smoothstep (``cloth.flute``'s ``cone``; generator version 7).
     """
 
     panels: list[PanelSpec]
@@ -272,6 +274,7 @@ class Pattern:
     flute_count: float = 0.0
     flute_top_y: float = 0.0
     flute_length: float = 1.0
+    flute_cone: bool = False
 
 
 def smoothstep(lo: float, hi: float, x: np.ndarray) -> np.ndarray:

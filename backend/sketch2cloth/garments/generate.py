@@ -12,7 +12,7 @@ sheet, so the boundary loops are right by construction.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +29,7 @@ from sketch2cloth.garments.cloth import (
 )
 from sketch2cloth.garments.families import (
     FAMILIES,
+    SKIRT_FLUTES,
     Pattern,
     build_pattern,
     sample_params,
@@ -150,6 +151,27 @@ _SLEEVE_FADE_CM = 4.0  # a torso's depth factor fades out over this much of a sl
 SHOULDERS_BACK = (0.04, 0.16)
 #: A top's parameters added by later generator versions: (name, the version, its range).
 _ADDED_TOP_PARAMS = (("front_slope", 5, FRONT_SLOPE), ("shoulders_back", 6, SHOULDERS_BACK))
+
+
+#: How deep a flared skirt's and a dress's flutes are in generator version 7 (``flute``'s
+#: ``cone``), by skirt style and for the dress family, against version 6's
+#: (``families.SKIRT_FLUTES``, the dress's ``flute_amplitude``): the same draw, mapped from
+#: the one range onto the other, so the rest of the garment stays version 6's.
+CONE_FLUTES = {"pencil": (0.0, 0.02), "a-line": (0.05, 0.15), "circle": (0.16, 0.32),
+               "dress": (0.0, 0.2)}
+
+
+def cone_flute_amplitude(family: str, params: dict) -> float:
+    """A skirt's or dress's version-6 ``flute_amplitude`` mapped onto its ``CONE_FLUTES``
+    range (version 7); any other garment's is returned as it is."""
+    if family == "dress":
+        old, new = FAMILIES["dress"].ranges["flute_amplitude"], CONE_FLUTES["dress"]
+    elif family == "skirt":
+        old, new = SKIRT_FLUTES[params["style"]][0], CONE_FLUTES[params["style"]]
+    else:
+        return params.get("flute_amplitude", 0.0)
+    u = (params["flute_amplitude"] - old[0]) / (old[1] - old[0])
+    return float(new[0] + u * (new[1] - new[0]))
 
 
 def hold_body(xy: np.ndarray, depth: np.ndarray, body: Body, sleeve_start_x: float
@@ -276,7 +298,7 @@ def _assemble(pattern: Pattern, spacing: float, rng: np.random.Generator, params
     stitched = np.concatenate(stitched_all)
     v, faces = _stitch(v, faces, stitched, spacing)
     return flute(v, pattern.flute_amplitude, pattern.flute_count, pattern.flute_top_y,
-                 pattern.flute_length, rng), faces
+                 pattern.flute_length, rng, cone=pattern.flute_cone), faces
 
 
 def _stitch(v: np.ndarray, faces: np.ndarray, stitched: np.ndarray, spacing: float):
@@ -339,9 +361,13 @@ def generate_garment(family: str, seed: int, params: dict | None = None,
     last_error = "no valid pattern"
     for _attempt in range(25):
         p = {**sample_params(family, rng), **added}
+        if version >= 7 and "flute_amplitude" in p:
+            p["flute_amplitude"] = cone_flute_amplitude(family, p)
         if params:
             p.update(params)
         pattern = build_pattern(family, p, body)
+        if version >= 7:
+            pattern = replace(pattern, flute_cone=True)
         if not _valid(pattern):
             last_error = "the pattern's outline crosses itself"
             continue

@@ -14,7 +14,13 @@
 #: shorts are unchanged, and a top's other parameters are those of version 4. 6: a top's
 #: shoulders and neck lie behind its chest (``generate.shift_shoulders_back``: everything above
 #: the armpit moved back, by 0.04-0.16 of the body's chest depth at the neck's height,
-#: ``SHOULDERS_BACK``), as a standing body's do; the rest is version 5's.
-GENERATOR_VERSION = 6
+#: ``SHOULDERS_BACK``), as a standing body's do; the rest is version 5's. 7: skirts' and
+#: dresses' flutes are a cone's (``cloth.flute``'s ``cone``): they grow in a straight line
+#: below where they start (a bell's smoothstep before) and are one round wave (no second,
+#: zig-zag wave), and flared skirts' are deeper (``generate.CONE_FLUTES``: circle 0.16-0.32, was
+#: 0.08-0.2; a-line 0.05-0.15, was 0.03-0.1; dresses 0-0.2, was 0-0.12), as real circle skirts
+#: hang in 8-10 deep round lobes (``benchmarks/data_gap.py``); tops, trousers and shorts and
+#: every other parameter are version 6's.
+GENERATOR_VERSION = 7
 #: The versions this generator can still make (``generate_garment(version=...)``).
-GENERATOR_VERSIONS = (3, 4, 5, 6)
+GENERATOR_VERSIONS = (3, 4, 5, 6, 7)
