@@ -412,6 +412,16 @@ def test_save_writes_obj_and_json(tmp_path):
     loaded = trimesh.load(obj, force="mesh", process=False)
     assert loaded.faces.shape == g.faces.shape
     np.testing.assert_allclose(loaded.vertices, g.vertices, atol=1e-6)
+    np.testing.assert_array_equal(loaded.faces, g.faces)
+    # Byte for byte what the first releases wrote (np.savetxt), so a data set built by them
+    # and one built now hold the same meshes.
+    import io
+
+    before = io.StringIO()
+    before.write("# Sketch2Cloth procedural garment\n")
+    np.savetxt(before, g.vertices, fmt="v %.6f %.6f %.6f")
+    np.savetxt(before, g.faces + 1, fmt="f %d %d %d")
+    assert obj.read_text() == before.getvalue()
     info = json.loads(meta.read_text())
     assert info["family"] == "trousers" and info["seed"] == 5
     assert info["expected_boundary_loops"] == 3
