@@ -9,8 +9,9 @@ it without training: for every real mesh of the folder (normalised as training m
 pool of ``--pool`` procedural garments of its family (``guess_family`` of its file name; the
 same seeds for every version, so the versions are paired) is fitted to the real garment's front
 sketch the way the pipeline fits a decoded mesh (``box_fit`` to the sketch's box, then
-``silhouette_warp`` onto its silhouette), and each is scored against the real mesh (chamfer
-x1e-3, Sketch2Mesh protocol). What is left after the fit is what the front view cannot show
+``silhouette_warp`` onto its silhouette; always, where the pipeline keeps a warp only when it
+loses no drawn sleeve or leg), and each is scored against the real mesh (chamfer x1e-3,
+Sketch2Mesh protocol). What is left after the fit is what the front view cannot show
 and a model trained on these garments would have to guess: depth, the hem's waves, the cloth's
 folds. Raw chamfer without the fit is not useful: the silhouette, which the sketch gives the
 pipeline anyway, swamps it.
