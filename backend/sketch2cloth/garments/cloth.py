@@ -64,9 +64,14 @@ def sample_detail(
     )
 
 
+def below(y: np.ndarray, top_y: float, length: float) -> np.ndarray:
+    """0 above the hanging line, growing to 1 a ``length`` below it (in a straight line)."""
+    return np.clip((top_y - y) / length, 0.0, 1.0)
+
+
 def hang(y: np.ndarray, top_y: float, length: float) -> np.ndarray:
     """0 above the hanging line, growing to 1 a ``length`` below it (smooth)."""
-    t = np.clip((top_y - y) / length, 0.0, 1.0)
+    t = below(y, top_y, length)
     return t * t * (3.0 - 2.0 * t)
 
 
@@ -162,10 +167,7 @@ def flute(vertices: np.ndarray, amplitude: float, count: float, top_y: float, le
     phase = rng.uniform(0.0, 2.0 * np.pi, 2)
     theta = np.arctan2(vertices[:, 2], vertices[:, 0])
     g = np.sin(theta[:, None] * n + phase) @ weight / weight.sum()
-    if cone:
-        grow = np.clip((top_y - vertices[:, 1]) / length, 0.0, 1.0)
-    else:
-        grow = hang(vertices[:, 1], top_y, length)
+    grow = (below if cone else hang)(vertices[:, 1], top_y, length)
     scale = 1.0 + min(amplitude, 0.45) * grow * g
     out[:, 0] *= scale
     out[:, 2] *= scale
