@@ -30,15 +30,14 @@ from pathlib import Path
 import numpy as np
 
 from sketch2cloth.dataset.build import load_stored_mesh, stored_sketch
-from sketch2cloth.evaluation.metrics import evaluate_pair
+from sketch2cloth.evaluation.metrics import chamfer
 from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.pipeline import Pipeline
 
 
 def chamfer_e3(garment, truth) -> float:
     """Chamfer x1e-3 of a made garment against the truth, with the fixed sampling seed."""
-    return 1e3 * evaluate_pair((garment.vertices, garment.faces), truth,
-                               np.random.default_rng(0))["chamfer"]
+    return 1e3 * chamfer((garment.vertices, garment.faces), truth, rng=np.random.default_rng(0))
 
 
 def main() -> None:
