@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
@@ -32,6 +33,7 @@ from sketch2cloth.model.losses import (
     clamped_l1,
     geometric_regulariser,
     latent_norm,
+    surface_chamfer,
     udf_objective,
 )
 
@@ -283,6 +285,56 @@ def test_boundary_points_weigh_more_in_the_l1_term():
         LossConfig(boundary_weight=0.0)
     with pytest.raises(LossError, match="boundary mask"):
         udf_objective(pred, target, uniform, z, cfg, boundary[:, :2])
+
+
+class _PlaneField:
+    """A decoder-like field: the distance to the plane z = code[0] (exact everywhere)."""
+
+    def prepare(self, z):
+        return (z,)
+
+    def query(self, state, points):
+        return (points[..., 2] - state[0][:, :1]).abs()
+
+
+def _plane_points(rng, n, z=0.0, spread=0.0):
+    xy = rng.uniform(-0.5, 0.5, (n, 2))
+    return torch.tensor(np.c_[xy, z + rng.uniform(-spread, spread, n)], dtype=torch.float32)
+
+
+def test_surface_chamfer_is_the_squared_chamfer_of_the_decoded_surface_and_pulls_it_in():
+    rng = np.random.default_rng(0)
+    truth = _plane_points(rng, 4000)[None]  # the true cloth: the plane z = 0
+    for offset in (0.03, 0.3):
+        code = torch.tensor([[offset]], requires_grad=True)
+        # Candidates around the decoded plane, as the uniform band gives near a far sheet.
+        candidates = _plane_points(rng, 3000, z=offset, spread=0.06)[None]
+        loss = surface_chamfer(_PlaneField(), code, candidates, truth)
+        # Both directions summed: offset^2 from the truth (clamped at 0.1 there, as the
+        # decoder's distances are) and offset^2 back, plus the truth samples' spacing.
+        expected = min(offset, 0.1) ** 2 + offset ** 2
+        assert float(loss.detach()) == pytest.approx(expected, rel=0.05, abs=2e-4)
+        loss.backward()
+        assert float(code.grad[0, 0]) > 0  # descent moves the sheet onto the cloth
+    # The clamped L1 costs a sheet 0.3 away as much as one 0.1 away; this term does not.
+    near = surface_chamfer(_PlaneField(), torch.tensor([[0.1]]),
+                           _plane_points(rng, 3000, z=0.1, spread=0.06)[None], truth)
+    far = surface_chamfer(_PlaneField(), torch.tensor([[0.3]]),
+                          _plane_points(rng, 3000, z=0.3, spread=0.06)[None], truth)
+    assert float(far) > 4 * float(near)
+
+
+def test_surface_chamfer_with_no_candidate_near_the_sheet_and_bad_input():
+    rng = np.random.default_rng(1)
+    truth = _plane_points(rng, 500)[None]
+    code = torch.tensor([[0.05]])
+    nowhere = _plane_points(rng, 100, z=0.9)[None]  # every candidate out of reach
+    assert float(surface_chamfer(_PlaneField(), code, nowhere, truth)) == \
+        pytest.approx(0.05 ** 2, rel=1e-3)
+    with pytest.raises(LossError, match="share their batch"):
+        surface_chamfer(_PlaneField(), code, nowhere, torch.cat([truth, truth]))
+    with pytest.raises(LossError, match="settings"):
+        surface_chamfer(_PlaneField(), code, nowhere, truth, reach=0.2)
 
 
 # --------------------------------------------------------------------------------------------

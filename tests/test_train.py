@@ -558,6 +558,29 @@ def test_finetune_with_the_decoder_frozen_trains_only_the_encoder(dataset, train
                           init_from=trained, fresh_encoder=True))
 
 
+def test_finetune_with_the_surface_chamfer_logs_it_and_keeps_the_decoder(dataset, trained,
+                                                                         tmp_path):
+    tuned = tmp_path / "surface"
+    result = train(tiny_config(dataset, tuned, stages=("finetune",), init_from=trained,
+                               freeze_decoder=True, epochs={"finetune": 1}, surface_weight=10.0))
+    assert result.finished
+    assert changed_networks(load_checkpoint(trained), load_checkpoint(tuned / "model.pt")) \
+        == {"encoder"}
+    steps = [json.loads(x) for x in (tuned / "log.jsonl").read_text().splitlines()]
+    steps = [r for r in steps if r["event"] == "step"]
+    assert steps and all(0 < r["chamfer"] < 0.5 for r in steps)
+    # The plain finetune logs no chamfer; a negative weight is refused.
+    plain = tmp_path / "plain"
+    train(tiny_config(dataset, plain, stages=("finetune",), init_from=trained,
+                      freeze_decoder=True, epochs={"finetune": 1}, max_steps=1))
+    assert all("chamfer" not in json.loads(x) for x in (plain / "log.jsonl").read_text()
+               .splitlines())
+    with pytest.raises(TrainError, match="surface weight"):
+        tiny_config(dataset, tmp_path / "bad", surface_weight=-1.0)
+    assert cli_config("--surface-weight", "10").surface_weight == 10.0
+    assert cli_config().surface_weight == 0.0
+
+
 def test_stage_order_and_run_folder_errors(dataset, tmp_path):
     with pytest.raises(TrainError, match="needs the decoder"):
         train(tiny_config(dataset, tmp_path / "a", stages=("encoder",)))

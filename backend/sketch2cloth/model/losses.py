@@ -155,3 +155,83 @@ def udf_objective(pred: torch.Tensor, target: torch.Tensor, uniform: torch.Tenso
     total = l1 + lat + geo
     return total, {"l1": float(l1.detach()), "latent": float(lat.detach()),
                    "geo": float(geo.detach())}
+
+
+SURFACE_REACH = 0.08
+"""``surface_chamfer``: candidate points are projected onto the decoded surface from at most
+this far (the decoder learned distances up to the clamp, 0.1, so one step lands on it)."""
+
+SURFACE_PICKS = 768
+"""``surface_chamfer``: at most this many projected candidates per garment (the first ones
+within reach), so the term's cost does not grow with the candidates drawn."""
+
+SURFACE_TRUTH_QUERIES = 1024
+"""``surface_chamfer``: the first this many true surface points are the truth -> decoded
+direction's (all of them are the decoded -> truth direction's nearest-point targets)."""
+
+
+def surface_chamfer(decoder, z: torch.Tensor, candidates: torch.Tensor,
+                    truth: torch.Tensor, reach: float = SURFACE_REACH, clamp: float = 0.1,
+                    picks: int = SURFACE_PICKS, truth_queries: int = SURFACE_TRUTH_QUERIES
+                    ) -> torch.Tensor:
+    """Squared-L2 chamfer between the decoded surfaces and the true ones, both directions
+    summed (the Sketch2Mesh protocol the evaluation reports), differentiable in the codes.
+
+    The clamped L1 of the paper costs a sheet in the wrong place at most ``delta`` a point
+    however far it lies from the cloth, and a hedge between two shapes costs it little; this
+    term costs both what the evaluation's chamfer costs them. Where the decoded surface lies is
+    read off the field: a candidate point p with D(p) < ``reach`` is moved onto it,
+    p' = p - D(p) n, with n the field's unit gradient at p (held fixed, so the surface moves
+    along its normal as the code changes D). Then
+
+        truth -> decoded: mean over true surface points t of min(D(t), clamp)^2
+        decoded -> truth: mean over projected points p' of |p' - t(p')|^2
+
+    with t(p') the true point nearest p' (found without gradients: a matched pair's gradient
+    is the chamfer's).
+
+    Args:
+        decoder: the decoder (a ``UDFDecoder``; frozen or not).
+        z: (B, L) codes, with gradients.
+        candidates: (B, P, 3) points around the garments in random order (any bands; those
+            farther than ``reach`` from the decoded surface are left out, and of the others
+            the first ``picks``).
+        truth: (B, T, 3) points on the true surfaces, in random order.
+        reach, clamp, picks, truth_queries: see above and the module's constants.
+
+    Returns:
+        () float32: the mean over the garments of the two directions' sum. A garment with no
+        candidate within ``reach`` adds only its truth -> decoded part.
+    """
+    if candidates.ndim != 3 or truth.ndim != 3 or candidates.shape[0] != truth.shape[0] \
+            or z.shape[0] != truth.shape[0]:
+        raise LossError(f"codes {tuple(z.shape)}, candidates {tuple(candidates.shape)} and "
+                        f"truth {tuple(truth.shape)} must share their batch")
+    if not 0 < reach <= clamp or picks < 1 or truth_queries < 1:
+        raise LossError(f"bad surface_chamfer settings: reach {reach} (must be in (0, "
+                        f"clamp {clamp}]), picks {picks}, truth_queries {truth_queries}")
+    state = decoder.prepare(z)
+    candidates, truth = candidates.detach(), truth.detach()
+    with torch.enable_grad():
+        p = candidates.requires_grad_(True)
+        d0 = decoder.query(tuple(s.detach() for s in state), p)
+        (grad,) = torch.autograd.grad(d0.sum(), p)
+    b, n = d0.shape
+    near = d0.detach() < reach
+    order = torch.arange(n, 0, -1, dtype=torch.float32) / (2 * n)
+    rows = torch.topk(near.float() + order, min(picks, n), dim=1).indices
+    chosen = torch.gather(near, 1, rows).float()
+    at = rows.unsqueeze(-1).expand(-1, -1, 3)
+    picked = torch.gather(candidates, 1, at)
+    normal = torch.gather(grad, 1, at)
+    normal = normal / normal.norm(dim=-1, keepdim=True).clamp(min=1e-6)
+    queries = truth[:, :truth_queries]
+    d = decoder.query(state, torch.cat([queries, picked], dim=1))
+    to_decoded = d[:, :queries.shape[1]].clamp(max=clamp).square().mean(dim=1)
+    projected = picked - d[:, queries.shape[1]:].unsqueeze(-1) * normal
+    with torch.no_grad():
+        match = torch.cdist(projected, truth).argmin(dim=2)
+    matched = torch.gather(truth, 1, match.unsqueeze(-1).expand(-1, -1, 3))
+    nearest = (projected - matched).square().sum(dim=-1)
+    to_truth = (nearest * chosen).sum(dim=1) / chosen.sum(dim=1).clamp(min=1.0)
+    return (to_decoded + to_truth).mean()

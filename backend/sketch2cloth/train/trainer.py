@@ -15,7 +15,8 @@ sketches. Training is therefore staged (``STAGES``):
    the paper's end-to-end training, for a short time and at low rates (``schedule.py``), with
    an anchor that keeps the encoder's codes near the fitted ones (``FINETUNE_CODE_WEIGHT``):
    it closes the gap between the codes the encoder predicts and the ones the decoder was
-   fitted to.
+   fitted to. ``surface_weight`` adds the squared chamfer of the decoded surface
+   (``losses.surface_chamfer``), the evaluation's measure, to its loss.
 
 Each stage runs the paper's step schedule (``schedule.py``) over its own epochs. An epoch visits
 every training garment once (``batch_size`` garments a step; a remainder is left to the next
@@ -77,8 +78,9 @@ from sketch2cloth.model.checkpoint import (
     save_checkpoint,
 )
 from sketch2cloth.model.decoders import DECODERS, DecoderError, UDFDecoder
-from sketch2cloth.model.losses import LossConfig, clamped_l1, udf_objective
+from sketch2cloth.model.losses import LossConfig, clamped_l1, surface_chamfer, udf_objective
 from sketch2cloth.train.data import (
+    BANDS,
     BOUNDARY_SHARE,
     GarmentSet,
     PointSampler,
@@ -119,6 +121,18 @@ encoder's, decoding as well as before (chamfer 0.22-0.84 against 0.21-0.88); at 
 they came closer still (1.2-2.3) and fitted worse (0.26-1.23). On the whole training set, with
 the encoder and then the decoder trained further on the moved codes, real-dev's chamfer fell
 12% and the procedural test split's rose 5% (the model card's session-11 runs; not shipped)."""
+
+SURFACE_TRUTH_POINTS = 2048
+"""``surface_weight``: true surface points per garment per step (of its 24,000 stored). Their
+spacing leaves a floor of up to about 4e-4 in the decoded -> truth direction, along the cloth,
+which the projection along the normal does not push against."""
+
+SURFACE_UNIFORM_POINTS = 1024
+"""``surface_weight``: extra uniform points per garment per step, so that a decoded sheet far
+from the cloth (which the UDF samples, drawn near the true surface, rarely reach) is seen."""
+
+SURFACE_DRAW_KEY = 7
+"""The last key of ``surface_weight``'s draws (apart from the UDF samples' of the step)."""
 
 ANCHOR_VIEWS = (0, 1, 35)
 """The clean sketches whose encoder codes ``anchor_encoder`` averages: the front and the views
@@ -207,6 +221,9 @@ class TrainConfig:
         family k times instead of once (an epoch grows accordingly), for a family the model
         finds hard, such as jackets, whose open fronts are a small part of the data. Empty
         (the default) gives the plain shuffle.
+    surface_weight: the finetune stage adds this times ``surface_chamfer`` (the squared
+        chamfer between the decoded and the true surfaces, as the evaluation measures it) to
+        its UDF loss; 0 (the default) leaves it out.
     model: the architecture of a new run; None for ``ModelConfig(decoder=decoder)``. A run
         that exists keeps its own.
     """
@@ -241,6 +258,7 @@ class TrainConfig:
     boundary_share: float = BOUNDARY_SHARE
     boundary_weight: float = LossConfig.boundary_weight
     oversample: dict[str, int] = field(default_factory=dict)
+    surface_weight: float = 0.0
 
     def __post_init__(self) -> None:
         self.data, self.out = Path(self.data), Path(self.out)
@@ -263,6 +281,7 @@ class TrainConfig:
             "threads": self.threads is None or self.threads >= 1,
             "boundary share": 0 <= self.boundary_share < 1,
             "boundary weight": self.boundary_weight > 0,
+            "surface weight": self.surface_weight >= 0,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
@@ -313,6 +332,7 @@ class TrainConfig:
                 "planes_only": self.planes_only,
                 "boundary_share": self.boundary_share,
                 "boundary_weight": self.boundary_weight,
+                "surface_weight": self.surface_weight,
                 "oversample": dict(sorted(self.oversample.items()))}
 
 
@@ -540,7 +560,8 @@ class Trainer:
                                      f"stage: pass --resume to continue it, or use another --out")
                 legacy = {"freeze_decoder": False, "freeze_codes": False, "anchor_encoder": False,
                           "new_codes_only": False, "planes_only": False,
-                          "boundary_share": 0.0, "boundary_weight": 1.0, "oversample": {}}
+                          "boundary_share": 0.0, "boundary_weight": 1.0, "oversample": {},
+                          "surface_weight": 0.0}
                 if {**legacy, **extra["settings"]} != cfg.exactness_key():
                     raise TrainError(f"--resume needs the interrupted stage's settings "
                                      f"{extra['settings']}, got {cfg.exactness_key()}")
@@ -927,10 +948,35 @@ class Trainer:
                 anchor = F.mse_loss(z, self.codes.weight[garments.to(dev)].detach())
                 loss = loss + FINETUNE_CODE_WEIGHT * anchor
                 parts["code_mse"] = float(anchor.detach())
+                if self.cfg.surface_weight > 0:
+                    truth, extra = self._surface_draw(stage, epoch, batch, garments)
+                    term = surface_chamfer(self.model.decoder, z,
+                                           torch.cat([points, extra.to(dev)], dim=1),
+                                           truth.to(dev))
+                    loss = loss + self.cfg.surface_weight * term
+                    parts["chamfer"] = float(term.detach())
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
         return float(loss.detach()), parts
+
+    def _surface_draw(self, stage: str, epoch: int, batch: int, garments: torch.Tensor
+                      ) -> tuple[torch.Tensor, torch.Tensor]:
+        """``surface_weight``'s points of a step: (B, SURFACE_TRUTH_POINTS, 3) of the garments'
+        surface band (the true surfaces) and (B, SURFACE_UNIFORM_POINTS, 3) more of their
+        uniform band (candidates for a decoded sheet far from the cloth), drawn apart from the
+        UDF samples."""
+        data = self.train_set
+        g = draw_generator(self.cfg.seed, STAGE_IDS[stage], epoch, batch, self.dist.rank,
+                           SURFACE_DRAW_KEY)
+        rows = garments[:, None]
+        out = []
+        for band, count in (("surface", SURFACE_TRUTH_POINTS),
+                            ("uniform", SURFACE_UNIFORM_POINTS)):
+            start, stop = data.band_bounds[BANDS.index(band)]
+            idx = torch.randint(start, stop, (len(garments), count), generator=g)
+            out.append(data.points[rows, idx].float())
+        return out[0], out[1]
 
     # ---- validation ---------------------------------------------------------------------
 
@@ -1049,7 +1095,7 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     --workers, --seed, --val-every, --device, --threads, --checkpoint-minutes, --max-steps,
     --max-minutes, --init-from MODEL, --freeze-decoder, --anchor-encoder, --freeze-codes,
     --new-codes-only, --fresh-encoder, --boundary-share, --boundary-weight, --oversample,
-    --quiet, --log-every.
+    --surface-weight, --quiet, --log-every.
     Defaults suit two CPU cores and a data set of about 1,000 garments.
     """
     d = DEFAULT_EPOCHS
@@ -1131,6 +1177,10 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --init-from: the decoder stage trains only the decoder's fine "
                              "planes, codes and the rest of the decoder kept (the encoders stay "
                              "valid)")
+    parser.add_argument("--surface-weight", type=float, default=0.0, metavar="W",
+                        help="finetune stage: add W times the squared chamfer between the "
+                             "decoded and the true surfaces (surface_chamfer) to the UDF loss "
+                             "(default 0: off)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.add_argument("--log-every", type=int, default=10, help="steps between log lines")
 
@@ -1166,7 +1216,8 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
         new_codes_only=args.new_codes_only, planes=args.planes,
         planes_only=args.planes_only,
         fresh_encoder=args.fresh_encoder, boundary_share=args.boundary_share,
-        boundary_weight=args.boundary_weight, oversample=dict(args.oversample))
+        boundary_weight=args.boundary_weight, oversample=dict(args.oversample),
+        surface_weight=args.surface_weight)
 
 
 def run_train(args: argparse.Namespace) -> int:
