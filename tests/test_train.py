@@ -577,6 +577,8 @@ def test_finetune_with_the_surface_chamfer_logs_it_and_keeps_the_decoder(dataset
                .splitlines())
     with pytest.raises(TrainError, match="surface weight"):
         tiny_config(dataset, tmp_path / "bad", surface_weight=-1.0)
+    with pytest.raises(TrainError, match="finetune stage"):
+        tiny_config(dataset, tmp_path / "decoder", surface_weight=1.0)
     assert cli_config("--surface-weight", "10").surface_weight == 10.0
     assert cli_config().surface_weight == 0.0
 

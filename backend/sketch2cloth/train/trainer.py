@@ -319,6 +319,9 @@ class TrainConfig:
                                  "trains the planes alone (no --freeze-decoder, "
                                  "--new-codes-only or --anchor-encoder)")
             self.freeze_codes = True
+        if self.surface_weight > 0 and "finetune" not in self.stages:
+            raise TrainError("surface_weight (--surface-weight) weighs a term of the finetune "
+                             f"stage's loss; stages {self.stages} do not include it")
         if self.decoder not in DECODERS:
             raise TrainError(f"decoder must be one of {sorted(DECODERS)}, got {self.decoder!r}")
 
