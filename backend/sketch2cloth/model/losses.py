@@ -213,7 +213,7 @@ def surface_chamfer(decoder, z: torch.Tensor, candidates: torch.Tensor,
     state = decoder.prepare(z)
     candidates, truth = candidates.detach(), truth.detach()
     with torch.enable_grad():
-        p = candidates.requires_grad_(True)
+        p = candidates.clone().requires_grad_(True)
         d0 = decoder.query(tuple(s.detach() for s in state), p)
         (grad,) = torch.autograd.grad(d0.sum(), p)
     b, n = d0.shape
