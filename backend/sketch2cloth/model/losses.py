@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import torch
 
+from sketch2cloth.model.decoders import distance_and_gradient
+
 
 class LossError(ValueError):
     """Predictions, targets, masks or codes of mismatched shapes, or bad loss settings."""
@@ -212,13 +214,10 @@ def surface_chamfer(decoder, z: torch.Tensor, candidates: torch.Tensor,
                         f"clamp {clamp}]), picks {picks}, truth_queries {truth_queries}")
     state = decoder.prepare(z)
     candidates, truth = candidates.detach(), truth.detach()
-    with torch.enable_grad():
-        p = candidates.clone().requires_grad_(True)
-        d0 = decoder.query(tuple(s.detach() for s in state), p)
-        (grad,) = torch.autograd.grad(d0.sum(), p)
-    b, n = d0.shape
-    near = d0.detach() < reach
-    order = torch.arange(n, 0, -1, dtype=torch.float32) / (2 * n)
+    d0, grad = distance_and_gradient(decoder, state, candidates)
+    n = d0.shape[1]
+    near = d0 < reach
+    order = torch.arange(n, 0, -1, dtype=torch.float32, device=d0.device) / (2 * n)
     rows = torch.topk(near.float() + order, min(picks, n), dim=1).indices
     chosen = torch.gather(near, 1, rows).float()
     at = rows.unsqueeze(-1).expand(-1, -1, 3)
