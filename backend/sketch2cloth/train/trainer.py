@@ -508,6 +508,13 @@ class Trainer:
         self.sampler = PointSampler(
             self.train_set.band_bounds, config.points_per_shape,
             band_mix(len(self.train_set.band_bounds), config.boundary_share))
+        bands = len(self.train_set.band_bounds)
+        # surface_weight's draws: one band each (the true surfaces; far-sheet candidates).
+        self.surface_samplers = tuple(
+            PointSampler(self.train_set.band_bounds, count,
+                         tuple(float(i == BANDS.index(band)) for i in range(bands)))
+            for band, count in (("surface", SURFACE_TRUTH_POINTS),
+                                ("uniform", SURFACE_UNIFORM_POINTS)))
         self.loss_config = LossConfig(boundary_weight=config.boundary_weight)
         self.parent: dict | None = None  # the model an --init-from run started from
         self.anchors: torch.Tensor | None = None  # anchor_encoder's codes, per training garment
@@ -969,17 +976,11 @@ class Trainer:
         surface band (the true surfaces) and (B, SURFACE_UNIFORM_POINTS, 3) more of their
         uniform band (candidates for a decoded sheet far from the cloth), drawn apart from the
         UDF samples."""
-        data = self.train_set
         g = draw_generator(self.cfg.seed, STAGE_IDS[stage], epoch, batch, self.dist.rank,
                            SURFACE_DRAW_KEY)
-        rows = garments[:, None]
-        out = []
-        for band, count in (("surface", SURFACE_TRUTH_POINTS),
-                            ("uniform", SURFACE_UNIFORM_POINTS)):
-            start, stop = data.band_bounds[BANDS.index(band)]
-            idx = torch.randint(start, stop, (len(garments), count), generator=g)
-            out.append(data.points[rows, idx].float())
-        return out[0], out[1]
+        truth, extra = (sampler.sample(self.train_set, garments, g)[0]
+                        for sampler in self.surface_samplers)
+        return truth, extra
 
     # ---- validation ---------------------------------------------------------------------
 
