@@ -5,7 +5,9 @@
 Prints medians (and the fastest repeat) of:
 
 - per decoder (grid, paper): building the per-shape state (``prepare``) for one code, and
-  query throughput on 200,000 points (paper: 20,000) with and without d D / d p by autograd;
+  query throughput on 200,000 points (paper: 20,000) with and without d D / d p (the
+  decoder's ``distance_and_gradient``: by hand for the grid decoder), and d D / d p by autograd
+  beside it, in the same run;
 - the encoder on one sketch;
 - sketch -> distances of 250,000 points (encoder + prepare + query: what sketch -> mesh at
   resolution 128 spends in the network);
@@ -31,7 +33,7 @@ import numpy as np
 import torch
 
 from sketch2cloth.model import ModelConfig, Sketch2ClothModel
-from sketch2cloth.model.decoders import distance_and_gradient
+from sketch2cloth.model.decoders import UDFDecoder, distance_and_gradient
 from sketch2cloth.model.losses import udf_objective
 from sketch2cloth.train.trainer import TrainConfig
 
@@ -63,6 +65,9 @@ def decoder_figures(kind: str, repeats: int) -> None:
         state = dec.prepare(z)
         query = timed(lambda: dec.query(state, points), repeats)
     grad = timed(lambda: distance_and_gradient(dec, state, points), max(3, repeats // 2), 1)
+    # The same by autograd (the base class's way), in this run, as the baseline of the above.
+    autograd = timed(lambda: UDFDecoder.distance_and_gradient(dec, state, points),
+                     max(3, repeats // 2), 1)
     params = sum(p.numel() for p in dec.parameters())
     print(f"{kind} decoder ({params / 1e6:.2f} M parameters): {model.config.architecture()}")
     print(f"  prepare (per shape):     {build[0] * 1e3:8.1f} ms median, {build[1] * 1e3:.1f} "
@@ -72,6 +77,8 @@ def decoder_figures(kind: str, repeats: int) -> None:
           + (f"   target >= {POINTS_TARGET:,}" if kind == "grid" else ""))
     print(f"  query + d D / d p:       {n / grad[0]:10,.0f} points/s median, "
           f"{n / grad[1]:,.0f} fastest")
+    print(f"  ... the same by autograd: {n / autograd[0]:10,.0f} points/s median, "
+          f"{n / autograd[1]:,.0f} fastest ({grad[0] / autograd[0]:.2f}x its time)")
     print(f"  dense 128^3 grid:        {128 ** 3 * query[0] / n:8.2f} s")
 
 

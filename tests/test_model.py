@@ -109,6 +109,36 @@ def test_gradients_reach_codes_and_points(decoder):
         assert close.float().mean() > 0.95  # a kink of ReLU or abs may fall between
 
 
+@pytest.mark.parametrize("mlp_layers", [1, 2, 3])
+def test_grid_decoder_gradient_by_hand_is_autogradients(mlp_layers):
+    """The grid decoder's hand-written d D / d p (what extraction's pseudo-signs read) is
+    autograd's, its distances ``query``'s bit for bit: inside the cube, on its faces and
+    corners, outside it (the feature read clamped, so no gradient through it), on the grid's
+    nodes, over several shapes and over more points than one chunk."""
+    decoder = GridDecoder(LATENT, (32, 16, 8), mlp_hidden=32, mlp_layers=mlp_layers).double()
+    decoder.query_chunk = 300
+    state = decoder.prepare(torch.randn(2, LATENT, dtype=torch.float64))
+    nodes = torch.linspace(-1, 1, decoder.resolution, dtype=torch.float64)
+    special = torch.tensor([[1.0, 1.0, 1.0], [-1.0, -1.0, -1.0], [1.0, 0.2, -0.3],
+                            [0.1, -1.0, 0.5], [1.3, 0.0, -1.2], [-2.0, 0.4, 0.4],
+                            [nodes[5], nodes[7], nodes[12]]], dtype=torch.float64)
+    points = torch.cat([special, torch.rand(793, 3, dtype=torch.float64) * 2.6 - 1.3])
+    points = torch.stack([points, points.flip(0)])
+    d, g = decoder.distance_and_gradient(state, points)
+    d_auto, g_auto = super(GridDecoder, decoder).distance_and_gradient(state, points)
+    assert torch.equal(d, decoder.query(state, points)) and torch.equal(d, d_auto)
+    torch.testing.assert_close(g, g_auto, rtol=1e-9, atol=1e-9)
+    assert g.shape == (2, 800, 3) and g.abs().sum() > 0 and not g.requires_grad
+    # Outside the cube only the Fourier encoding moves with the point along a clamped axis.
+    far = torch.tensor([[[1.5, 0.0, 0.0]]], dtype=torch.float64)
+    step = torch.tensor([[[1e-6, 0.0, 0.0]]], dtype=torch.float64)
+    plain = GridDecoder(LATENT, (32, 16, 8), mlp_hidden=32, frequencies=0).double()
+    plain_state = plain.prepare(torch.randn(1, LATENT, dtype=torch.float64))
+    _, g_far = plain.distance_and_gradient(plain_state, far)
+    fd = (plain.query(plain_state, far + step) - plain.query(plain_state, far - step)) / 2e-6
+    torch.testing.assert_close(g_far[..., 0], fd, rtol=1e-6, atol=1e-9)
+
+
 def test_paper_decoder_code_share_equals_plain_concatenation():
     dec = PaperDecoder(LATENT, hidden=128, layers=9)
     z = torch.randn(2, LATENT)

@@ -116,6 +116,16 @@ class UDFDecoder(nn.Module):
         """``query(prepare(z), points)``: (B, L) codes, (B, N, 3) points -> (B, N) distances."""
         return self.query(self.prepare(z), points)
 
+    def distance_and_gradient(self, state: DecoderState, points: torch.Tensor
+                              ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Distances and d D / d p at (B, N, 3) points, both detached (B, N), (B, N, 3); the
+        distances are ``query``'s. By autograd here; a decoder may do it faster by hand."""
+        with torch.enable_grad():
+            p = points.detach().requires_grad_(True)
+            d = self.query(tuple(s.detach() for s in state), p)
+            (g,) = torch.autograd.grad(d.sum(), p)
+        return d.detach(), g
+
     def _check_codes(self, z: torch.Tensor) -> None:
         if z.ndim != 2 or z.shape[1] != self.latent_dim:
             raise DecoderError(f"codes must be (B, {self.latent_dim}), got {tuple(z.shape)}")
@@ -194,6 +204,85 @@ class GridDecoder(UDFDecoder):
         for layer in list(self.mlp)[1:]:
             h = layer(h)
         return h.squeeze(-1).abs()
+
+    def distance_and_gradient(self, state: DecoderState, points: torch.Tensor
+                              ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Distances (``query``'s, bit for bit) and d D / d p, the gradient by hand: one
+        backward pass through the small MLP and the trilinear read's derivative from the eight
+        corners of each point's cell. Autograd's backward through ``grid_sample`` costs more
+        than the whole forward pass on a CPU; this takes the extraction's gradients at about
+        three quarters of autograd's time (``benchmarks/decoder_speed.py`` prints both). With
+        fine planes, autograd's."""
+        if self.planes is not None:
+            return super().distance_and_gradient(state, points)
+        self._check_points(state, points)
+        state = tuple(s.detach() for s in state)
+        points = points.detach()
+        with torch.no_grad():
+            parts = [self._distance_and_gradient(state, points[:, i:i + self.query_chunk])
+                     for i in range(0, points.shape[1], self.query_chunk)]
+        if len(parts) == 1:
+            return parts[0]
+        return torch.cat([d for d, _ in parts], dim=1), torch.cat([g for _, g in parts], dim=1)
+
+    def _distance_and_gradient(self, state: DecoderState, points: torch.Tensor
+                               ) -> tuple[torch.Tensor, torch.Tensor]:
+        """``distance_and_gradient`` on checked, detached points, all at once, no planes."""
+        grid = state[0]
+        b, n = points.shape[:2]
+        c, r = grid.shape[1], grid.shape[-1]
+        # The forward pass, as _query does it (the same operations, so the same distances).
+        features = F.grid_sample(grid, points.view(b, 1, 1, n, 3), mode="bilinear",
+                                 padding_mode="border", align_corners=True)
+        features = features.view(b, c, n).transpose(1, 2)
+        encoded = fourier_features(points, self.frequencies)
+        h = torch.cat([features, encoded], dim=-1)
+        linears = list(self.mlp)[0::2]
+        masks = []
+        for layer in linears[:-1]:
+            h = layer(h)
+            masks.append(h > 0)
+            h = torch.relu(h)
+        out = linears[-1](h).squeeze(-1)
+        # Backward through abs and the MLP to its input [features, p, sin, cos].
+        g = torch.sign(out)[..., None] * linears[-1].weight[0]
+        for layer, mask in zip(reversed(linears[:-1]), reversed(masks), strict=True):
+            g = (g * mask) @ layer.weight
+        g_feat, g_p = g[..., :c], g[..., c:c + 3]
+        octaves = 3 * self.frequencies
+        sin, cos = encoded[..., 3:3 + octaves], encoded[..., 3 + octaves:]
+        scales = (2.0 ** torch.arange(self.frequencies, dtype=points.dtype,
+                                      device=points.device)) * math.pi
+        chain = cos * g[..., c + 3:c + 3 + octaves] - sin * g[..., c + 3 + octaves:]
+        grad = g_p + (chain.view(b, n, self.frequencies, 3) * scales[:, None]).sum(-2)
+        # The trilinear read: grid_sample's voxel coordinates (align_corners, border: clamped,
+        # and no gradient where clamped), the eight corners' features of the point's cell
+        # projected on the features' gradient, then the interpolation weights' derivatives.
+        raw = (points + 1) * (0.5 * (r - 1))
+        u = raw.clamp(0, r - 1)
+        cell = u.floor().clamp_(max=r - 2)
+        t = u - cell
+        cell = cell.long()
+        index = ((torch.arange(b, device=points.device)[:, None] * r + cell[..., 2]) * r
+                 + cell[..., 1]) * r + cell[..., 0]
+        offsets = torch.tensor([(dz * r + dy) * r + dx for dz in (0, 1) for dy in (0, 1)
+                                for dx in (0, 1)], device=points.device)
+        table = grid.permute(0, 2, 3, 4, 1).reshape(-1, c)
+        corners = table[(index[..., None] + offsets).view(-1)].view(b * n, 8, c)
+        along = torch.bmm(corners, g_feat.reshape(b * n, c, 1)).view(b, n, 2, 2, 2)  # z, y, x
+        tx, ty, tz = t[..., 0, None, None], t[..., 1, None], t[..., 2]
+        x_step = along[..., 1] - along[..., 0]  # (b, n, z, y)
+        x_read = along[..., 0] + x_step * tx
+        y_step = x_read[..., 1] - x_read[..., 0]  # (b, n, z)
+        y_read = x_read[..., 0] + y_step * ty
+        wy = torch.stack([1 - t[..., 1], t[..., 1]], dim=-1)
+        wz = torch.stack([1 - tz, tz], dim=-1)
+        d_x = (x_step * wz[..., :, None] * wy[..., None, :]).sum((-2, -1))
+        d_y = (y_step * wz).sum(-1)
+        d_z = y_read[..., 1] - y_read[..., 0]
+        inside = ((raw > 0) & (raw < r - 1)).to(points.dtype) * (0.5 * (r - 1))
+        grad = grad + torch.stack([d_x, d_y, d_z], dim=-1) * inside
+        return out.abs(), grad
 
     def plane_parameters(self) -> list[nn.Parameter]:
         """The fine planes' weights (none without planes): what ``train --planes-only``
@@ -327,7 +416,8 @@ DECODERS = {"grid": GridDecoder, "paper": PaperDecoder}
 
 def distance_and_gradient(decoder: UDFDecoder, state: DecoderState, points: torch.Tensor
                           ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Distances and their gradients with respect to the points, by autograd.
+    """Distances and their gradients with respect to the points (the decoder's
+    ``distance_and_gradient``: by hand for the grid decoder, by autograd otherwise).
 
     Args:
         decoder: any decoder.
@@ -337,8 +427,4 @@ def distance_and_gradient(decoder: UDFDecoder, state: DecoderState, points: torc
     Returns:
         distances (B, N) float32 and gradients d D / d p (B, N, 3) float32, both detached.
     """
-    with torch.enable_grad():
-        p = points.detach().requires_grad_(True)
-        d = decoder.query(tuple(s.detach() for s in state), p)
-        (g,) = torch.autograd.grad(d.sum(), p)
-    return d.detach(), g
+    return decoder.distance_and_gradient(state, points)
