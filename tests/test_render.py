@@ -23,6 +23,7 @@ from sketch2cloth.render.camera import (
 from sketch2cloth.render.contours import (
     ContourMaps,
     contour_maps,
+    front_sketch,
     render_contours,
     render_sketch,
     render_views,
@@ -663,3 +664,28 @@ def test_contact_sheet_tiles_and_labels():
         contact_sheet([gray], cols=1, labels=["a", "b"])
     with pytest.raises(RenderError):
         contact_sheet([np.zeros((4, 4), np.float32)], cols=1)
+
+
+def test_front_sketch_is_the_front_render_remembered_by_content():
+    """``front_sketch`` draws what ``render_sketch`` draws from the front; the same mesh again
+    (another array of the same numbers) gets the same read-only image without a render, and a
+    moved mesh, or other faces, gets its own."""
+    from sketch2cloth.render import contours
+
+    v, f = sphere(0.4, 3)
+    first = front_sketch(v, f)
+    np.testing.assert_array_equal(first, render_sketch(v, f, azimuth_camera(0.0)))
+    assert not first.flags.writeable
+    assert front_sketch(v.copy(), f.copy()) is first
+    moved = v + np.array([0.2, 0.0, 0.0])
+    shifted = front_sketch(moved, f)
+    np.testing.assert_array_equal(shifted, render_sketch(moved, f, azimuth_camera(0.0)))
+    assert not np.array_equal(shifted, first)
+    fewer = front_sketch(v, f[: len(f) // 2])
+    assert (fewer < 128).sum() != (first < 128).sum()
+    # Only the last few meshes are kept: after as many others, the first is drawn again.
+    for k in range(contours.FRONT_SKETCHES_KEPT):
+        front_sketch(v * (0.9 - 0.1 * k), f)
+    again = front_sketch(v, f)
+    assert again is not first
+    np.testing.assert_array_equal(again, first)

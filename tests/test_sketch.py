@@ -28,6 +28,7 @@ from sketch2cloth.sketch.preprocess import (
     normalize_sketch,
     prepare_sketch,
 )
+from sketch2cloth.sketch.silhouette import row_runs, true_runs
 
 DOODLES = Path(__file__).resolve().parents[2] / "shared" / "data" / "doodles-dev"
 
@@ -557,3 +558,16 @@ def test_interior_share_counts_the_lines_inside_the_outline():
     # The outline the caller already made gives the same share.
     ink = folded.astype(bool)
     assert interior_share(ink, outline_strokes(ink)) == share
+
+
+def test_row_runs_are_every_rows_true_runs():
+    """The warp's rows read at once give each row's runs of ink, [start, stop), in order:
+    runs touching either end, one-pixel runs, empty rows and empty images."""
+    assert true_runs(np.array([1, 1, 0, 1, 0, 0, 1], bool)) == [(0, 2), (3, 4), (6, 7)]
+    rows = np.array([[1, 1, 0, 1, 0, 0, 1], [0] * 7, [1] * 7, [0, 0, 0, 0, 0, 0, 1]], bool)
+    assert row_runs(rows) == [[(0, 2), (3, 4), (6, 7)], [], [(0, 7)], [(6, 7)]]
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        mask = rng.random((rng.integers(1, 30), rng.integers(1, 30))) < rng.random()
+        assert row_runs(mask) == [true_runs(row) for row in mask]
+    assert row_runs(np.zeros((2, 0), bool)) == [[], []]

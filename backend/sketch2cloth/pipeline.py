@@ -38,7 +38,7 @@ from sketch2cloth.geometry.topology import boundary_loops, connected_components,
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
-from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.render.contours import front_sketch, render_sketch
 from sketch2cloth.sketch.arms import read_arms
 from sketch2cloth.sketch.legs import read_legs
 from sketch2cloth.sketch.neckline import read_neckline
@@ -393,7 +393,7 @@ def drawing_misfit(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarray
     The mesh should be stretched to the sketch's box (``box_fit``) first. Infinite when the
     mesh draws nothing.
     """
-    drawn = render_sketch(vertices, faces, azimuth_camera(0.0)) < 128
+    drawn = front_sketch(vertices, faces) < 128
     if not drawn.any():
         return float("inf")
     return image_chamfer(prepared > 0.5, drawn)
@@ -422,8 +422,7 @@ def draws(reader: Reader, garment: Garment3D) -> bool:
     """Whether ``reader`` finds its parts in the contour sketch ``garment`` draws from the
     front (``reader`` reads shares of the strokes' box, so a garment need not be stretched to
     its sketch first). 17 ms at 128."""
-    return reader(render_sketch(garment.vertices, garment.faces, azimuth_camera(0.0)) < 128
-                  ) is not None
+    return reader(front_sketch(garment.vertices, garment.faces) < 128) is not None
 
 
 def at_aspect(prepared: np.ndarray, aspect: float) -> np.ndarray:

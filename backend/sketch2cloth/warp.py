@@ -36,8 +36,8 @@ import torch.nn.functional as F
 from scipy import ndimage
 
 from .render.camera import azimuth_camera
-from .render.contours import render_sketch
-from .sketch.silhouette import filled_silhouette, true_runs
+from .render.contours import front_sketch
+from .sketch.silhouette import filled_silhouette, row_runs
 
 SIZE = 256
 """Side of the front image (pixels) the warp is found on: ``prepare_sketch``'s canvas."""
@@ -98,10 +98,12 @@ def _ends(runs: list[tuple[int, int]]) -> np.ndarray:
     return np.array([end for run in runs for end in run], dtype=np.float64)
 
 
-def _row_map(target: np.ndarray, shown: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """(shown knots, target knots) taking the shown row's runs onto the target's, or None."""
-    want = [r for r in true_runs(target) if r[1] - r[0] >= MIN_RUN]
-    have = [r for r in true_runs(shown) if r[1] - r[0] >= MIN_RUN]
+def _row_map(target: list[tuple[int, int]], shown: list[tuple[int, int]]
+             ) -> tuple[np.ndarray, np.ndarray] | None:
+    """(shown knots, target knots) taking a shown row's runs onto the target row's (both
+    ``true_runs``), or None."""
+    want = [r for r in target if r[1] - r[0] >= MIN_RUN]
+    have = [r for r in shown if r[1] - r[0] >= MIN_RUN]
     if not want or not have:
         return None
     pairs = [(want, have)] if len(want) == len(have) > 1 else []
@@ -137,8 +139,9 @@ def _row_field(target: np.ndarray, shown: np.ndarray) -> np.ndarray | None:
     both = np.nonzero(target.any(axis=1) & shown.any(axis=1))[0]
     if len(both) == 0:
         return None
+    target_runs, shown_runs = row_runs(target), row_runs(shown)
     for row in range(both[0] + EDGE_PX, both[-1] - EDGE_PX + 1):
-        knots = _row_map(target[row], shown[row])
+        knots = _row_map(target_runs[row], shown_runs[row])
         if knots is None:
             continue
         have, want = knots  # run ends [start, end) are pixel edges
@@ -295,7 +298,7 @@ class SilhouetteWarp:
 def _front_silhouette(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """The filled silhouette of the contour sketch a mesh draws from the front, as a sketch's
     silhouette is filled (strokes 2 pixels wide on the outline)."""
-    return filled_silhouette(render_sketch(vertices, faces, azimuth_camera(0.0)) < 128)
+    return filled_silhouette(front_sketch(vertices, faces) < 128)
 
 
 def silhouette_warp(vertices: np.ndarray, faces: np.ndarray, prepared: np.ndarray,

@@ -18,7 +18,10 @@ Strokes straddle the contour: ``ceil(w / 2)`` pixels on the near (covered, or ne
 
 from __future__ import annotations
 
+import hashlib
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from numbers import Integral, Real
@@ -26,7 +29,7 @@ from numbers import Integral, Real
 import cv2
 import numpy as np
 
-from .camera import Camera, RenderError
+from .camera import Camera, RenderError, azimuth_camera
 from .raster import as_mesh_arrays, face_depth_planes, rasterize
 
 DEFAULT_JUMP = 0.02
@@ -248,6 +251,39 @@ def render_sketch(
 ) -> np.ndarray:
     """The (H, W) uint8 contour sketch (dark strokes on white) of a mesh seen by ``camera``."""
     return sketch_image(render_contours(vertices, faces, camera, **options), interior)
+
+
+FRONT_SKETCHES_KEPT = 4
+"""How many meshes' front sketches ``front_sketch`` remembers."""
+
+_front_sketches: OrderedDict[bytes, np.ndarray] = OrderedDict()
+_front_lock = threading.Lock()
+
+
+def front_sketch(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``render_sketch(vertices, faces, azimuth_camera(0.0))``, remembered for the last
+    ``FRONT_SKETCHES_KEPT`` meshes by their content (a hash of the arrays' bytes, about 1 ms
+    where a render takes 30-40): making a garment draws one mesh's front sketch up to three
+    times (the reading's misfit, the silhouette warp, the parts the warp must keep). The
+    array is read-only; it is the same one for the same mesh."""
+    v, f = as_mesh_arrays(vertices, faces)
+    digest = hashlib.blake2b(digest_size=16)
+    for array in (v, f):
+        digest.update(repr(array.shape).encode())
+        digest.update(np.ascontiguousarray(array).data)
+    key = digest.digest()
+    with _front_lock:
+        image = _front_sketches.get(key)
+        if image is not None:
+            _front_sketches.move_to_end(key)
+            return image
+    image = render_sketch(v, f, azimuth_camera(0.0))
+    image.setflags(write=False)
+    with _front_lock:
+        _front_sketches[key] = image
+        while len(_front_sketches) > FRONT_SKETCHES_KEPT:
+            _front_sketches.popitem(last=False)
+    return image
 
 
 def render_views(

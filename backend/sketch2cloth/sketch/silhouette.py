@@ -30,6 +30,18 @@ def true_runs(flags: np.ndarray) -> list[tuple[int, int]]:
                     strict=True))
 
 
+def row_runs(mask: np.ndarray) -> list[list[tuple[int, int]]]:
+    """``true_runs`` of every row of an (H, W) bool array, found for all rows at once."""
+    flags = np.asarray(mask).astype(np.int8)
+    edges = np.diff(np.pad(flags, ((0, 0), (1, 1))), axis=1)
+    rows, starts = np.nonzero(edges == 1)
+    stops = np.nonzero(edges == -1)[1]
+    bounds = np.searchsorted(rows, np.arange(flags.shape[0] + 1)).tolist()
+    starts, stops = starts.tolist(), stops.tolist()
+    return [list(zip(starts[a:b], stops[a:b], strict=True))
+            for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+
+
 def fill_outer_contour(strokes: np.ndarray) -> np.ndarray:
     """Filled region inside the outer contour of (H, W) bool strokes.
 
