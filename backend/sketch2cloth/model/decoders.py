@@ -219,15 +219,19 @@ class GridDecoder(UDFDecoder):
         state = tuple(s.detach() for s in state)
         points = points.detach()
         with torch.no_grad():
-            parts = [self._distance_and_gradient(state, points[:, i:i + self.query_chunk])
+            grid = state[0]
+            corners = grid.permute(0, 2, 3, 4, 1).reshape(-1, grid.shape[1])  # z, y, x rows
+            parts = [self._distance_and_gradient(state, corners,
+                                                 points[:, i:i + self.query_chunk])
                      for i in range(0, points.shape[1], self.query_chunk)]
         if len(parts) == 1:
             return parts[0]
         return torch.cat([d for d, _ in parts], dim=1), torch.cat([g for _, g in parts], dim=1)
 
-    def _distance_and_gradient(self, state: DecoderState, points: torch.Tensor
-                               ) -> tuple[torch.Tensor, torch.Tensor]:
-        """``distance_and_gradient`` on checked, detached points, all at once, no planes."""
+    def _distance_and_gradient(self, state: DecoderState, table: torch.Tensor,
+                               points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """``distance_and_gradient`` on checked, detached points, all at once, no planes;
+        ``table`` is the feature grid as (B * R^3, C) rows, z, y, x."""
         grid = state[0]
         b, n = points.shape[:2]
         c, r = grid.shape[1], grid.shape[-1]
@@ -267,7 +271,6 @@ class GridDecoder(UDFDecoder):
                  + cell[..., 1]) * r + cell[..., 0]
         offsets = torch.tensor([(dz * r + dy) * r + dx for dz in (0, 1) for dy in (0, 1)
                                 for dx in (0, 1)], device=points.device)
-        table = grid.permute(0, 2, 3, 4, 1).reshape(-1, c)
         corners = table[(index[..., None] + offsets).view(-1)].view(b * n, 8, c)
         along = torch.bmm(corners, g_feat.reshape(b * n, c, 1)).view(b, n, 2, 2, 2)  # z, y, x
         tx, ty, tz = t[..., 0, None, None], t[..., 1, None], t[..., 2]
