@@ -35,7 +35,7 @@ ARG TORCH_INDEX=
 ARG GUNICORN=gunicorn==27.0.1
 
 WORKDIR /app
-COPY pyproject.toml README.md ./
+COPY pyproject.toml README.md LICENSE ./
 COPY backend/ backend/
 # TORCH_INDEX is left unquoted on purpose: it is zero or more pip options.
 RUN pip install --upgrade pip \
