@@ -22,6 +22,7 @@ from sketch2cloth.geometry.topology import (
     non_manifold_edges,
     non_manifold_vertices,
     self_intersections,
+    stable_order,
 )
 
 TRIANGLE = np.array([[0, 1, 2]])
@@ -308,3 +309,15 @@ def test_bad_vertices_raise_a_clear_error():
         as_vertices(np.array([[0.0, np.nan, 0.0]]))
     with pytest.raises(InvalidMeshError, match="only 3"):
         mesh_stats(TETRAHEDRON_V[:3], TETRAHEDRON_F)
+
+
+def test_stable_order_is_the_stable_argsort():
+    """Ties keep their positions' order (the edge pairing relies on it), for keys small and
+    large, and where key * N would overflow (the merge sort then), negative or empty keys."""
+    rng = np.random.default_rng(0)
+    for high in (2, 40, 10**6, 10**13):
+        keys = rng.integers(0, high, 3000)
+        np.testing.assert_array_equal(stable_order(keys), np.argsort(keys, kind="stable"))
+    for keys in (np.array([2**62, 5, 2**62, 0]), np.array([-3, 1, -3, 0]),
+                 np.zeros(0, np.int64), np.array([7, 7, 7, 7])):
+        np.testing.assert_array_equal(stable_order(keys), np.argsort(keys, kind="stable"))

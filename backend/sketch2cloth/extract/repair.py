@@ -12,7 +12,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components as _graph_components
 
 from sketch2cloth.extract.parity import propagate_parity
-from sketch2cloth.geometry.topology import corner_fans, face_areas
+from sketch2cloth.geometry.topology import corner_fans, face_areas, stable_order
 
 
 def _edge_groups(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -29,7 +29,7 @@ def _edge_groups(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     half = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
     n = int(faces.max()) + 1
     keys = np.minimum(half[:, 0], half[:, 1]) * n + np.maximum(half[:, 0], half[:, 1])
-    order = np.argsort(keys, kind="stable")
+    order = stable_order(keys)
     sorted_keys = keys[order]
     first = np.r_[True, sorted_keys[1:] != sorted_keys[:-1]]
     group = np.cumsum(first) - 1

@@ -91,13 +91,27 @@ class _Edges:
     counts: np.ndarray
 
 
+def stable_order(keys: np.ndarray) -> np.ndarray:
+    """``np.argsort(keys, kind="stable")`` of non-negative (N,) int64 keys, sooner: each key
+    made unique by its position (key * N + position) and sorted by numpy's default quicksort,
+    about twice as fast as its merge sort here; the merge sort where that would overflow."""
+    keys = np.asarray(keys)
+    n = len(keys)
+    if n == 0 or keys.dtype.kind not in "iu":
+        return np.argsort(keys, kind="stable")
+    top, low = int(keys.max()), int(keys.min())
+    if low < 0 or (top + 1) * n >= 2 ** 63:
+        return np.argsort(keys, kind="stable")
+    return np.argsort(keys.astype(np.int64) * n + np.arange(n, dtype=np.int64))
+
+
 def _edges(faces: np.ndarray) -> _Edges:
     half = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
     lo, hi = half.min(axis=1), half.max(axis=1)
     n = int(faces.max()) + 1
     keys = lo * n + hi
     # One sort gives all of np.unique's answers (which would sort the keys again).
-    order = np.argsort(keys, kind="stable")
+    order = stable_order(keys)
     ordered = keys[order]
     first = np.ones(len(ordered), dtype=bool)
     first[1:] = ordered[1:] != ordered[:-1]
@@ -182,7 +196,7 @@ def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
 def _walk_loops(edges: np.ndarray) -> list[np.ndarray]:
     """``boundary_loops``' walk of the boundary edges (B, 2)."""
     ends = edges.reshape(-1)
-    by_vertex = np.argsort(ends, kind="stable")
+    by_vertex = stable_order(ends)
     incident: dict[int, list[int]] = {}
     for v, e in zip(ends[by_vertex].tolist(), (by_vertex // 2).tolist(), strict=True):
         incident.setdefault(v, []).append(e)

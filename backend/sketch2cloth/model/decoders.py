@@ -120,11 +120,7 @@ class UDFDecoder(nn.Module):
                               ) -> tuple[torch.Tensor, torch.Tensor]:
         """Distances and d D / d p at (B, N, 3) points, both detached (B, N), (B, N, 3); the
         distances are ``query``'s. By autograd here; a decoder may do it faster by hand."""
-        with torch.enable_grad():
-            p = points.detach().requires_grad_(True)
-            d = self.query(tuple(s.detach() for s in state), p)
-            (g,) = torch.autograd.grad(d.sum(), p)
-        return d.detach(), g
+        return _autograd_distance_and_gradient(self, state, points)
 
     def _check_codes(self, z: torch.Tensor) -> None:
         if z.ndim != 2 or z.shape[1] != self.latent_dim:
@@ -423,11 +419,23 @@ def distance_and_gradient(decoder: UDFDecoder, state: DecoderState, points: torc
     ``distance_and_gradient``: by hand for the grid decoder, by autograd otherwise).
 
     Args:
-        decoder: any decoder.
+        decoder: any decoder, or any object with ``query(state, points)`` (autograd's then).
         state: its ``prepare`` output for B shapes (detached or not).
         points: (B, N, 3) float32.
 
     Returns:
         distances (B, N) float32 and gradients d D / d p (B, N, 3) float32, both detached.
     """
-    return decoder.distance_and_gradient(state, points)
+    if isinstance(decoder, UDFDecoder):
+        return decoder.distance_and_gradient(state, points)
+    return _autograd_distance_and_gradient(decoder, state, points)
+
+
+def _autograd_distance_and_gradient(decoder, state: DecoderState, points: torch.Tensor
+                                    ) -> tuple[torch.Tensor, torch.Tensor]:
+    """``distance_and_gradient`` by autograd through ``decoder.query``."""
+    with torch.enable_grad():
+        p = points.detach().requires_grad_(True)
+        d = decoder.query(tuple(s.detach() for s in state), p)
+        (g,) = torch.autograd.grad(d.sum(), p)
+    return d.detach(), g
