@@ -200,6 +200,42 @@ def test_batches_split_calls_but_not_the_result():
     np.testing.assert_allclose(batched.vertices, whole.vertices)
 
 
+class _CountingField:
+    """An analytic field that can give its distances alone, counting the points each way."""
+
+    def __init__(self, udf):
+        self.udf, self.with_gradients, self.alone = udf, 0, 0
+
+    def __call__(self, points):
+        self.with_gradients += len(points)
+        return self.udf(points)
+
+    def distances(self, points):
+        self.alone += len(points)
+        return self.udf(points)[0]
+
+
+@pytest.mark.parametrize("name", ["cylinder", "hemisphere"])
+def test_a_field_that_gives_distances_alone_is_asked_gradients_only_where_used(name):
+    """The coarse levels and the mesh's vertices take the cheap distances; gradients are asked
+    only at the finest level (and of the vertices off the surface): the same mesh."""
+    surface = SURFACES[name]()
+    plain = extract_open_surface(surface.udf, 64)
+    field = _CountingField(surface.udf)
+    cheap = extract_open_surface(field, 64)
+    np.testing.assert_array_equal(cheap.faces, plain.faces)
+    np.testing.assert_allclose(cheap.vertices, plain.vertices, rtol=0, atol=1e-12)
+    band = sample_narrow_band(FieldProbe(surface.udf), 64, 1.0)
+    assert field.alone > 0 and field.with_gradients < 0.5 * plain.points_evaluated
+    assert field.with_gradients >= len(band.keys)
+    assert field.with_gradients + field.alone == cheap.points_evaluated
+    # The band itself: the same values and gradients either way.
+    cheap_band = sample_narrow_band(FieldProbe(_CountingField(surface.udf)), 64, 1.0)
+    np.testing.assert_array_equal(cheap_band.keys, band.keys)
+    np.testing.assert_array_equal(cheap_band.distances, band.distances)
+    np.testing.assert_array_equal(cheap_band.gradients, band.gradients)
+
+
 def test_band_keeps_every_cell_the_surface_crosses():
     surface = SURFACES["bag"]()
     probe = FieldProbe(surface.udf)
@@ -271,6 +307,14 @@ def test_empty_and_malformed_fields_raise_clear_errors():
         extract_open_surface(lambda p: np.full(len(p), -1.0, np.float32), 16)
     with pytest.raises(FieldError, match="values"):
         extract_open_surface(lambda p: (p[:, 0], p, p), 16)
+    # A field's distances-alone method is checked as its distances are.
+    bad_alone = _CountingField(SURFACES["disc"]().udf)
+    bad_alone.distances = lambda p: np.full(len(p), -1.0, np.float32)
+    with pytest.raises(FieldError, match="negative"):
+        extract_open_surface(bad_alone, 64)
+    bad_alone.distances = lambda p: np.zeros((len(p), 2), np.float32)
+    with pytest.raises(FieldError, match="shape"):
+        extract_open_surface(bad_alone, 64)
     for kwargs, message in [
         ({"resolution": 1}, "resolution"),
         ({"resolution": 1024}, "resolution"),

@@ -629,6 +629,28 @@ def export_bytes(vertices: np.ndarray, faces: np.ndarray, file_format: str) -> b
     return data.encode() if isinstance(data, str) else bytes(data)
 
 
+class DecodedField:
+    """One garment's UDF through the decoder, as ``extract_open_surface`` takes a field:
+    called on (N, 3) points it gives (distances, gradients) as numpy arrays; ``distances``
+    gives the distances alone, at about half the cost (the extractor asks for gradients only
+    where it uses them)."""
+
+    def __init__(self, decoder, state) -> None:
+        self.decoder, self.state = decoder, state
+
+    def __call__(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d, g = distance_and_gradient(self.decoder, self.state, self._points(points))
+        return d[0].numpy(), g[0].numpy()
+
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.decoder.query(self.state, self._points(points))[0].numpy()
+
+    @staticmethod
+    def _points(points: np.ndarray) -> torch.Tensor:
+        return torch.from_numpy(np.ascontiguousarray(points, dtype=np.float32))[None]
+
+
 class Pipeline:
     """A loaded model with everything needed to turn sketches into garments."""
 
@@ -666,18 +688,13 @@ class Pipeline:
         near = np.argsort(((codes - np.asarray(latent, dtype=codes.dtype)) ** 2).sum(axis=1))
         return Counter(self._code_families[near[:neighbours]].tolist()).most_common(1)[0][0]
 
-    def field(self, latent: np.ndarray):
-        """The garment's UDF as the callable the extractor takes: points -> (d, grad d)."""
+    def field(self, latent: np.ndarray) -> DecodedField:
+        """The garment's UDF as the extractor takes it: points -> (d, grad d), and
+        ``distances(points)`` -> d alone."""
         z = torch.as_tensor(np.asarray(latent, dtype=np.float32))[None]
         with torch.no_grad():
             state = self.model.decoder.prepare(z)
-
-        def udf(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            p = torch.from_numpy(np.ascontiguousarray(points, dtype=np.float32))[None]
-            d, g = distance_and_gradient(self.model.decoder, state, p)
-            return d[0].numpy(), g[0].numpy()
-
-        return udf
+        return DecodedField(self.model.decoder, state)
 
     def mesh_from_latent(self, latent: np.ndarray, resolution: int = 128,
                          off_surface: float = OFF_SURFACE_CELLS,

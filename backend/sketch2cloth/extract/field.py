@@ -1,8 +1,11 @@
 """Calling an unsigned distance field: checking what it returns and counting what it costs.
 
 A field is any callable ``udf(points)`` taking (N, 3) float32 points and returning either a pair
-``(distances (N,), gradients (N, 3))`` or the distances alone. A learned decoder costs about a
-microsecond per point here, so extraction counts both the calls and the points evaluated.
+``(distances (N,), gradients (N, 3))`` or the distances alone. A field that returns gradients
+may also have a ``distances(points)`` method giving the distances alone, cheaper (a learned
+decoder's without its gradients costs about half as much); extraction then asks for gradients
+only where it uses them. A learned decoder costs one or two microseconds per point here, so
+extraction counts both the calls and the points evaluated.
 """
 
 from __future__ import annotations
@@ -48,34 +51,61 @@ class FieldProbe:
         if max_batch is not None and max_batch < 1:
             raise ExtractionError(f"max_batch must be a positive number of points, got {max_batch}")
         self._udf = udf
+        distances = getattr(udf, "distances", None)
+        self._distances = distances if callable(distances) else None
         self._max_batch = max_batch
         self.has_gradients: bool | None = None
         self.points_evaluated = 0
         self.calls = 0
         self.seconds = 0.0
 
-    def __call__(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    @property
+    def cheap_distances(self) -> bool:
+        """Whether the field can give distances without gradients (a ``distances`` method)."""
+        return self._distances is not None
+
+    def __call__(self, points: np.ndarray, gradients: bool = True
+                 ) -> tuple[np.ndarray, np.ndarray | None]:
         """Evaluate the field.
 
         Args:
             points: (N, 3) float array.
+            gradients: False when the caller does not need them: a field with a
+                ``distances`` method then gives the distances alone (the gradients None);
+                another field is called as usual.
 
         Returns:
             distances: (N,) float64.
-            gradients: (N, 3) float64, or None when the field gives no gradients.
+            gradients: (N, 3) float64, or None when the field gives no gradients or they
+                were not asked for from a field that can skip them.
         """
         points = np.ascontiguousarray(points, dtype=np.float32)
         n = len(points)
         step = n if self._max_batch is None else self._max_batch
+        alone = not gradients and self._distances is not None
         dist = np.empty(n, dtype=np.float64)
-        grad = np.empty((n, 3), dtype=np.float64)
+        grad = None if alone else np.empty((n, 3), dtype=np.float64)
         for begin in range(0, n, max(step, 1)):
             chunk = points[begin : begin + step]
-            d, g = self._call(chunk)
+            if alone:
+                d, g = self._call_distances(chunk), None
+            else:
+                d, g = self._call(chunk)
             dist[begin : begin + len(chunk)] = d
             if g is not None:
                 grad[begin : begin + len(chunk)] = g
-        return dist, (grad if self.has_gradients else None)
+        return dist, (grad if grad is not None and self.has_gradients else None)
+
+    def _call_distances(self, chunk: np.ndarray) -> np.ndarray:
+        start = time.perf_counter()
+        out = self._distances(chunk)
+        self.seconds += time.perf_counter() - start
+        self.calls += 1
+        self.points_evaluated += len(chunk)
+        dist = _checked(out, (len(chunk),), "distances")
+        if np.any(dist < 0.0):
+            raise FieldError(f"udf returned negative distances (min {dist.min():.3g})")
+        return dist
 
     def _call(self, chunk: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         start = time.perf_counter()

@@ -177,15 +177,19 @@ def sample_narrow_band(
         raise ExtractionError(f"offset must be a non-negative distance, got {offset!r}")
 
     levels = level_resolutions(int(resolution), int(coarse_resolution))
+    # A field that can give distances alone gives only those on the coarse levels: only the
+    # finest level's band needs gradients (its vertices from coarse levels get theirs last).
+    coarse_alone = probe.cheap_distances
     r = levels[0]
     ijk = np.indices((r + 1,) * 3).reshape(3, -1).T.astype(np.int64)
     box = Box.around(ijk)
-    dist, grad = probe(-bounds + ijk * (2.0 * bounds / r))
+    dist, grad = probe(-bounds + ijk * (2.0 * bounds / r),
+                       gradients=not coarse_alone or len(levels) == 1)
     table = np.arange(box.size, dtype=np.int32)
     cells = np.indices((r,) * 3).reshape(3, -1).T.astype(np.int64)
     cells = cells[_cell_min(cells, box, table, dist) <= band * 2.0 * bounds / r + offset]
 
-    for r in levels[1:]:
+    for level, r in enumerate(levels[1:], start=2):
         if len(cells) == 0:
             break
         coarse_box, coarse_table = box, table
@@ -196,15 +200,20 @@ def sample_narrow_band(
         # A vertex with even indices is a corner of the coarse cell it refines: already known.
         known = ((fine_ijk[:, 0] | fine_ijk[:, 1] | fine_ijk[:, 2]) & 1) == 0
         coarse_row = coarse_table[coarse_box.linear(fine_ijk[known] >> 1)]
-        new_dist, new_grad = probe(-bounds + fine_ijk[~known] * (2.0 * bounds / r))
+        new_dist, new_grad = probe(-bounds + fine_ijk[~known] * (2.0 * bounds / r),
+                                   gradients=not coarse_alone or level == len(levels))
         level_dist = np.empty(len(keys), dtype=np.float64)
         level_dist[known] = dist[coarse_row]
         level_dist[~known] = new_dist
-        if grad is not None:
-            level_grad = np.empty((len(keys), 3), dtype=np.float64)
-            level_grad[known] = grad[coarse_row]
+        if new_grad is not None:
+            # NaN where the coarse level gave none (filled in for the band's vertices below).
+            level_grad = np.full((len(keys), 3), np.nan)
+            if grad is not None:
+                level_grad[known] = grad[coarse_row]
             level_grad[~known] = new_grad
             grad = level_grad
+        else:
+            grad = None
         ijk, dist = fine_ijk, level_dist
         table = _table(keys, box.size)
         children = (2 * cells[:, None, :] + CORNERS[None]).reshape(-1, 3)
@@ -224,6 +233,9 @@ def sample_narrow_band(
     band_keys = _unique_keys(corner_keys.ravel(), band_box.size)
     band_ijk = band_box.unravel(band_keys)
     rows = table[box.linear(band_ijk)]
+    missing = rows[np.isnan(grad[rows, 0])]
+    if len(missing):
+        _, grad[missing] = probe(-bounds + ijk[missing] * spacing)
     return NarrowBand(
         resolution=r,
         bounds=float(bounds),

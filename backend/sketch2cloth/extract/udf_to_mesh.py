@@ -183,16 +183,18 @@ def _off_surface(
 
     Args:
         probe: the field. vertices: (V, 3) float64. dist: (V,) field values at them.
-        grad: (V, 3) field gradients there, or None. tolerance: allowed excess (world units).
+        grad: (V, 3) field gradients there, or None (then the suspects' are asked of the
+            field, if it gives any). tolerance: allowed excess (world units).
 
     Returns:
         (V,) bool, True for vertices off the surface.
     """
     far = dist > float(np.median(dist)) + tolerance
-    if grad is not None and far.any():
+    if far.any() and (grad is not None or probe.has_gradients):
         suspect = np.flatnonzero(far)
-        foot = vertices[suspect] - dist[suspect, None] * grad[suspect]
-        floor, _ = probe(foot)
+        step = grad[suspect] if grad is not None else probe(vertices[suspect])[1]
+        foot = vertices[suspect] - dist[suspect, None] * step
+        floor, _ = probe(foot, gradients=False)
         far[suspect] = dist[suspect] > floor + tolerance
     return far
 
@@ -216,7 +218,7 @@ def fill_ratio(probe: FieldProbe, vertices: np.ndarray, ring: np.ndarray,
     rim = vertices[ring]
     t = np.asarray(FILL_STEPS)[:, None, None]
     fan = (centre[None, None, :] * (1.0 - t) + rim[None, :, :] * t).reshape(-1, 3)
-    d, _ = probe(fan.astype(np.float32))
+    d, _ = probe(fan.astype(np.float32), gradients=False)
     near, _ = cKDTree(rim).query(fan)
     return float(np.median(d / np.maximum(near, 1e-6)))
 
@@ -418,7 +420,8 @@ def extract_open_surface(
     vertices, faces = _band_marching_cubes(nb, signed)
     clock.lap("marching_cubes")
 
-    vertex_dist, vertex_grad = probe(vertices)
+    # Gradients at every vertex only to project them; else _off_surface asks for its suspects'.
+    vertex_dist, vertex_grad = probe(vertices, gradients=project)
     far = _off_surface(probe, vertices, vertex_dist, vertex_grad, max_distance * nb.spacing)
     faces = faces[~(far[faces[:, 0]] | far[faces[:, 1]] | far[faces[:, 2]])]
     clock.lap("filter")
@@ -567,7 +570,8 @@ def zip_slits(udf: Callable | FieldProbe, vertices: np.ndarray, faces: np.ndarra
         if not facing_pairs.any():
             continue
         pairs, width = pairs[facing_pairs], width[facing_pairs]
-        d, _ = probe(((p[pairs[:, 0]] + p[pairs[:, 1]]) / 2).astype(np.float32))
+        d, _ = probe(((p[pairs[:, 0]] + p[pairs[:, 1]]) / 2).astype(np.float32),
+                     gradients=False)
         pairs, width = pairs[d < cloth], width[d < cloth]
         if not len(pairs):
             continue
