@@ -87,40 +87,28 @@ class FieldProbe:
         grad = None if alone else np.empty((n, 3), dtype=np.float64)
         for begin in range(0, n, max(step, 1)):
             chunk = points[begin : begin + step]
-            if alone:
-                d, g = self._call_distances(chunk), None
-            else:
-                d, g = self._call(chunk)
+            d, g = self._call(chunk, alone)
             dist[begin : begin + len(chunk)] = d
             if g is not None:
                 grad[begin : begin + len(chunk)] = g
         return dist, (grad if grad is not None and self.has_gradients else None)
 
-    def _call_distances(self, chunk: np.ndarray) -> np.ndarray:
+    def _call(self, chunk: np.ndarray, alone: bool = False
+              ) -> tuple[np.ndarray, np.ndarray | None]:
+        """One call of the field (``alone``: of its ``distances`` method), checked."""
         start = time.perf_counter()
-        out = self._distances(chunk)
+        out = self._distances(chunk) if alone else self._udf(chunk)
         self.seconds += time.perf_counter() - start
         self.calls += 1
         self.points_evaluated += len(chunk)
-        dist = _checked(out, (len(chunk),), "distances")
-        if np.any(dist < 0.0):
-            raise FieldError(f"udf returned negative distances (min {dist.min():.3g})")
-        return dist
-
-    def _call(self, chunk: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        start = time.perf_counter()
-        out = self._udf(chunk)
-        self.seconds += time.perf_counter() - start
-        self.calls += 1
-        self.points_evaluated += len(chunk)
-        with_grad = isinstance(out, tuple | list)
+        with_grad = not alone and isinstance(out, tuple | list)
         if with_grad and len(out) != 2:
             raise FieldError(
                 f"udf must return distances or (distances, gradients), got {len(out)} values"
             )
-        if self.has_gradients is None:
+        if not alone and self.has_gradients is None:
             self.has_gradients = with_grad
-        elif self.has_gradients != with_grad:
+        elif not alone and self.has_gradients != with_grad:
             raise FieldError("udf returned gradients on some calls and not on others")
         dist = _checked(out[0] if with_grad else out, (len(chunk),), "distances")
         grad = _checked(out[1], (len(chunk), 3), "gradients") if with_grad else None
