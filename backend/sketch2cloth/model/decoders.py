@@ -188,18 +188,23 @@ class GridDecoder(UDFDecoder):
 
     def _query(self, state: DecoderState, points: torch.Tensor) -> torch.Tensor:
         """(B, C, R, R, R) grids (and planes) and (B, N, 3) points -> (B, N) distances."""
-        grid = state[0]
-        b, n = points.shape[:2]
-        features = F.grid_sample(grid, points.view(b, 1, 1, n, 3), mode="bilinear",
-                                 padding_mode="border", align_corners=True)
-        features = features.view(b, grid.shape[1], n).transpose(1, 2)
-        x = torch.cat([features, fourier_features(points, self.frequencies)], dim=-1)
+        x = torch.cat([self._read_grid(state[0], points),
+                       fourier_features(points, self.frequencies)], dim=-1)
         if self.planes is None:
             return self.mlp(x).squeeze(-1).abs()
         h = self.mlp[0](x) + self.planes.read(state[1], points)
         for layer in list(self.mlp)[1:]:
             h = layer(h)
         return h.squeeze(-1).abs()
+
+    @staticmethod
+    def _read_grid(grid: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
+        """(B, C, R, R, R) grid, (B, N, 3) points -> (B, N, C) trilinear features (clamped to
+        the cube's border)."""
+        b, n = points.shape[:2]
+        features = F.grid_sample(grid, points.view(b, 1, 1, n, 3), mode="bilinear",
+                                 padding_mode="border", align_corners=True)
+        return features.view(b, grid.shape[1], n).transpose(1, 2)
 
     def distance_and_gradient(self, state: DecoderState, points: torch.Tensor
                               ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -232,11 +237,8 @@ class GridDecoder(UDFDecoder):
         b, n = points.shape[:2]
         c, r = grid.shape[1], grid.shape[-1]
         # The forward pass, as _query does it (the same operations, so the same distances).
-        features = F.grid_sample(grid, points.view(b, 1, 1, n, 3), mode="bilinear",
-                                 padding_mode="border", align_corners=True)
-        features = features.view(b, c, n).transpose(1, 2)
         encoded = fourier_features(points, self.frequencies)
-        h = torch.cat([features, encoded], dim=-1)
+        h = torch.cat([self._read_grid(grid, points), encoded], dim=-1)
         linears = list(self.mlp)[0::2]
         masks = []
         for layer in linears[:-1]:

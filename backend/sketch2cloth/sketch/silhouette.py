@@ -25,9 +25,7 @@ OUTLINE_WIDTH = 2
 
 def true_runs(flags: np.ndarray) -> list[tuple[int, int]]:
     """[start, stop) of each run of True in a 1D bool array, in order."""
-    edges = np.diff(np.concatenate([[0], np.asarray(flags).astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist(),
-                    strict=True))
+    return row_runs(np.asarray(flags).reshape(1, -1))[0]
 
 
 def row_runs(mask: np.ndarray) -> list[list[tuple[int, int]]]:
