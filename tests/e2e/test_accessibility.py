@@ -38,7 +38,7 @@ def test_every_control_has_a_name_and_the_paper_order(page: Page) -> None:
     pad = page.get_by_role("toolbar", name="Sketch tools").get_by_role("button")
     expect(pad).to_have_text(["Brush", "Eraser", "Clear", "Save", "", ""])
     expect(page.get_by_role("toolbar", name="Model tools").get_by_role("button")).to_have_text(
-        ["Capture", "Reset", "Save Model"])
+        ["Front", "Side", "Capture", "Reset", "Save Model"])
 
 
 def test_the_keyboard_reaches_every_enabled_control_in_order(page: Page) -> None:

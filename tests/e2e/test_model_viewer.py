@@ -106,6 +106,23 @@ def test_an_open_surface_is_lit_from_both_sides_and_turns_and_zooms(page: Page) 
     np.testing.assert_allclose(garment_mask(viewer_pixels(page)).mean(), front_area, rtol=0.02)
 
 
+def test_front_and_side_views_by_button_and_key_face_the_garment_square_on(page: Page) -> None:
+    captures = generate(page, SQUARE)
+    front_area = garment_mask(viewer_pixels(page)).mean()
+    press(page, "ArrowLeft", 3)
+    page.get_by_role("button", name="Side").click()
+    assert garment_mask(viewer_pixels(page)).mean() < 0.1 * front_area, "the side is not edge-on"
+    page.get_by_role("button", name="Capture").click()
+    x, y, z = np.subtract(captures[-1]["camera"]["position"], captures[-1]["camera"]["target"])
+    assert x > 0 and abs(y) < 1e-6 and abs(z) < 1e-6 * x, "the side view is not azimuth 90"
+    page.get_by_role("button", name="Front").click()
+    np.testing.assert_allclose(garment_mask(viewer_pixels(page)).mean(), front_area, rtol=0.02)
+    press(page, "End", 1)
+    assert garment_mask(viewer_pixels(page)).mean() < 0.1 * front_area
+    press(page, "Home", 1)
+    np.testing.assert_allclose(garment_mask(viewer_pixels(page)).mean(), front_area, rtol=0.02)
+
+
 def center(page: Page) -> tuple[float, float]:
     box = page.locator(VIEWER).bounding_box()
     return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2

@@ -1,6 +1,14 @@
 import { PerspectiveCamera, Vector3 } from 'three';
 
-import { cameraJson, captureSize, dolly, effectiveFov, frameDistance, orbit } from './camera-math';
+import {
+  cameraJson,
+  captureSize,
+  dolly,
+  effectiveFov,
+  frameDistance,
+  orbit,
+  viewPosition,
+} from './camera-math';
 
 describe('captureSize', () => {
   it('keeps the view aspect with the longer side at 512', () => {
@@ -66,5 +74,19 @@ describe('orbit and dolly', () => {
   it('moves along the line of sight', () => {
     const near = dolly(new Vector3(0, 0.2, 2), target, 0.5);
     expect(near.toArray()).toEqual([0, 0.2, 1]);
+  });
+});
+
+describe('viewPosition', () => {
+  it('puts the front camera on +z and the side camera on +x, level with the centre', () => {
+    const center = new Vector3(0.1, 0.2, -0.05);
+    const front = viewPosition(center, 3, 'front');
+    expect(front.x).toBeCloseTo(0.1, 12);
+    expect(front.y).toBeCloseTo(0.2, 12);
+    expect(front.z).toBeCloseTo(2.95, 12);
+    const side = viewPosition(center, 3, 'side');
+    expect(side.x).toBeCloseTo(3.1, 12);
+    expect(side.y).toBeCloseTo(0.2, 12);
+    expect(side.z).toBeCloseTo(-0.05, 12);
   });
 });

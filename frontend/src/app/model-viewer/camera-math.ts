@@ -60,6 +60,25 @@ export function frameDistance(
   return (margin * radius) / Math.sin(Math.min(halfV, halfH));
 }
 
+/** The two views a garment is drawn from: the front (azimuth 0) and its left side (90). */
+export type NamedView = 'front' | 'side';
+
+/** Azimuth (radians, about +y from the front) of each named view, as conventions.md sets it. */
+export const VIEW_AZIMUTH: Readonly<Record<NamedView, number>> = { front: 0, side: Math.PI / 2 };
+
+/**
+ * Where the camera of a named view sits: `distance` from `center` at the view's azimuth, level
+ * with it (front: on +z looking toward -z; side: on +x looking toward -x, the training side view).
+ */
+export function viewPosition(center: Vector3, distance: number, view: NamedView): Vector3 {
+  const azimuth = VIEW_AZIMUTH[view];
+  return new Vector3(
+    center.x + distance * Math.sin(azimuth),
+    center.y,
+    center.z + distance * Math.cos(azimuth),
+  );
+}
+
 /**
  * `position` turned about `target` by `azimuth` (about +y; positive turns the camera toward +x
  * from the front) and tilted by `elevation` (positive raises it), both in radians.

@@ -18,7 +18,15 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 
 import { CameraJson } from '../core/api.models';
-import { captureSize, cameraJson, dolly, frameDistance, orbit } from './camera-math';
+import {
+  NamedView,
+  captureSize,
+  cameraJson,
+  dolly,
+  frameDistance,
+  orbit,
+  viewPosition,
+} from './camera-math';
 import type { ViewerScene } from './viewer-scene';
 
 const FOV_DEG = 35;
@@ -85,7 +93,7 @@ export class GarmentScene implements ViewerScene {
     this.controls.addEventListener('change', () => this.render());
     this.resizer.observe(canvas);
     this.fit();
-    this.frontView();
+    this.view('front');
   }
 
   async show(glb: ArrayBuffer, frame: boolean): Promise<boolean> {
@@ -105,7 +113,7 @@ export class GarmentScene implements ViewerScene {
     this.scene.add(this.garment);
     if (frame && geometry.boundingSphere) {
       this.home = geometry.boundingSphere.clone();
-      this.frontView();
+      this.view('front');
     }
     this.render();
     return true;
@@ -129,8 +137,8 @@ export class GarmentScene implements ViewerScene {
     } else if (key === '+' || key === '=' || key === '-') {
       const factor = key === '-' ? ZOOM_STEP : 1 / ZOOM_STEP;
       this.camera.position.copy(dolly(this.camera.position, target, factor));
-    } else if (key === 'Home') {
-      this.frontView();
+    } else if (key === 'Home' || key === 'End') {
+      this.view(key === 'Home' ? 'front' : 'side');
     } else {
       return false;
     }
@@ -147,14 +155,14 @@ export class GarmentScene implements ViewerScene {
     this.renderer.dispose();
   }
 
-  /** The front view (camera on +z looking toward -z) that frames the garment. */
-  private frontView(): void {
+  /** The named view (front: camera on +z looking toward -z; side: on +x) that frames the garment. */
+  view(which: NamedView): void {
     const { center, radius } = this.home;
     const distance = frameDistance(radius, FOV_DEG, this.camera.aspect);
     this.camera.near = distance / 100;
     this.camera.far = distance * 100;
     this.camera.updateProjectionMatrix();
-    this.camera.position.set(center.x, center.y, center.z + distance);
+    this.camera.position.copy(viewPosition(center, distance, which));
     this.controls.target.copy(center);
     this.controls.minDistance = radius * 0.6;
     this.controls.maxDistance = distance * 6;

@@ -30,6 +30,7 @@ describe('ModelViewer', () => {
       show: vi.fn(async () => true),
       cameraJson: vi.fn(() => CAMERA),
       key: vi.fn((key: string) => key === 'ArrowLeft'),
+      view: vi.fn(),
       dispose: vi.fn(),
     };
     TestBed.configureTestingModule({
@@ -45,9 +46,9 @@ describe('ModelViewer', () => {
     await fixture.whenStable();
   }
 
-  it('has Capture, Reset and Save Model, idle until a garment is shown', () => {
+  it('has Front, Side, Capture, Reset and Save Model, idle until a garment is shown', () => {
     const names = [...host.querySelectorAll('button')].map((b) => b.textContent?.trim());
-    expect(names).toEqual(['Capture', 'Reset', 'Save Model']);
+    expect(names).toEqual(['Front', 'Side', 'Capture', 'Reset', 'Save Model']);
     expect(names.every((name) => button(name!).disabled)).toBe(true);
     expect(host.querySelector('.hint')?.textContent).toContain('Draw a garment');
   });
@@ -105,6 +106,20 @@ describe('ModelViewer', () => {
     const tab = new KeyboardEvent('keydown', { key: 'Tab', cancelable: true });
     canvas().dispatchEvent(tab);
     expect(tab.defaultPrevented).toBe(false);
+  });
+
+  it('turns to the front or the side view once a garment is shown, and says why the side', async () => {
+    button('Side').click();
+    expect(scene.view).not.toHaveBeenCalled();
+    expect(host.querySelector('.tip')).toBeNull();
+    await show(1);
+    expect(host.querySelector('.tip')?.textContent).toContain('redraw the side outline');
+    button('Side').click();
+    expect(scene.view).toHaveBeenLastCalledWith('side');
+    button('Front').click();
+    expect(scene.view).toHaveBeenLastCalledWith('front');
+    await show(2);
+    expect(host.querySelector('.tip')).toBeNull();
   });
 
   it('says so when a mesh cannot be shown', async () => {

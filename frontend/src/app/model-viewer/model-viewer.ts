@@ -18,6 +18,7 @@ import {
 import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
 import { Shortcut, findShortcut } from '../core/shortcuts';
 import { ShownMesh } from '../garment/garment.store';
+import { NamedView } from './camera-math';
 import { VIEWER_SCENE, ViewerScene } from './viewer-scene';
 
 type ViewerCommand = 'capture' | 'saveModel';
@@ -32,7 +33,8 @@ const FORMATS: readonly { value: MeshFormat; label: string }[] = [
   { value: 'glb', label: 'GLB' },
 ];
 
-/** The right half of the app: the garment in 3D, with Capture, Reset and Save Model. */
+/** The right half of the app: the garment in 3D, with Front and Side views, Capture, Reset and
+ * Save Model. */
 @Component({
   selector: 'app-model-viewer',
   imports: [DecimalPipe],
@@ -79,6 +81,11 @@ export class ModelViewer {
       if (scene && mesh) untracked(() => this.display(scene, mesh));
     });
     inject(DestroyRef).onDestroy(() => this.scene()?.dispose());
+  }
+
+  /** Turns to a named view; any time a garment is on screen, even while the server works. */
+  protected turnTo(which: NamedView): void {
+    if (this.shown() !== null) this.scene()?.view(which);
   }
 
   protected requestCapture(): void {

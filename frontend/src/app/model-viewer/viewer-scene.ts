@@ -1,6 +1,7 @@
 import { InjectionToken } from '@angular/core';
 
 import { CameraJson } from '../core/api.models';
+import type { NamedView } from './camera-math';
 import { GarmentScene } from './garment-scene';
 
 /** What the Model Viewer asks of its 3D scene. */
@@ -9,8 +10,11 @@ export interface ViewerScene {
   show(glb: ArrayBuffer, frame: boolean): Promise<boolean>;
   /** The camera of what is on screen, in the JSON form of conventions.md. */
   cameraJson(): CameraJson;
-  /** Handles a key pressed on the canvas (turn, zoom, front view); false if not one of them. */
+  /** Handles a key pressed on the canvas (turn, zoom, Home front view, End side view); false if
+   * not one of them. */
   key(key: string): boolean;
+  /** Turns the camera to a named view of the garment (the front, or its left side), framed. */
+  view(which: NamedView): void;
   dispose(): void;
 }
 
