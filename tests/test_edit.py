@@ -21,6 +21,7 @@ from sketch2cloth.edit.contour import (
     EditInputError,
     contour_samples,
     image_chamfer,
+    placed_view,
     sketch_ink,
     unproject,
 )
@@ -187,6 +188,29 @@ def test_sketch_ink_reads_any_size_of_the_cameras_aspect_and_refuses_others():
         sketch_ink(sketch[:, :300], camera)
     with pytest.raises(BlankSketchError):
         sketch_ink(np.full((256, 256), 255, np.uint8), camera)
+
+
+def test_placed_view_puts_a_drawing_of_any_size_and_place_where_the_garment_lies():
+    camera = azimuth_camera(90.0, image_size=(256, 192))
+    page = np.full((300, 500), 255, np.uint8)
+    cv2.rectangle(page, (40, 30), (139, 229), 0, 2)  # a 100 x 200 outline near a corner
+    placed = placed_view(page, camera, 120.0, (150.0, 90.0))
+    assert placed.shape == (192, 256) and placed.dtype == np.uint8
+    rows, cols = np.nonzero(placed < 128)
+    assert abs((rows.max() - rows.min() + 1) - 120) <= 1
+    assert abs((cols.max() - cols.min() + 1) - 60) <= 2  # the aspect kept
+    assert abs((rows.min() + rows.max() + 1) / 2 - 90) <= 1
+    assert abs((cols.min() + cols.max() + 1) / 2 - 150) <= 1
+    assert placed[90, 150] == 255  # an outline stays an outline: its inside is paper
+    # Ink the frame cuts off is dropped, not wrapped round or an error.
+    edge = placed_view(page, camera, 120.0, (250.0, 90.0))
+    assert (edge < 128).any() and not (edge[:, :150] < 128).any()
+    with pytest.raises(BlankSketchError):
+        placed_view(np.full((64, 64), 255, np.uint8), camera, 120.0, (128.0, 96.0))
+    with pytest.raises(SketchError, match="positive"):
+        placed_view(page, camera, 0.0, (128.0, 96.0))
+    with pytest.raises(SketchError):
+        placed_view(b"not an image", camera, 120.0, (128.0, 96.0))
 
 
 def test_image_chamfer_is_zero_for_equal_sketches_and_grows_with_a_shift():

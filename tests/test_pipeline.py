@@ -14,6 +14,7 @@ from test_neckline import neck_bottom
 from test_topology import grid
 
 from sketch2cloth.cli import main
+from sketch2cloth.evaluation.metrics import chamfer
 from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.garments.generate import generate_garment
 from sketch2cloth.geometry.topology import boundary_loops, connected_components
@@ -167,6 +168,23 @@ def test_generate_command_single_output_formats(sketches, tmp_path, capsys):
     assert trimesh.load(out, force="mesh").faces.shape[0] > 0
     assert main(["generate", str(sketches["trousers"][0]), str(sketches["skirt"][0]),
                  "-o", str(out)]) == 2
+
+
+def test_generate_command_takes_a_side_view_per_sketch(sketches, tmp_path, capsys):
+    path, g = sketches["shorts"]
+    side = tmp_path / "shorts-side.png"
+    cv2.imwrite(str(side), render_sketch(g.vertices, g.faces, azimuth_camera(90)))
+    out = tmp_path / "shorts.obj"
+    assert main(["generate", str(path), "-o", str(out), "--side", str(side)]) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["side"]["view"] == str(side) and "changed" in line["side"]
+    assert line["timings"]["side"] > 0 and trimesh.load(out, force="mesh").faces.shape[0] > 0
+    assert main(["generate", str(path), str(sketches["skirt"][0]), "--out-dir", str(tmp_path),
+                 "--side", str(side)]) == 2
+    assert "one side view per sketch" in capsys.readouterr().err
+    blank = sketches["blank"][0]
+    assert main(["generate", str(path), "-o", str(out), "--side", str(blank)]) == 1
+    assert "side view has no strokes" in capsys.readouterr().err
 
 
 def _front_fit(garment, sketch) -> float:
@@ -1118,3 +1136,29 @@ def test_a_sketch_redrawn_at_an_aspect_keeps_its_lines_in_a_box_of_that_shape(sk
         lower, upper = stroke_box(at_aspect(prepared, aspect))
         width, height = upper - lower
         assert width / height == pytest.approx(aspect, rel=0.04)
+
+
+def test_a_side_view_drawn_with_the_front_sets_the_depth_the_front_cannot_show(pipe):
+    g = generate_garment("tshirt", 5)
+    deep = g.vertices * np.array([1.0, 1.0, 1.25])  # deeper than any front sketch says
+    front = render_sketch(deep, g.faces, azimuth_camera(0))
+    side = render_sketch(deep, g.faces, azimuth_camera(90))
+    page = np.full((300, 420), 255, np.uint8)  # drawn small, near a corner of its own page
+    page[20:148, 30:158] = cv2.resize(side, (128, 128), interpolation=cv2.INTER_AREA)
+
+    def chamfer_to_truth(garment):
+        return chamfer((garment.vertices, garment.faces), (deep, g.faces),
+                       rng=np.random.default_rng(0))
+
+    alone = pipe.generate(front)
+    both = pipe.generate(front, side=cv2.imencode(".png", page)[1].tobytes())
+    assert alone.side is None and both.side is not None and both.side.changed
+    assert "side" in both.timings and both.timings["total"] >= both.timings["side"]
+    depth = np.ptp(deep[:, 2])
+    miss_alone, miss_both = (abs(np.ptp(m.vertices[:, 2]) - depth) for m in (alone, both))
+    assert miss_both < 0.5 * miss_alone
+    assert chamfer_to_truth(both) < 0.5 * chamfer_to_truth(alone)
+    assert both.reading == alone.reading and both.box_scale is not None
+    assert len(boundary_loops(both.faces)) == len(boundary_loops(alone.faces))
+    with pytest.raises(BlankSketchError, match="side view"):
+        pipe.generate(front, side=np.full((200, 200), 255, np.uint8))

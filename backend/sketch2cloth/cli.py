@@ -91,6 +91,10 @@ def _generate(args: argparse.Namespace) -> int:
         print("sketch2cloth: error: -o takes one sketch; use --out-dir for several",
               file=sys.stderr)
         return 2
+    if args.side is not None and len(args.side) != len(args.sketches):
+        print(f"sketch2cloth: error: --side takes one side view per sketch, in order: "
+              f"{len(args.sketches)} sketch(es), {len(args.side)} side view(s)", file=sys.stderr)
+        return 2
     t = time.perf_counter()
     pipe = Pipeline.load(args.checkpoint)
     load_s = time.perf_counter() - t
@@ -99,7 +103,8 @@ def _generate(args: argparse.Namespace) -> int:
         src = Path(sketch)
         out = Path(args.out) if args.out else Path(args.out_dir) / f"{src.stem}.{args.format}"
         try:
-            garment = pipe.generate(src, resolution=args.resolution, fit=args.fit)
+            side = None if args.side is None else Path(args.side[k])
+            garment = pipe.generate(src, resolution=args.resolution, fit=args.fit, side=side)
             t = time.perf_counter()
             suffix = out.suffix.lstrip(".").lower()
             garment.export(out, suffix if suffix in ("obj", "glb", "ply") else args.format)
@@ -120,6 +125,8 @@ def _generate(args: argparse.Namespace) -> int:
             extra["reading"] = garment.reading_json()
         if garment.edit is not None:
             extra["fit"] = garment.edit.to_json()
+        if garment.side is not None:
+            extra["side"] = {"view": args.side[k], **garment.side.to_json()}
         print(json.dumps({"sketch": str(src), "output": str(out), **extra, **garment.stats(),
                           "timings": {k2: round(v, 4) for k2, v in timings.items()}}),
               flush=True)
@@ -373,6 +380,10 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--fit", action="store_true",
                      help="then fit each garment to its sketch's lines (a few seconds more a "
                           "sketch; closer garments)")
+    gen.add_argument("--side", nargs="+", metavar="SIDE",
+                     help="a drawing of each garment's left side, one per SKETCH in order (any "
+                          "size: it is scaled to the garment's height): sets the depth a front "
+                          "sketch cannot show (seconds more a sketch)")
     gen.set_defaults(func=_generate)
 
     cap = sub.add_parser("capture", help="a mesh's contour sketch seen from a camera (the view "

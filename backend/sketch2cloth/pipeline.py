@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 import torch
 
-from sketch2cloth.edit.contour import image_chamfer, sketch_ink
+from sketch2cloth.edit.contour import image_chamfer, placed_view, sketch_ink
 from sketch2cloth.edit.optimize import (
     EditResult,
     EditSettings,
@@ -38,7 +38,7 @@ from sketch2cloth.geometry.topology import boundary_loops, connected_components,
 from sketch2cloth.model.checkpoint import load_model
 from sketch2cloth.model.decoders import distance_and_gradient
 from sketch2cloth.render.camera import Camera, azimuth_camera
-from sketch2cloth.render.contours import front_sketch, render_sketch
+from sketch2cloth.render.contours import front_sketch, render_contours, render_sketch
 from sketch2cloth.sketch.arms import read_arms
 from sketch2cloth.sketch.legs import read_legs
 from sketch2cloth.sketch.neckline import read_neckline
@@ -49,7 +49,13 @@ from sketch2cloth.sketch.opening import (
     read_front_opening,
     read_front_opening_in_view,
 )
-from sketch2cloth.sketch.preprocess import prepare_sketch
+from sketch2cloth.sketch.preprocess import (
+    MIN_INK_PIXELS,
+    BlankSketchError,
+    ink_mask,
+    load_image,
+    prepare_sketch,
+)
 from sketch2cloth.sketch.silhouette import interior_share, outline_strokes
 from sketch2cloth.warp import SilhouetteWarp, WarpError, silhouette_warp
 
@@ -174,6 +180,22 @@ on 9); never stretching after a fit gave 1.173, real-dev 6.41 -> 6.46; this rule
 
 FIT_HOLD = (90.0,)
 """Azimuths (degrees) of the views ``Pipeline.fit`` keeps as the encoder made them."""
+
+SIDE_VIEW = azimuth_camera(90.0)
+"""The camera of the side view ``generate(..., side=...)`` fits: the training camera at azimuth
+90, on +x, facing the garment's left side."""
+
+SIDE_HOLD = (0.0,)
+"""Azimuths (degrees) of the views kept as drawn while a garment is fitted to its side view:
+the front, which the person drew too."""
+
+SIDE_SETTINGS = EditSettings(hold_weight=0.25)
+"""How ``generate(..., side=...)`` fits a garment to its side view: an edit's defaults, the
+front held with weight 0.25. ``benchmarks/side_view.py`` (session 45, the truth's side view in
+the camera's frame; chamfer x1e-3 from the front sketch alone 0.879 on 32 test garments, 4.872
+on real-dev): nothing held 0.615 (nearer on 20) and 4.170 (8 of 8); the front held with weight
+1, the edit's default, 0.615 (15: most edits gave up, the held front outweighing the side) and
+4.343 (4); with 0.25, 0.578 (23) and 3.943 (6)."""
 
 BOX_FIT_LIMITS = (0.88, 1.12)
 """Bounds of ``box_fit``'s width and height factors. A front sketch shows the garment's width
@@ -582,6 +604,8 @@ class Garment3D:
             opening it draws (``NECKLINE_KINDS``; a ``closed`` one), in the same space as
             ``vertices``: cut into the mesh where the decoder had filled it, and cut again into
             every edit of the garment. None when the sketch draws none.
+        side: how the code was fitted to a side view drawn with the front sketch
+            (``generate``'s ``side``); None when none was given.
     """
 
     vertices: np.ndarray
@@ -596,6 +620,7 @@ class Garment3D:
     reading: str | None = None
     misfit_px: float | None = None
     opening: FrontOpening | None = None
+    side: EditResult | None = None
 
     def reading_json(self) -> dict | None:
         """``{"from": reading, "misfit_px": ...}`` for a garment ``generate`` made, else None."""
@@ -736,7 +761,7 @@ class Pipeline:
                          {"extract": t1 - t, "smooth": time.perf_counter() - t1},
                          res.points_evaluated)
 
-    def generate(self, sketch, resolution: int = 128, fit: bool = False) -> Garment3D:
+    def generate(self, sketch, resolution: int = 128, fit: bool = False, side=None) -> Garment3D:
         """Sketch -> garment. Raises SketchError (blank, not an image, ...) or PipelineError.
 
         ``fit``: also fit the garment to the sketch's lines (``fit``; seconds, not tenths).
@@ -748,9 +773,20 @@ class Pipeline:
         kept), unless that drops legs or sleeves the sketch draws or falls into more pieces;
         a sketch that draws legs or sleeves its reading lacks is tried as training garments
         that have them (``LEG_KINDS``, ``ARM_KINDS``).
+
+        ``side``: a drawing of the garment's left side (as ``load_image`` takes it; any size
+        and place on its page), for the depth a front sketch cannot show. The garment is then
+        edited so its contour from ``SIDE_VIEW`` follows it, the front held as drawn
+        (``SIDE_HOLD``); the drawing is first scaled to the garment's height and centred on
+        it (``placed_view``: the two views share the height). Seconds more.
         """
         t0 = time.perf_counter()
         prepared = prepare_sketch(sketch)
+        if side is not None:  # read before any work, so a bad side view costs nothing
+            side = load_image(side)
+            if int(ink_mask(side).sum()) < MIN_INK_PIXELS:
+                raise BlankSketchError("the side view has no strokes: draw the garment's side "
+                                       "outline, or leave the side view out")
         x = torch.from_numpy(prepared)[None, None]
         t1 = time.perf_counter()
         with torch.no_grad():
@@ -768,8 +804,30 @@ class Pipeline:
             self._box_fit(garment, prepared)
         self._follow_silhouette(garment, prepared)
         self._open_front(garment, prepared)
+        if side is not None:
+            garment = self._fit_side(garment, side, resolution)
         garment.timings["total"] = time.perf_counter() - t0
         return garment
+
+    def _fit_side(self, garment: Garment3D, side, resolution: int) -> Garment3D:
+        """``garment`` (as ``generate`` made it) edited to follow a drawing of its side."""
+        t = time.perf_counter()
+        rows, cols = np.nonzero(render_contours(garment.vertices, garment.faces,
+                                                SIDE_VIEW).mask)
+        if len(rows) == 0:
+            raise PipelineError("the garment shows nothing from the side to fit the side view to")
+        placed = placed_view(side, SIDE_VIEW, float(rows.max() - rows.min() + 1),
+                             ((cols.min() + cols.max() + 1) / 2, (rows.min() + rows.max() + 1) / 2))
+        box = None if garment.box_scale is None else (garment.box_scale, garment.box_offset)
+        edited = self.edit(garment.latent, placed, SIDE_VIEW,
+                           mesh=(garment.vertices, garment.faces), settings=SIDE_SETTINGS,
+                           resolution=resolution, box=box, opening=garment.opening,
+                           warp=garment.warp, hold=tuple(azimuth_camera(a) for a in SIDE_HOLD))
+        edited.side, edited.edit = edited.edit, garment.edit
+        edited.reading, edited.misfit_px = garment.reading, garment.misfit_px
+        edited.points_evaluated = garment.points_evaluated
+        edited.timings = {**garment.timings, "side": time.perf_counter() - t}
+        return edited
 
     @staticmethod
     def _follow_silhouette(garment: Garment3D, prepared: np.ndarray) -> None:
@@ -1076,7 +1134,8 @@ class Pipeline:
              settings: EditSettings | None = None, resolution: int = 128,
              box: tuple[np.ndarray, np.ndarray] | None = None,
              opening: FrontOpening | dict | None = None,
-             warp: SilhouetteWarp | dict | None = None) -> Garment3D:
+             warp: SilhouetteWarp | dict | None = None,
+             hold: tuple[Camera, ...] = ()) -> Garment3D:
         """Edit a garment by sketch: its contour from ``camera`` should follow ``sketch``.
 
         Args:
@@ -1103,6 +1162,9 @@ class Pipeline:
             warp: the garment's ``SilhouetteWarp`` (``Garment3D.warp`` or its ``to_json``),
                 applied after ``box``: the garment shown is warp(scale * (the latent's mesh) +
                 offset), so the edit fits that and every edited mesh is warped alike.
+            hold: cameras whose views should stay as the garment shown draws them
+                (``edit_latent``'s ``hold``): a side view drawn to a garment read from its
+                front keeps the front as drawn.
 
         Returns:
             the edited ``Garment3D`` (its ``edit`` says how the optimisation went).
@@ -1157,7 +1219,7 @@ class Pipeline:
                 sketch_ink(render_sketch(*mesh, camera), camera), camera, reader)
             cut = moved_opening(opening, drawn, shown)
         result = edit_latent(decoder, extract, latent, ink, camera, self.prior,
-                             settings, mesh=mesh, resolution=int(resolution))
+                             settings, mesh=mesh, resolution=int(resolution), hold=tuple(hold))
         garment = Garment3D(*result.mesh, result.latent, opening=cut)
         if box is not None:
             garment.box_scale, garment.box_offset = scale, offset

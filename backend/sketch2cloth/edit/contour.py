@@ -194,6 +194,55 @@ def sketch_ink(sketch, camera: Camera) -> np.ndarray:
     return np.stack([cols + 0.5, rows + 0.5], axis=1).astype(np.float64)
 
 
+def placed_view(sketch, camera: Camera, height_px: float, middle_px: tuple[float, float]
+                ) -> np.ndarray:
+    """A view drawn at any size and place, put where a garment lies in the camera's image.
+
+    A person who draws a second view of a garment on a fresh page (a side view beside the
+    front) draws it at their own size and place; the edit needs it in the camera's frame.
+    The drawing's ink is scaled, aspect kept, so its box is ``height_px`` tall, and moved so
+    the box's middle lands on ``middle_px``: the height a second view shares with the first
+    (a front and a side view show the same height) fixes its scale.
+
+    Args:
+        sketch: the drawing as ``load_image`` takes it, of any size.
+        camera: the camera of the view; the result has its image size.
+        height_px: the height the ink's box should have, in the camera's pixels (> 0).
+        middle_px: (x, y) pixel where the ink box's middle should land.
+
+    Returns:
+        (H, W) uint8 image of the camera's size: the placed ink dark on white (ink the camera's
+        frame cuts off is dropped).
+
+    Raises:
+        SketchError: not an image, or a height that is not a positive number.
+        BlankSketchError: no strokes.
+    """
+    if not np.isfinite(height_px) or height_px <= 0:
+        raise SketchError(f"the view's height must be a positive number of pixels, "
+                          f"got {height_px!r}")
+    ink = ink_mask(load_image(sketch))
+    if int(ink.sum()) < MIN_INK_PIXELS:
+        raise BlankSketchError(f"the view has {int(ink.sum())} ink pixels, fewer than "
+                               f"{MIN_INK_PIXELS}: draw the garment's outline")
+    rows, cols = np.nonzero(ink)
+    crop = ink[rows.min():rows.max() + 1, cols.min():cols.max() + 1].astype(np.float32)
+    scale = float(height_px) / crop.shape[0]
+    size = (max(1, round(crop.shape[1] * scale)), max(1, round(crop.shape[0] * scale)))
+    resized = cv2.resize(crop, size, interpolation=cv2.INTER_AREA if scale < 1
+                         else cv2.INTER_LINEAR) > 0.25
+    width, height = camera.image_size
+    x0 = round(middle_px[0] - size[0] / 2)
+    y0 = round(middle_px[1] - size[1] / 2)
+    out = np.full((height, width), 255, np.uint8)
+    ys, xs = max(0, y0), max(0, x0)
+    ye, xe = min(height, y0 + size[1]), min(width, x0 + size[0])
+    if ye > ys and xe > xs:
+        window = resized[ys - y0:ye - y0, xs - x0:xe - x0]
+        out[ys:ye, xs:xe][window] = 0
+    return out
+
+
 def image_chamfer(a: np.ndarray, b: np.ndarray) -> float:
     """2D chamfer between two sketches of one size: mean distance in pixels, both ways, summed.
 

@@ -1,0 +1,173 @@
+"""What one side-view redraw adds to a front sketch: the depth a front view does not show.
+
+    .venv/bin/python benchmarks/side_view.py [--data DATA] [--per-family 2]
+        [--real ../shared/data/real-dev] [--checkpoint C] [--threads 2] [--json rows.json]
+
+A front view shows a garment's width and height, not its depth, and the generator draws every
+garment's cross-section aspect apart from what its front view draws (``depth_oracle.py``), so
+a front sketch leaves the depth to a guess. The web app's answer is the edit: turn the garment
+to its side, capture, redraw the side outline, and the code is optimised until the side
+contour follows it. This measures that answer. For every garment (the first
+``--per-family`` test garments of each family of ``--data``, and every mesh of ``--real``,
+normalised as training meshes are):
+
+- ``front``: the garment ``sketch2cloth generate`` makes of its front sketch (the baseline,
+  in the same run);
+- ``+ side``: the garment ``generate(sketch, side=...)`` makes of the front sketch and the
+  truth's side view (``azimuth_camera(90)``, the contour sketch the renderer draws of it: a
+  perfect redraw), drawn small on a page of its own as a person would draw it, so the
+  pipeline scales and places it (``placed_view``) and fits the side with the front held
+  (``SIDE_SETTINGS``, or ``--hold-weight``);
+- ``nothing held``: the front garment edited (``Pipeline.edit``, default settings, as the REST
+  API's edit runs it after a Capture: the garment's box, warp and opening kept, the view in
+  the camera's frame) with the same side view, nothing held.
+
+Chamfer x1e-3 (Sketch2Mesh protocol, sampling seed 0) against the truth; printed per garment
+with the edit's wall time, then mean, median and how many the side view made nearer. A
+person's redraw is rougher than the renderer's contour: this is the bound of one side view.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+
+from sketch2cloth import pipeline
+from sketch2cloth.dataset.build import guess_family, load_stored_mesh, stored_sketch
+from sketch2cloth.dataset.ingest import load_garment_mesh
+from sketch2cloth.evaluation.metrics import chamfer
+from sketch2cloth.pipeline import Pipeline
+from sketch2cloth.render.camera import azimuth_camera
+from sketch2cloth.render.contours import render_sketch
+
+SIDE = azimuth_camera(90)
+"""The side the redraw is of: the camera on +x, the garment's left side."""
+
+
+def chamfer_e3(vertices: np.ndarray, faces: np.ndarray, truth) -> float:
+    """Chamfer x1e-3 against the truth with the fixed sampling seed."""
+    return 1e3 * chamfer((vertices, faces), truth, rng=np.random.default_rng(0))
+
+
+def test_garments(data: Path, per_family: int):
+    """(id, family, front sketch, truth) of the first ``per_family`` test garments a family."""
+    counts: dict[str, int] = {}
+    for gid in json.loads((data / "split.json").read_text())["test"]:
+        folder = data / "garments" / gid
+        family = json.loads((folder / "meta.json").read_text()).get("family", "unknown")
+        if counts.get(family, 0) < per_family:
+            counts[family] = counts.get(family, 0) + 1
+            yield gid, family, stored_sketch(folder, 0), load_stored_mesh(folder)
+
+
+def real_garments(folder: Path):
+    """(name, family, front sketch, truth) of every .obj / .ply mesh of ``folder``."""
+    for path in sorted(p for p in folder.iterdir() if p.suffix.lower() in (".obj", ".ply")):
+        truth = load_garment_mesh(path)[:2]
+        yield path.stem, guess_family(path.stem), render_sketch(*truth, azimuth_camera(0)), truth
+
+
+def on_a_page(view: np.ndarray) -> np.ndarray:
+    """A view as a person draws it on a page of its own: smaller, off centre, another aspect."""
+    page = np.full((300, 420), 255, np.uint8)
+    page[20:20 + 192, 60:60 + 192] = cv2.resize(view, (192, 192), interpolation=cv2.INTER_AREA)
+    return page
+
+
+def measure(pipe: Pipeline, name: str, family: str, sketch: np.ndarray, truth) -> dict:
+    """One garment's row: its chamfers from the front sketch, with the side view through
+    ``generate``, and with it through a plain edit; the side fits' times."""
+    garment = pipe.generate(sketch)
+    side = render_sketch(*truth, SIDE)
+    row = {"id": name, "family": family,
+           "front": chamfer_e3(garment.vertices, garment.faces, truth)}
+    both = pipe.generate(sketch, side=on_a_page(side))
+    row["side_s"] = both.timings["side"]
+    row["side"] = chamfer_e3(both.vertices, both.faces, truth)
+    t = time.perf_counter()
+    edited = pipe.edit(garment.latent, side, SIDE, mesh=(garment.vertices, garment.faces),
+                       box=(garment.box_scale, garment.box_offset)
+                       if garment.box_scale is not None else None,
+                       warp=garment.warp, opening=garment.opening)
+    row["plain_s"] = time.perf_counter() - t
+    row["plain"] = chamfer_e3(edited.vertices, edited.faces, truth)
+    return row
+
+
+def summary(title: str, rows: list[dict]) -> None:
+    front = [r["front"] for r in rows]
+    print(f"{title}: {len(rows)} garments; chamfer x1e-3 front {statistics.fmean(front):.3f} "
+          f"(median {statistics.median(front):.3f})")
+    for key, label in (("side", "+ side (generate)"), ("plain", "+ side, nothing held")):
+        after = [r[key] for r in rows]
+        nearer = sum(a < f for f, a in zip(front, after, strict=True))
+        print(f"  {label:20s} {statistics.fmean(after):.3f} "
+              f"(median {statistics.median(after):.3f}),"
+              f" {statistics.fmean(after) / statistics.fmean(front):.2f}x the front's mean; nearer"
+              f" on {nearer} of {len(rows)}; edit median "
+              f"{statistics.median(r[key + '_s'] for r in rows):.1f} s")
+    for family in sorted({r["family"] for r in rows}):
+        group = [r for r in rows if r["family"] == family]
+        cells = "  ".join(f"{k} {statistics.fmean(r[k] for r in group):6.3f}"
+                          for k in ("front", "side", "plain"))
+        print(f"  {family:10s} n {len(group):2d}  {cells}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", type=Path, help="data set whose test garments to use")
+    ap.add_argument("--per-family", type=int, default=2, help="test garments per family (2)")
+    ap.add_argument("--real", type=Path, help="folder of real garment meshes")
+    ap.add_argument("--checkpoint", help="model file (default: the shipped model)")
+    ap.add_argument("--hold-weight", type=float, default=pipeline.SIDE_SETTINGS.hold_weight,
+                    help="weight of the front view held while the side is fitted (the "
+                         "pipeline's SIDE_SETTINGS)")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--json", type=Path, help="also write every garment's row here")
+    args = ap.parse_args()
+    if args.data is None and args.real is None:
+        ap.error("give --data, --real or both")
+    if args.per_family < 1:
+        ap.error("--per-family must be at least 1")
+    if args.data is not None and not (args.data / "split.json").is_file():
+        ap.error(f"{args.data} is not a data set folder (no split.json)")
+    if args.real is not None and not args.real.is_dir():
+        ap.error(f"no folder {args.real}")
+    torch.set_num_threads(args.threads)
+    pipe = Pipeline.load(args.checkpoint, threads=args.threads)
+    try:
+        pipeline.SIDE_SETTINGS = dataclasses.replace(pipeline.SIDE_SETTINGS,
+                                                     hold_weight=args.hold_weight)
+    except ValueError as error:
+        ap.error(str(error))
+    sets = []
+    if args.data is not None:
+        sets.append((f"test split of {args.data}", test_garments(args.data, args.per_family)))
+    if args.real is not None:
+        sets.append((f"real meshes of {args.real}", real_garments(args.real)))
+    results = {}
+    for title, garments in sets:
+        rows = []
+        for name, family, sketch, truth in garments:
+            rows.append(measure(pipe, name, family, sketch, truth))
+            r = rows[-1]
+            print(f"[{len(rows):3d}] {name:32s} front {r['front']:6.3f}  + side {r['side']:6.3f}"
+                  f" ({r['side_s']:.1f} s)  nothing held {r['plain']:6.3f} ({r['plain_s']:.1f} s)",
+                  flush=True)
+        results[title] = rows
+    for title, rows in results.items():
+        summary(title, rows)
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=1))
+
+
+if __name__ == "__main__":
+    main()
