@@ -50,6 +50,7 @@ from sketch2cloth.server.openapi import openapi_document
 from sketch2cloth.server.serve import add_serve_arguments, serve_app
 from sketch2cloth.server.serve import main as serve_main
 from sketch2cloth.server.store import GarmentStore, is_valid_id
+from sketch2cloth.server.uploads import MAX_BODY_BYTES
 from sketch2cloth.sketch.opening import FrontOpening
 from sketch2cloth.sketch.preprocess import prepare_sketch
 from sketch2cloth.warp import GRID, SilhouetteWarp
@@ -93,10 +94,14 @@ class FakePipeline:
         self.edit_openings: list = []  # and the ``opening``
         self.edit_warps: list = []  # and the ``warp``
 
-    def generate(self, sketch, resolution: int = 128, fit: bool = False) -> Garment3D:
-        """The procedural t-shirt (fitted: the next one, latent 1, with an ``EditResult``)."""
+    def generate(self, sketch, resolution: int = 128, fit: bool = False,
+                 side=None) -> Garment3D:
+        """The procedural t-shirt (fitted: the next one, latent 1, with an ``EditResult``;
+        with a side view, a second ``EditResult`` in ``side``)."""
         t = time.perf_counter()
         prepare_sketch(sketch)  # SketchError / BlankSketchError, as the real pipeline raises
+        if side is not None:
+            prepare_sketch(side)
         g = _edited_tshirt() if fit else _tshirt()
         z = np.full(16, float(fit), np.float32)
         garment = Garment3D(g.vertices, g.faces, z, {"prepare": time.perf_counter() - t,
@@ -105,6 +110,10 @@ class FakePipeline:
             garment.edit = EditResult(z, (g.vertices, g.faces), steps=1, fits=[1.0],
                                       start_fit=2.0, fit=1.0, radius=1.0)
             garment.timings["fit"] = 0.0
+        if side is not None:
+            garment.side = EditResult(z, (g.vertices, g.faces), steps=2, fits=[3.0], start_fit=4.0,
+                                      fit=3.0, radius=1.0)
+            garment.timings["side"] = 0.0
         garment.box_scale, garment.box_offset = (np.array(x) for x in self.box)
         garment.reading, garment.misfit_px = self.reading
         garment.opening = FrontOpening.from_json(self.opening)
@@ -582,6 +591,42 @@ def test_a_garment_fitted_to_its_sketch_says_how_the_fit_went(api, doc):
         assert "fit" in bad.json["error"]["message"]
 
 
+def test_a_side_view_sent_with_the_sketch_is_fitted_and_kept(api, tmp_path, doc):
+    """``side``: the body and version 1 report the side fit, the store keeps the side view as
+    uploaded (JSON base64 or a multipart file) beside the sketch; without it there is none; a
+    bad side view is refused as a bad sketch is, naming the side view."""
+    side_view = render_sketch(_tshirt().vertices, _tshirt().faces, azimuth_camera(90))
+    side_png = _encode(side_view)
+    b64 = base64.b64encode(sketch_png()).decode()
+    made = api.json("POST", "/api/garments", {"sketch": b64,
+                                              "side": base64.b64encode(side_png).decode()})
+    assert made.status == 201 and made.json["side"]["steps"] == 2 and "side" in made.json["timings"]
+    assert api("GET", f"/api/garments/{made.json['id']}").json["versions"][0]["side"] == \
+        made.json["side"]
+    garments = tmp_path / "store" / "garments"  # the app fixture's store
+    folder = garments / made.json["id"]
+    assert (folder / "v1-side.png").read_bytes() == side_png
+    body, ctype = multipart({"sketch": ("sketch", sketch_png(), "image/png"),
+                             "side": ("side", _encode(side_view, ".jpg"), "image/jpeg")})
+    as_form = api("POST", "/api/garments", body, ctype)
+    assert as_form.status == 201 and as_form.json["side"]["steps"] == 2
+    assert (garments / as_form.json["id"] / "v1-side.jpg").is_file()
+    plain = api.json("POST", "/api/garments", {"sketch": b64, "side": None})
+    assert plain.status == 201 and "side" not in plain.json
+    assert not list((garments / plain.json["id"]).glob("*side*"))
+    for request, (status, code) in (
+            ({"sketch": b64, "side": base64.b64encode(blank_png()).decode()},
+             (422, "blank_sketch")),
+            ({"sketch": b64, "side": base64.b64encode(gif_bytes()).decode()},
+             (415, "unsupported_media_type")),
+            ({"sketch": b64, "side": "not base64!"}, (400, "bad_request")),
+            ({"sketch": b64, "side": 7}, (400, "bad_request"))):
+        bad = api.json("POST", "/api/garments", request)
+        assert (bad.status, bad.error_code) == (status, code), request.get("side")
+        if status != 422:
+            assert "side" in bad.json["error"]["message"]
+
+
 def test_a_generated_garment_says_what_the_encoder_read(api, doc):
     """The body and the stored version 1 report the reading the pipeline kept; an edit made
     no reading and reports none."""
@@ -711,7 +756,7 @@ def test_bad_sketches_get_the_documented_error(api, case):
 
 
 def test_a_body_over_the_limit_is_a_json_413_on_a_real_server(live):
-    response = live.api("POST", "/api/garments", b"{" + b" " * (6 * 2**20) + b"}",
+    response = live.api("POST", "/api/garments", b"{" + b" " * MAX_BODY_BYTES + b"}",
                    "application/json")
     assert response.status == 413 and response.error_code == "too_large"
 

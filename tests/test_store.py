@@ -83,6 +83,22 @@ def test_a_garment_round_trips_and_survives_reopening(store):
                                         for n in ("meta.json", "v1.npz", "v1-sketch.png"))
 
 
+def test_a_side_view_is_kept_beside_the_sketch_and_old_records_have_none(store):
+    record = store.create(*_mesh(), sketch=b"\x89PNG front", sketch_format="PNG",
+                          side=b"\xff\xd8 side", side_format="JPEG")
+    reopened = GarmentStore(store.root)
+    assert reopened.get(record.id).version(1).side == "v1-side.jpg"
+    assert reopened.side(record.id) == b"\xff\xd8 side"
+    assert reopened.sketch(record.id) == b"\x89PNG front"
+    plain = store.create(*_mesh(), sketch=b"\x89PNG front", sketch_format="PNG")
+    assert store.side(plain.id) is None
+    meta = store.root / "garments" / plain.id / "meta.json"
+    assert "side" not in json.loads(meta.read_text())["versions"][0]  # as records always were
+    with pytest.raises(StoreValueError, match="side_format"):
+        store.create(*_mesh(), side=b"GIF89a", side_format="GIF")
+    assert len(list((store.root / "garments").iterdir())) == 2  # nothing of the refused one
+
+
 def test_versions_and_reset(store):
     record = store.create(*_mesh())
     assert store.sketch(record.id) is None

@@ -30,6 +30,7 @@ from sketch2cloth.server.store import GarmentNotFoundError, GarmentRecord, Versi
 from sketch2cloth.server.uploads import (
     json_body,
     json_field,
+    optional_image,
     sketch_and_fields,
 )
 from sketch2cloth.sketch.preprocess import BlankSketchError, SketchError
@@ -95,7 +96,7 @@ def _version_json(garment_id: str, version: VersionRecord) -> dict[str, Any]:
     return {"version": version.number, "created": version.created, "source": version.source,
             "resolution": info.get("resolution"), "stats": info["stats"],
             "timings": info.get("timings", {}), "files": _files(garment_id, version.number),
-            **{key: info[key] for key in ("reading", "fit", "opening") if key in info}}
+            **{key: info[key] for key in ("reading", "fit", "side", "opening") if key in info}}
 
 
 def _garment_version_json(record: GarmentRecord, number: int | None = None) -> dict[str, Any]:
@@ -181,11 +182,14 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
     services = _services()
     start = time.perf_counter()
     upload, fields = sketch_and_fields(request)
+    side = optional_image(request, fields, "side")
     resolution = _resolution(fields.get("resolution"))
     fit = _flag(fields.get("fit"), "fit")
     with _model_errors("no garment surface could be extracted from this sketch ({}); try a "
                        "clearer drawing"), services.gate.turn() as waited:
-        garment = services.pipeline.generate(upload.data, resolution=resolution, fit=fit)
+        views = {} if side is None else {"side": side.data}  # plain requests pass none
+        garment = services.pipeline.generate(upload.data, resolution=resolution, fit=fit,
+                                             **views)
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings}
@@ -193,6 +197,8 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
         info["reading"] = garment.reading_json()
     if garment.edit is not None:
         info["fit"] = garment.edit.to_json()
+    if garment.side is not None:
+        info["side"] = garment.side.to_json()
     if garment.box_scale is not None:  # edits fit the stretched garment and keep the stretch
         info["box"] = {"scale": garment.box_scale.tolist(),
                        "offset": garment.box_offset.tolist()}
@@ -201,7 +207,9 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
     if garment.warp is not None:  # edits fit the warped garment and keep the warp
         info["warp"] = garment.warp.to_json()
     record = services.store.create(garment.vertices, garment.faces, garment.latent,
-                                   sketch=upload.data, sketch_format=upload.format, info=info)
+                                   sketch=upload.data, sketch_format=upload.format, info=info,
+                                   side=None if side is None else side.data,
+                                   side_format=None if side is None else side.format)
     body = _garment_version_json(record)
     body["timings"] = {**timings, "store": time.perf_counter() - t,
                        "request": time.perf_counter() - start}

@@ -68,6 +68,9 @@ _VERSION_PROPERTIES = {
 
 _FIT_PROPERTY = {"fit": {**_ref("EditResult"), "description": "present when the garment was "
                          "fitted to its sketch's lines (generate with fit): how it went"}}
+_SIDE_PROPERTY = {"side": {**_ref("EditResult"), "description": "present when the garment was "
+                           "generated with a side view: how its side contour was fitted to "
+                           "it"}}
 _READING_PROPERTY = {"reading": {
     "type": "object", "required": ["from", "misfit_px"], "additionalProperties": False,
     "description": "present for a garment generated from a sketch: what the encoder read, the "
@@ -90,11 +93,15 @@ _OPENING_PROPERTY = {"opening": {
                               "ends at its last height (a jacket's front runs on past the "
                               "hem)"}}}}
 _VERSION_ALL = {**_VERSION_PROPERTIES, **_READING_PROPERTY, **_FIT_PROPERTY,
-                **_OPENING_PROPERTY}
+                **_SIDE_PROPERTY, **_OPENING_PROPERTY}
 
 _FIT_FLAG = ("then fit the garment to the sketch's lines: the latent is optimised, as an edit "
              "from the front view does, so the mesh follows the drawing more closely (a few "
              "seconds more; default false)")
+_SIDE_FIELD = ("optional: a drawing of the garment's left side (PNG, JPEG or WebP, any size: it "
+               "is scaled to the garment's height and centred on it); the garment is then "
+               "edited so its side contour follows it, setting the depth a front sketch cannot "
+               "show (seconds more)")
 
 SCHEMAS: dict[str, Any] = {
     "Error": {
@@ -135,7 +142,8 @@ SCHEMAS: dict[str, Any] = {
     "Timings": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0},
                 "description": "seconds per stage: queue, then prepare, encode, extract, "
                                "smooth, reading, box_fit, warp and opening (generate; fit when "
-                               "fitted) or edit (edit), total, store, request"},
+                               "fitted, side with a side view) or edit (edit), total, store, "
+                               "request"},
     "Version": {"type": "object", "required": list(_VERSION_PROPERTIES),
                 "additionalProperties": False, "properties": _VERSION_ALL},
     "GarmentVersion": {
@@ -222,7 +230,9 @@ SCHEMAS: dict[str, Any] = {
         "properties": {"sketch": {"type": "string", "description": "the image in base64, or a "
                                   "data URL data:image/png;base64,..."},
                        "resolution": _RESOLUTION,
-                       "fit": {"type": "boolean", "default": False, "description": _FIT_FLAG}},
+                       "fit": {"type": "boolean", "default": False, "description": _FIT_FLAG},
+                       "side": {"type": ["string", "null"], "description": "in base64 or a "
+                                "data URL, " + _SIDE_FIELD}},
     },
     "GenerateMultipart": {
         "type": "object", "required": ["sketch"],
@@ -230,7 +240,9 @@ SCHEMAS: dict[str, Any] = {
                                   "description": "the image file (PNG, JPEG or WebP)"},
                        "resolution": _RESOLUTION,
                        "fit": {"enum": ["true", "false", "1", "0"], "default": "false",
-                               "description": _FIT_FLAG}},
+                               "description": _FIT_FLAG},
+                       "side": {"type": "string", "contentMediaType": "image/png",
+                                "description": "the image file, " + _SIDE_FIELD}},
     },
 }
 
@@ -274,7 +286,8 @@ def openapi_document() -> dict[str, Any]:
             "requestBody": {"required": True, "content": {
                 "multipart/form-data": {
                     "schema": _ref("GenerateMultipart"),
-                    "encoding": {"sketch": {"contentType": ", ".join(IMAGE_MEDIA_TYPES)}}},
+                    "encoding": {"sketch": {"contentType": ", ".join(IMAGE_MEDIA_TYPES)},
+                                 "side": {"contentType": ", ".join(IMAGE_MEDIA_TYPES)}}},
                 "application/json": {"schema": _ref("GenerateJson")},
             }},
             "responses": {
@@ -282,10 +295,10 @@ def openapi_document() -> dict[str, Any]:
                              _ref("GarmentVersion"),
                              {"Location": {"description": "the garment's URL",
                                            "schema": {"type": "string"}}}),
-                "400": _error("malformed request: no sketch, bad base64, bad resolution or "
-                              "fit"),
-                "413": _error("the body or the sketch is over 4 MB, or over 4096 pixels a "
-                              "side"),
+                "400": _error("malformed request: no sketch, bad base64, bad resolution, "
+                              "fit or side"),
+                "413": _error("the body, the sketch or the side view is over 4 MB, or over "
+                              "4096 pixels a side"),
                 "415": _error("not multipart or JSON, or the sketch is not PNG, JPEG or WebP"),
                 "422": _error("a valid image that cannot be used: blank, a photo, or no "
                               "surface found"),

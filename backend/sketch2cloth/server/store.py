@@ -6,6 +6,7 @@ Layout under the store folder::
     garments/<id>/v<N>.npz           version N's mesh: vertices (V, 3) float64, faces (F, 3)
                                      int64, latent (L,) float32
     garments/<id>/v<N>-sketch.<ext>  the sketch version N was made from, as uploaded
+    garments/<id>/v1-side.<ext>      the side view drawn with the first sketch, if one was
     garments/<id>/v<N>.<obj|glb|ply> mesh files exported on request (a cache, made once)
     staging/<token>.lock             held (flock) by the writer of staging/<token>/
     staging/<token>/                 a write in progress
@@ -78,6 +79,8 @@ class VersionRecord:
     source: how it was made ("sketch" for version 1).
     sketch: file name of its sketch in the garment's folder, or None.
     info: JSON-able details given by the writer (resolution, mesh stats, timings, ...).
+    side: file name of the side view drawn with the sketch, or None (records written before
+        side views were kept have none).
     """
 
     number: int
@@ -85,15 +88,19 @@ class VersionRecord:
     source: str
     sketch: str | None
     info: dict
+    side: str | None = None
 
     def to_json(self) -> dict:
-        return {"version": self.number, "created": self.created, "source": self.source,
-                "sketch": self.sketch, "info": self.info}
+        out = {"version": self.number, "created": self.created, "source": self.source,
+               "sketch": self.sketch, "info": self.info}
+        if self.side is not None:
+            out["side"] = self.side
+        return out
 
     @classmethod
     def from_json(cls, data: dict) -> VersionRecord:
         return cls(int(data["version"]), data["created"], data["source"], data["sketch"],
-                   data["info"])
+                   data["info"], data.get("side"))
 
 
 @dataclass(frozen=True)
@@ -284,7 +291,8 @@ class GarmentStore:
 
     def create(self, vertices: np.ndarray, faces: np.ndarray, latent: np.ndarray, *,
                sketch: bytes | None = None, sketch_format: str | None = None,
-               source: str = "sketch", info: dict | None = None) -> GarmentRecord:
+               source: str = "sketch", info: dict | None = None,
+               side: bytes | None = None, side_format: str | None = None) -> GarmentRecord:
         """Store a new garment whose version 1 is this mesh; returns its record once durable.
 
         Args:
@@ -293,21 +301,25 @@ class GarmentStore:
             sketch_format: the sketch's format, "PNG", "JPEG" or "WEBP" (needed with sketch).
             source: how version 1 was made.
             info: JSON-able details kept with version 1.
+            side, side_format: the side view drawn with the sketch, as uploaded, and its format.
 
         Raises:
             StoreValueError: bad arrays, a sketch without a known format, info not JSON-able.
         """
         mesh = _mesh_bytes(vertices, faces, latent)
-        sketch_name = None
-        if sketch is not None:
-            if sketch_format not in SKETCH_EXTENSIONS:
-                raise StoreValueError(f"sketch_format must be one of {sorted(SKETCH_EXTENSIONS)},"
-                                      f" got {sketch_format!r}")
-            sketch_name = f"v1-sketch.{SKETCH_EXTENSIONS[sketch_format]}"
+        files = {}
+        for kind, data, fmt in (("sketch", sketch, sketch_format), ("side", side, side_format)):
+            if data is not None:
+                if fmt not in SKETCH_EXTENSIONS:
+                    raise StoreValueError(f"{kind}_format must be one of "
+                                          f"{sorted(SKETCH_EXTENSIONS)}, got {fmt!r}")
+                files[kind] = (f"v1-{kind}.{SKETCH_EXTENSIONS[fmt]}", bytes(data))
+        sketch_name, side_name = (files[k][0] if k in files else None for k in ("sketch", "side"))
         garment_id = new_id()
         created = _now()
         record = GarmentRecord(garment_id, created, 1,
-                               (VersionRecord(1, created, source, sketch_name, dict(info or {})),))
+                               (VersionRecord(1, created, source, sketch_name, dict(info or {}),
+                                              side_name),))
         try:
             meta = json.dumps(record.to_json(), allow_nan=False).encode()
         except (TypeError, ValueError) as error:
@@ -316,8 +328,8 @@ class GarmentStore:
             folder = stage / garment_id
             folder.mkdir()
             _write_durable(folder / "v1.npz", mesh)
-            if sketch_name is not None:
-                _write_durable(folder / sketch_name, bytes(sketch))
+            for name, data in files.values():
+                _write_durable(folder / name, data)
             _write_durable(folder / "meta.json", meta)
             _fsync_dir(folder)
             os.rename(folder, self.garments / garment_id)
@@ -444,10 +456,16 @@ class GarmentStore:
 
     def sketch(self, garment_id: str, number: int | None = None) -> bytes | None:
         """The sketch a version was made from, as uploaded (None if it has none)."""
-        version = self.get(garment_id).version(number)
-        if version.sketch is None:
+        return self._image(garment_id, self.get(garment_id).version(number).sketch)
+
+    def side(self, garment_id: str, number: int | None = None) -> bytes | None:
+        """The side view drawn with a version's sketch, as uploaded (None if it has none)."""
+        return self._image(garment_id, self.get(garment_id).version(number).side)
+
+    def _image(self, garment_id: str, name: str | None) -> bytes | None:
+        if name is None:
             return None
         try:
-            return (self._folder(garment_id) / version.sketch).read_bytes()
+            return (self._folder(garment_id) / name).read_bytes()
         except FileNotFoundError:
             raise GarmentNotFoundError(f"no garment {garment_id!r}") from None

@@ -27,8 +27,9 @@ from sketch2cloth.sketch.preprocess import MAX_SIDE
 MAX_SKETCH_BYTES = 4 * 1024 * 1024
 """Largest accepted sketch file, bytes (4 MB)."""
 
-MAX_BODY_BYTES = MAX_SKETCH_BYTES * 4 // 3 + 64 * 1024
-"""Largest accepted request body: a 4 MB sketch in base64 JSON, with room for the rest."""
+MAX_BODY_BYTES = 2 * (MAX_SKETCH_BYTES * 4 // 3) + 64 * 1024
+"""Largest accepted request body: a 4 MB sketch and a 4 MB side view in base64 JSON, with room
+for the rest."""
 
 ACCEPTED_FORMATS = ("PNG", "JPEG", "WEBP")
 _NAMED_OTHERS = ("GIF", "BMP", "TIFF", "ICO")
@@ -50,7 +51,7 @@ def _too_large(what: str) -> ApiError:
     return ApiError(413, "too_large", f"{what} is larger than {MAX_SKETCH_BYTES} bytes (4 MB)")
 
 
-def decode_base64_image(text: str) -> bytes:
+def decode_base64_image(text: str, what: str = "the sketch") -> bytes:
     """The bytes of a sketch sent as text: base64, or a data URL ``data:image/png;base64,...``.
 
     Whitespace (line breaks of wrapped base64) is ignored.
@@ -67,7 +68,7 @@ def decode_base64_image(text: str) -> bytes:
             raise ApiError(415, "unsupported_media_type",
                            f"the data URL holds {mime!r}; send a PNG, JPEG or WebP image")
         if "base64" not in [p.strip().lower() for p in match["params"].split(";")]:
-            raise ApiError(400, "bad_request", "a sketch data URL must be base64 "
+            raise ApiError(400, "bad_request", f"{what}'s data URL must be base64 "
                            "(data:image/png;base64,...)")
         text = match["data"]
     elif text.startswith("data:"):
@@ -75,27 +76,27 @@ def decode_base64_image(text: str) -> bytes:
                        "data:image/png;base64,<data>")
     compact = "".join(text.split())
     if len(compact) > MAX_SKETCH_BYTES * 4 // 3 + 4:
-        raise _too_large("the sketch")
+        raise _too_large(what)
     try:
         data = base64.b64decode(compact, validate=True)
     except (binascii.Error, ValueError):
-        raise ApiError(400, "bad_request", "the sketch text is neither base64 nor a base64 "
+        raise ApiError(400, "bad_request", f"{what}'s text is neither base64 nor a base64 "
                        "data URL") from None
     if len(data) > MAX_SKETCH_BYTES:
-        raise _too_large("the sketch")
+        raise _too_large(what)
     return data
 
 
-def inspect_image(data: bytes) -> SketchUpload:
+def inspect_image(data: bytes, what: str = "the sketch") -> SketchUpload:
     """Check an encoded sketch's format and dimensions from its header (no full decode).
 
     Raises:
         ApiError: 413 over MAX_SKETCH_BYTES or MAX_SIDE pixels a side, 415 not PNG/JPEG/WebP.
     """
     if len(data) > MAX_SKETCH_BYTES:
-        raise _too_large("the sketch")
+        raise _too_large(what)
     if not data:
-        raise ApiError(415, "unsupported_media_type", "the sketch is empty; send a PNG, JPEG "
+        raise ApiError(415, "unsupported_media_type", f"{what} is empty; send a PNG, JPEG "
                        "or WebP image")
     try:
         with Image.open(io.BytesIO(data), formats=ACCEPTED_FORMATS) as image:
@@ -103,21 +104,21 @@ def inspect_image(data: bytes) -> SketchUpload:
     except Image.DecompressionBombError as error:
         raise ApiError(413, "too_large", f"the image has too many pixels: {error}") from None
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError):
-        raise ApiError(415, "unsupported_media_type", _not_accepted(data)) from None
+        raise ApiError(415, "unsupported_media_type", _not_accepted(data, what)) from None
     if max(width, height) > MAX_SIDE:
         raise ApiError(413, "too_large", f"the image is {width}x{height} pixels; at most "
                        f"{MAX_SIDE} per side")
     return SketchUpload(data, fmt, width, height)
 
 
-def _not_accepted(data: bytes) -> str:
+def _not_accepted(data: bytes, what: str = "the sketch") -> str:
     """What to tell a client whose sketch is no PNG, JPEG or WebP; names a few formats."""
     try:
         with Image.open(io.BytesIO(data), formats=_NAMED_OTHERS) as image:
-            return f"the sketch is a {image.format} image; send a PNG, JPEG or WebP image"
+            return f"{what} is a {image.format} image; send a PNG, JPEG or WebP image"
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError,
             Image.DecompressionBombError):
-        return "the sketch is not a PNG, JPEG or WebP image"
+        return f"{what} is not a PNG, JPEG or WebP image"
 
 
 def json_body(request: Request) -> dict[str, Any]:
@@ -164,6 +165,32 @@ def sketch_and_fields(request: Request) -> tuple[SketchUpload, Mapping[str, Any]
     raise ApiError(415, "unsupported_media_type",
                    "send the sketch as multipart/form-data (file field 'sketch') or as JSON "
                    "{\"sketch\": \"<base64 or data URL>\"}")
+
+
+def optional_image(request: Request, fields: Mapping[str, Any], name: str
+                   ) -> SketchUpload | None:
+    """A second image a request may carry beside its sketch (``side``), checked as the sketch
+    is: a multipart file field or text field (base64 / a data URL), or a JSON string; None
+    when the request has no such field (or a JSON null).
+
+    Raises:
+        ApiError: 400 for a JSON value that is not a string, else as ``inspect_image``.
+    """
+    what = f"the {name} view"
+    if request.mimetype == "multipart/form-data":
+        upload = request.files.get(name)
+        if upload is not None:
+            return inspect_image(upload.stream.read(MAX_SKETCH_BYTES + 1), what)
+        if name not in fields:
+            return None
+        return inspect_image(decode_base64_image(fields[name], what), what)
+    value = fields.get(name)
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise ApiError(400, "bad_request", f"'{name}' must be a base64 string or a data URL of "
+                       f"the image, got {type(value).__name__}")
+    return inspect_image(decode_base64_image(value, what), what)
 
 
 def json_field(fields: Mapping[str, Any], name: str) -> Any:
