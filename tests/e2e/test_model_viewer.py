@@ -113,6 +113,7 @@ def test_front_and_side_views_by_button_and_key_face_the_garment_square_on(page:
     page.get_by_role("button", name="Side").click()
     assert garment_mask(viewer_pixels(page)).mean() < 0.1 * front_area, "the side is not edge-on"
     page.get_by_role("button", name="Capture").click()
+    page.get_by_text("Save edits the garment").wait_for()
     x, y, z = np.subtract(captures[-1]["camera"]["position"], captures[-1]["camera"]["target"])
     assert x > 0 and abs(y) < 1e-6 and abs(z) < 1e-6 * x, "the side view is not azimuth 90"
     page.get_by_role("button", name="Front").click()

@@ -111,15 +111,14 @@ describe('ModelViewer', () => {
   it('turns to the front or the side view once a garment is shown, and says why the side', async () => {
     button('Side').click();
     expect(scene.view).not.toHaveBeenCalled();
-    expect(host.querySelector('.tip')).toBeNull();
+    const help = host.querySelector('#viewer-help')?.textContent ?? '';
+    expect(help).toContain('End for the side');
+    expect(help).toContain('redraw its outline to set it');
     await show(1);
-    expect(host.querySelector('.tip')?.textContent).toContain('redraw the side outline');
     button('Side').click();
     expect(scene.view).toHaveBeenLastCalledWith('side');
     button('Front').click();
     expect(scene.view).toHaveBeenLastCalledWith('front');
-    await show(2);
-    expect(host.querySelector('.tip')).toBeNull();
   });
 
   it('says so when a mesh cannot be shown', async () => {
