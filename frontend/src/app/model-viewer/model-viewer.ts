@@ -28,6 +28,17 @@ const SHORTCUTS: readonly Shortcut<ViewerCommand>[] = [
   { key: 's', ctrl: true, command: 'saveModel' },
 ];
 
+/** The views a garment is drawn from, with their buttons' labels and keys (on the canvas). */
+const VIEWS: readonly { name: NamedView; label: string; key: string; title: string }[] = [
+  { name: 'front', label: 'Front', key: 'Home', title: 'Front view (Home)' },
+  {
+    name: 'side',
+    label: 'Side',
+    key: 'End',
+    title: 'Side view (End): capture it and redraw the side outline to set the depth',
+  },
+];
+
 const FORMATS: readonly { value: MeshFormat; label: string }[] = [
   { value: 'obj', label: 'OBJ' },
   { value: 'glb', label: 'GLB' },
@@ -55,6 +66,7 @@ export class ModelViewer {
   readonly reset = output<void>();
   readonly saveModel = output<MeshFormat>();
 
+  protected readonly views = VIEWS;
   protected readonly formats = FORMATS;
   protected readonly format = signal<MeshFormat>('obj');
   /** The version drawn on the canvas (the one in `mesh` once it is parsed and shown). */
