@@ -185,6 +185,10 @@ def test_generate_command_takes_a_side_view_per_sketch(sketches, tmp_path, capsy
     blank = sketches["blank"][0]
     assert main(["generate", str(path), "-o", str(out), "--side", str(blank)]) == 1
     assert "side view has no strokes" in capsys.readouterr().err
+    not_an_image = tmp_path / "notes.png"
+    not_an_image.write_text("a shopping list")
+    assert main(["generate", str(path), "-o", str(out), "--side", str(not_an_image)]) == 1
+    assert "the side view: " in capsys.readouterr().err
 
 
 def _front_fit(garment, sketch) -> float:

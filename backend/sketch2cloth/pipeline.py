@@ -52,6 +52,7 @@ from sketch2cloth.sketch.opening import (
 from sketch2cloth.sketch.preprocess import (
     MIN_INK_PIXELS,
     BlankSketchError,
+    SketchError,
     ink_mask,
     load_image,
     prepare_sketch,
@@ -783,7 +784,10 @@ class Pipeline:
         t0 = time.perf_counter()
         prepared = prepare_sketch(sketch)
         if side is not None:  # read before any work, so a bad side view costs nothing
-            side = load_image(side)
+            try:
+                side = load_image(side)
+            except SketchError as error:
+                raise SketchError(f"the side view: {error}") from None
             if int(ink_mask(side).sum()) < MIN_INK_PIXELS:
                 raise BlankSketchError("the side view has no strokes: draw the garment's side "
                                        "outline, or leave the side view out")
