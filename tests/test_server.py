@@ -38,10 +38,10 @@ from openapi_spec_validator import validate
 from PIL import Image
 
 from sketch2cloth.edit.contour import contour_samples, sketch_ink
-from sketch2cloth.edit.optimize import EditResult
+from sketch2cloth.edit.optimize import EditResult, EditSettings
 from sketch2cloth.extract.field import EmptySurfaceError
 from sketch2cloth.garments.generate import generate_garment
-from sketch2cloth.pipeline import Garment3D, Pipeline
+from sketch2cloth.pipeline import HELD_VIEW_WEIGHT, Garment3D, Pipeline
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 from sketch2cloth.server import create_app
@@ -93,6 +93,7 @@ class FakePipeline:
         self.edit_boxes: list = []  # the ``box`` each edit was given
         self.edit_openings: list = []  # and the ``opening``
         self.edit_warps: list = []  # and the ``warp``
+        self.edit_holds: list = []  # and the views to hold, with their weight
 
     def generate(self, sketch, resolution: int = 128, fit: bool = False,
                  side=None) -> Garment3D:
@@ -121,12 +122,13 @@ class FakePipeline:
         return garment
 
     def edit(self, latent, sketch, camera, *, mesh=None, settings=None,
-             resolution: int = 128, box=None, opening=None, warp=None) -> Garment3D:
+             resolution: int = 128, box=None, opening=None, warp=None, hold=()) -> Garment3D:
         """The checks of Pipeline.edit, then the next procedural t-shirt, latent + 1."""
         t = time.perf_counter()
         self.edit_boxes.append(box)
         self.edit_openings.append(opening)
         self.edit_warps.append(warp)
+        self.edit_holds.append((tuple(hold), settings and settings.hold_weight))
         sketch_ink(sketch, camera)  # SketchError / BlankSketchError
         contour_samples(*(mesh or (_tshirt().vertices, _tshirt().faces)), camera)
         g = _edited_tshirt()
@@ -512,6 +514,38 @@ def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_pa
     assert [v.info["opening"] for v in record.versions] == openings
     versions = api("GET", f"/api/garments/{gid}").json["versions"]
     assert [v["opening"] for v in versions] == openings
+
+
+def test_an_edit_holds_the_views_it_names_and_refuses_bad_ones(tmp_path, doc):
+    """``hold``: the cameras go to the pipeline's edit with the person's weight
+    (``HELD_VIEW_WEIGHT``) and are kept with the version; without it nothing is held at the
+    edit's own weight; a hold that is no list of 1-4 cameras is a 400."""
+    fake = FakePipeline()
+    app = _app(tmp_path, PIPELINE=fake)
+    api = ApiClient(_flask_sender(app.test_client()), doc)
+    gid = api.upload(sketch_png()).json["id"]
+    front, sketch = _front_view_sketch(api, gid)
+    side = azimuth_camera(90).to_json()
+    held = api.json("POST", f"/api/garments/{gid}/edit",
+                    {"sketch": sketch, "camera": side, "hold": [front]})
+    assert held.status == 200
+    assert fake.edit_holds[-1] == ((Camera.from_json(front),), HELD_VIEW_WEIGHT)
+    record = app.extensions["sketch2cloth"].store.get(gid)
+    assert record.versions[-1].info["hold"] == [Camera.from_json(front).to_json()]
+    body, ctype = multipart({"sketch": ("sketch", base64.b64decode(sketch.split(",")[1]),
+                                        "image/png"),
+                             "camera": json.dumps(side), "hold": json.dumps([front])})
+    assert api("POST", f"/api/garments/{gid}/edit", body, ctype).status == 200
+    assert fake.edit_holds[-1][1] == HELD_VIEW_WEIGHT
+    plain = api.json("POST", f"/api/garments/{gid}/edit", {"sketch": sketch, "camera": side})
+    assert plain.status == 200 and fake.edit_holds[-1] == ((), EditSettings().hold_weight)
+    assert "hold" not in app.extensions["sketch2cloth"].store.get(gid).versions[-1].info
+    for hold, code in (("front", "bad_request"), ([], "bad_request"), ([front] * 5, "bad_request"),
+                       ([{"position": "up"}], "invalid_camera")):
+        bad = api.json("POST", f"/api/garments/{gid}/edit",
+                       {"sketch": sketch, "camera": side, "hold": hold})
+        assert (bad.status, bad.error_code) == (400, code), hold
+    assert len(fake.edit_holds) == 3  # the refused ones never reached the pipeline
 
 
 def test_a_top_s_drawn_neckline_is_stored_shown_and_given_to_its_edits(tmp_path, doc):

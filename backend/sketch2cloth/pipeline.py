@@ -190,7 +190,12 @@ SIDE_HOLD = (0.0,)
 """Azimuths (degrees) of the views kept as drawn while a garment is fitted to its side view:
 the front, which the person drew too."""
 
-SIDE_SETTINGS = EditSettings(hold_weight=0.25)
+HELD_VIEW_WEIGHT = 0.25
+"""Weight of the views an edit holds while it fits another (``EditSettings.hold_weight``) when
+the views to hold are the person's (a side view fitted with the front held; the REST edit's
+``hold``), not the encoder's (``FIT_SETTINGS``). Measured below."""
+
+SIDE_SETTINGS = EditSettings(hold_weight=HELD_VIEW_WEIGHT)
 """How ``generate(..., side=...)`` fits a garment to its side view: an edit's defaults, the
 front held with weight 0.25. ``benchmarks/side_view.py`` (session 45, the truth's side view in
 the camera's frame; chamfer x1e-3 from the front sketch alone 0.879 on 32 test garments, 4.872

@@ -7,6 +7,7 @@ own, so any number of them can serve one store.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -19,10 +20,16 @@ from sketch2cloth import __version__
 from sketch2cloth.edit.contour import EditInputError
 from sketch2cloth.edit.optimize import MAX_EDIT_STEPS, EditSettings
 from sketch2cloth.extract.field import EmptySurfaceError
-from sketch2cloth.pipeline import EXPORT_FORMATS, MAX_RESOLUTION, PipelineError, export_bytes
+from sketch2cloth.pipeline import (
+    EXPORT_FORMATS,
+    HELD_VIEW_WEIGHT,
+    MAX_RESOLUTION,
+    PipelineError,
+    export_bytes,
+)
 from sketch2cloth.render.camera import Camera, CameraError, RenderError
 from sketch2cloth.render.contours import render_sketch
-from sketch2cloth.server.config import MIN_RESOLUTION
+from sketch2cloth.server.config import MAX_HELD_VIEWS, MIN_RESOLUTION
 from sketch2cloth.server.errors import ApiError
 from sketch2cloth.server.gate import GateBusyError
 from sketch2cloth.server.openapi import MESH_MEDIA_TYPES, openapi_document
@@ -141,6 +148,17 @@ def _camera(raw: Any) -> Camera:
         raise ApiError(422, "too_large", f"camera image_size {list(camera.image_size)} is "
                        f"larger than this server renders: at most {limit} per side")
     return camera
+
+
+def _held_views(fields: Any) -> tuple[Camera, ...]:
+    """The cameras an edit request asks to hold (``hold``: a list of cameras; none if absent)."""
+    if fields.get("hold") in (None, ""):
+        return ()
+    raw = json_field(fields, "hold")
+    if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_HELD_VIEWS:
+        raise ApiError(400, "bad_request", f"hold must be a list of 1 to {MAX_HELD_VIEWS} "
+                       f"cameras, got {raw!r:.80}")
+    return tuple(_camera(camera) for camera in raw)
 
 
 def _steps(raw: Any) -> int | None:
@@ -298,10 +316,15 @@ def edit(garment_id: str) -> Response:
         raise _not_found(error) from None
     upload, fields = sketch_and_fields(request)
     camera = _camera(json_field(fields, "camera"))
+    hold = _held_views(fields)
     steps = _steps(fields.get("steps"))
     resolution = _resolution(fields.get("resolution",
                                         record.version().info.get("resolution")))
     settings = EditSettings.for_steps(steps)
+    held = {}
+    if hold:  # the person's views: held as generate holds the front while it fits a side
+        settings = dataclasses.replace(settings, hold_weight=HELD_VIEW_WEIGHT)
+        held = {"hold": hold}
     with _model_errors("the edited garment has no surface ({})"):
         version, mesh = services.store.mesh(garment_id)
         box, opening = version.info.get("box"), version.info.get("opening")
@@ -311,11 +334,13 @@ def edit(garment_id: str) -> Response:
                 mesh.latent, upload.data, camera, mesh=(mesh.vertices, mesh.faces),
                 settings=settings, resolution=resolution,
                 box=None if box is None else (box["scale"], box["offset"]), opening=opening,
-                warp=warp)
+                warp=warp, **held)
     t = time.perf_counter()
     timings = {"queue": waited, **garment.timings}
     info = {"resolution": resolution, "stats": garment.stats(), "timings": timings,
             "parent": version.number, "camera": camera.to_json(), "edit": garment.edit.to_json()}
+    if hold:
+        info["hold"] = [held_camera.to_json() for held_camera in hold]
     if box is not None:
         info["box"] = box
     if warp is not None:

@@ -33,6 +33,9 @@ DEFAULT_WEB_ROOT = REPO_ROOT / "frontend" / "dist" / "browser"
 MIN_RESOLUTION = 32
 """Smallest extraction grid Pipeline.mesh_from_latent accepts (MAX_RESOLUTION is its largest)."""
 
+MAX_HELD_VIEWS = 4
+"""Most views an edit request may ask to hold (``hold``; each is rendered every round)."""
+
 ENV_PREFIX = "SKETCH2CLOTH_"
 
 

@@ -11,9 +11,9 @@ from typing import Any
 
 from sketch2cloth import __version__
 from sketch2cloth.edit.optimize import MAX_EDIT_STEPS
-from sketch2cloth.pipeline import EXPORT_FORMATS, MAX_RESOLUTION
+from sketch2cloth.pipeline import EXPORT_FORMATS, HELD_VIEW_WEIGHT, MAX_RESOLUTION
 from sketch2cloth.render.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE, PROJECTIONS
-from sketch2cloth.server.config import MIN_RESOLUTION
+from sketch2cloth.server.config import MAX_HELD_VIEWS, MIN_RESOLUTION
 from sketch2cloth.server.store import ID_PATTERN
 
 MESH_MEDIA_TYPES = {"obj": "model/obj", "glb": "model/gltf-binary",
@@ -98,6 +98,10 @@ _VERSION_ALL = {**_VERSION_PROPERTIES, **_READING_PROPERTY, **_FIT_PROPERTY,
 _FIT_FLAG = ("then fit the garment to the sketch's lines: the latent is optimised, as an edit "
              "from the front view does, so the mesh follows the drawing more closely (a few "
              "seconds more; default false)")
+_HOLD_FIELD = ("optional: views whose contour should stay as the current garment draws them "
+               f"while the edited one is fitted (1 to {MAX_HELD_VIEWS} cameras, weighed "
+               f"{HELD_VIEW_WEIGHT}): a side view redrawn to a garment drawn from the front, with "
+               "the front held")
 _SIDE_FIELD = ("optional: a drawing of the garment's left side (PNG, JPEG or WebP, any size: it "
                "is scaled to the garment's height and centred on it); the garment is then "
                "edited so its side contour follows it, setting the depth a front sketch cannot "
@@ -208,6 +212,9 @@ SCHEMAS: dict[str, Any] = {
             "sketch": {"type": "string", "description": "the redrawn view in base64, or a "
                        "data URL; the camera's image_size or any size of its aspect"},
             "camera": _ref("Camera"),
+            "hold": {"type": "array", "items": _ref("Camera"), "minItems": 1,
+                     "maxItems": MAX_HELD_VIEWS,
+                     "description": _HOLD_FIELD},
             "steps": _STEPS,
             "resolution": _RESOLUTION,
         },
@@ -219,6 +226,8 @@ SCHEMAS: dict[str, Any] = {
                        "description": "the redrawn view (PNG, JPEG or WebP)"},
             "camera": {"type": "string", "contentMediaType": "application/json",
                        "description": "the camera as JSON text"},
+            "hold": {"type": "string", "contentMediaType": "application/json",
+                     "description": "a JSON list of cameras: " + _HOLD_FIELD},
             "steps": _STEPS,
             "resolution": _RESOLUTION,
         },
@@ -350,8 +359,8 @@ def openapi_document() -> dict[str, Any]:
             "responses": {
                 "200": _json("the edited garment, stored as a new current version",
                              _ref("EditedVersion")),
-                "400": _error("malformed request: no sketch or camera, a bad camera, steps "
-                              "or resolution"),
+                "400": _error("malformed request: no sketch or camera, a bad camera, hold, "
+                              "steps or resolution"),
                 "404": _NOT_FOUND,
                 "413": _error("the body or the sketch is over 4 MB, or over 4096 pixels a "
                               "side"),

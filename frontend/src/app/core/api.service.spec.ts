@@ -59,6 +59,23 @@ describe('ApiService', () => {
     expect((await reply).version).toBe(2);
   });
 
+  it('sends the views to hold only when there are some', async () => {
+    const held = firstValueFrom(api.editGarment('g', 'data:image/png;base64,BB', CAMERA, [CAMERA]));
+    const request = http.expectOne('/api/garments/g/edit');
+    expect(request.request.body).toEqual({
+      sketch: 'data:image/png;base64,BB',
+      camera: CAMERA,
+      hold: [CAMERA],
+    });
+    request.flush(VERSION);
+    await held;
+    const none = firstValueFrom(api.editGarment('g', 'data:image/png;base64,BB', CAMERA, []));
+    const plain = http.expectOne('/api/garments/g/edit');
+    expect(plain.request.body).not.toHaveProperty('hold');
+    plain.flush(VERSION);
+    await none;
+  });
+
   it('captures a view as a PNG blob', async () => {
     const reply = firstValueFrom(api.capture('abc', CAMERA));
     const request = http.expectOne('/api/garments/abc/capture');

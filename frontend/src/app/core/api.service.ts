@@ -19,13 +19,17 @@ export class ApiService {
     return this.call(this.http.post<GarmentVersion>(`${API}/garments`, body));
   }
 
-  /** Edits a garment so that its contour seen from `camera` follows `sketch`. */
-  editGarment(id: string, sketch: string, camera: CameraJson): Observable<GarmentVersion> {
+  /** Edits a garment so that its contour seen from `camera` follows `sketch`; `hold`: views
+   * whose contour should stay as they are (a side edit holds the front the person drew). */
+  editGarment(
+    id: string,
+    sketch: string,
+    camera: CameraJson,
+    hold?: readonly CameraJson[],
+  ): Observable<GarmentVersion> {
+    const body = hold?.length ? { sketch, camera, hold } : { sketch, camera };
     return this.call(
-      this.http.post<GarmentVersion>(`${API}/garments/${encodeURIComponent(id)}/edit`, {
-        sketch,
-        camera,
-      }),
+      this.http.post<GarmentVersion>(`${API}/garments/${encodeURIComponent(id)}/edit`, body),
     );
   }
 

@@ -4,6 +4,7 @@ import { Observable, Subject, of, throwError } from 'rxjs';
 import { ApiError } from '../core/api-error';
 import { CameraJson, GarmentVersion } from '../core/api.models';
 import { ApiService } from '../core/api.service';
+import { TRAINING_FRONT } from '../core/views';
 import { GarmentStore } from './garment.store';
 
 const SKETCH = 'data:image/png;base64,AAAA';
@@ -79,10 +80,26 @@ describe('GarmentStore', () => {
     expect(store.editing()).toBe(true);
 
     await store.save('data:image/png;base64,EDIT');
-    expect(api.editGarment).toHaveBeenCalledWith('g1', 'data:image/png;base64,EDIT', CAMERA);
+    // CAMERA looks from +x, the side: the edit holds the front the first sketch drew.
+    expect(api.editGarment).toHaveBeenCalledWith('g1', 'data:image/png;base64,EDIT', CAMERA, [
+      TRAINING_FRONT,
+    ]);
     expect(api.createGarment).toHaveBeenCalledTimes(1);
     expect(store.garment()?.version).toBe(2);
     expect(store.mesh()?.frame).toBe(false);
+  });
+
+  it('holds nothing when the captured view is not the side', async () => {
+    await store.save(SKETCH);
+    const turned = { ...CAMERA, position: [2, 0, 1] } as CameraJson;
+    await store.capture(turned);
+    await store.save('data:image/png;base64,EDIT');
+    expect(api.editGarment).toHaveBeenLastCalledWith(
+      'g1',
+      'data:image/png;base64,EDIT',
+      turned,
+      undefined,
+    );
   });
 
   it('says what an edit did, and that a garment nothing fitted better was kept', async () => {

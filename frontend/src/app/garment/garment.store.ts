@@ -5,6 +5,7 @@ import { describeError } from '../core/api-error';
 import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
 import { ApiService } from '../core/api.service';
 import { saveFile } from '../core/save-file';
+import { TRAINING_FRONT, facesView } from '../core/views';
 
 /** The GLB of the version on show; `frame` asks the viewer to frame it with the camera. */
 export interface ShownMesh {
@@ -63,13 +64,18 @@ export class GarmentStore {
    * the plain garments lie closer to the truth than fitted ones (models/MODEL_CARD.md). */
   readonly fitToLines = signal(false);
 
-  /** Save of the Sketch Pad: generates a garment, or after a Capture edits it from that view. */
+  /** Save of the Sketch Pad: generates a garment, or after a Capture edits it from that view.
+   * A view captured from the side (the viewer's Side button) holds the front the person drew,
+   * as `generate` with a side view does (models/MODEL_CARD.md, session 45). */
   save(sketch: string): Promise<void> {
     const garment = this.garment();
     const camera = this.editView();
     if (garment && camera) {
+      const hold = facesView(camera, 'side') ? [TRAINING_FRONT] : undefined;
       return this.run('Editing the garment', async () => {
-        const version = await firstValueFrom(this.api.editGarment(garment.id, sketch, camera));
+        const version = await firstValueFrom(
+          this.api.editGarment(garment.id, sketch, camera, hold),
+        );
         await this.show(version, false);
         this.remark.set(editNotice(version));
       });

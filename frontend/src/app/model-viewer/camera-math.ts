@@ -1,6 +1,7 @@
 import { PerspectiveCamera, Spherical, Vector3 } from 'three';
 
 import { CameraJson } from '../core/api.models';
+import { NamedView, VIEW_AZIMUTH } from '../core/views';
 
 /** Longer side of the image a Capture asks for; the shorter follows the viewer's aspect. */
 export const CAPTURE_LONG_SIDE = 512;
@@ -59,12 +60,6 @@ export function frameDistance(
   const halfH = Math.atan(Math.tan(halfV) * Math.min(aspect, 1));
   return (margin * radius) / Math.sin(Math.min(halfV, halfH));
 }
-
-/** The two views a garment is drawn from: the front (azimuth 0) and its left side (90). */
-export type NamedView = 'front' | 'side';
-
-/** Azimuth (radians, about +y from the front) of each named view, as conventions.md sets it. */
-export const VIEW_AZIMUTH: Readonly<Record<NamedView, number>> = { front: 0, side: Math.PI / 2 };
 
 /**
  * Where the camera of a named view sits: `distance` from `center` at the view's azimuth, level

@@ -18,15 +18,8 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 
 import { CameraJson } from '../core/api.models';
-import {
-  NamedView,
-  captureSize,
-  cameraJson,
-  dolly,
-  frameDistance,
-  orbit,
-  viewPosition,
-} from './camera-math';
+import type { NamedView } from '../core/views';
+import { captureSize, cameraJson, dolly, frameDistance, orbit, viewPosition } from './camera-math';
 import type { ViewerScene } from './viewer-scene';
 
 const FOV_DEG = 35;

@@ -17,8 +17,8 @@ import {
 
 import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
 import { Shortcut, findShortcut } from '../core/shortcuts';
+import { NamedView } from '../core/views';
 import { ShownMesh } from '../garment/garment.store';
-import { NamedView } from './camera-math';
 import { VIEWER_SCENE, ViewerScene } from './viewer-scene';
 
 type ViewerCommand = 'capture' | 'saveModel';

@@ -1,7 +1,7 @@
 import { InjectionToken } from '@angular/core';
 
 import { CameraJson } from '../core/api.models';
-import type { NamedView } from './camera-math';
+import type { NamedView } from '../core/views';
 import { GarmentScene } from './garment-scene';
 
 /** What the Model Viewer asks of its 3D scene. */
