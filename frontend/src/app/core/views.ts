@@ -6,6 +6,9 @@ export type NamedView = 'front' | 'side';
 /** Azimuth (radians, about +y from the front) of each named view, as conventions.md sets it. */
 export const VIEW_AZIMUTH: Readonly<Record<NamedView, number>> = { front: 0, side: Math.PI / 2 };
 
+/** The key (on the 3D view) that turns the camera to each named view. */
+export const VIEW_KEYS: Readonly<Record<NamedView, string>> = { front: 'Home', side: 'End' };
+
 /** The training front view of conventions.md: the view a person's first sketch is drawn in. */
 export const TRAINING_FRONT: Readonly<CameraJson> = {
   position: [0, 0, 2.5],

@@ -18,7 +18,7 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 
 import { CameraJson } from '../core/api.models';
-import type { NamedView } from '../core/views';
+import { NamedView, VIEW_KEYS } from '../core/views';
 import { captureSize, cameraJson, dolly, frameDistance, orbit, viewPosition } from './camera-math';
 import type { ViewerScene } from './viewer-scene';
 
@@ -130,8 +130,8 @@ export class GarmentScene implements ViewerScene {
     } else if (key === '+' || key === '=' || key === '-') {
       const factor = key === '-' ? ZOOM_STEP : 1 / ZOOM_STEP;
       this.camera.position.copy(dolly(this.camera.position, target, factor));
-    } else if (key === 'Home' || key === 'End') {
-      this.view(key === 'Home' ? 'front' : 'side');
+    } else if (key === VIEW_KEYS.front || key === VIEW_KEYS.side) {
+      this.view(key === VIEW_KEYS.front ? 'front' : 'side');
     } else {
       return false;
     }

@@ -17,7 +17,7 @@ import {
 
 import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
 import { Shortcut, findShortcut } from '../core/shortcuts';
-import { NamedView } from '../core/views';
+import { NamedView, VIEW_KEYS } from '../core/views';
 import { ShownMesh } from '../garment/garment.store';
 import { VIEWER_SCENE, ViewerScene } from './viewer-scene';
 
@@ -30,12 +30,12 @@ const SHORTCUTS: readonly Shortcut<ViewerCommand>[] = [
 
 /** The views a garment is drawn from, with their buttons' labels and keys (on the canvas). */
 const VIEWS: readonly { name: NamedView; label: string; key: string; title: string }[] = [
-  { name: 'front', label: 'Front', key: 'Home', title: 'Front view (Home)' },
+  { name: 'front', label: 'Front', key: VIEW_KEYS.front, title: `Front view (${VIEW_KEYS.front})` },
   {
     name: 'side',
     label: 'Side',
-    key: 'End',
-    title: 'Side view (End): capture it and redraw the side outline to set the depth',
+    key: VIEW_KEYS.side,
+    title: `Side view (${VIEW_KEYS.side}): capture it and redraw the side outline to set the depth`,
   },
 ];
 
