@@ -33,6 +33,7 @@ from sketch2cloth.extract.udf_to_mesh import (
     ExtractResult,
     FieldError,
     extract_open_surface,
+    pseudo_signs,
 )
 from sketch2cloth.geometry.topology import (
     boundary_edges,
@@ -234,6 +235,38 @@ def test_a_field_that_gives_distances_alone_is_asked_gradients_only_where_used(n
     np.testing.assert_array_equal(cheap_band.keys, band.keys)
     np.testing.assert_array_equal(cheap_band.distances, band.distances)
     np.testing.assert_array_equal(cheap_band.gradients, band.gradients)
+
+
+def test_a_vertex_alone_on_its_side_takes_its_neighbours_side(monkeypatch):
+    """Sign specks a learned field's gradients leave (a vertex all of whose neighbours, or all
+    but one, lie on the other side) are turned back, so no blister folds back on the sheet; a
+    sheet's own signs (across it only the neighbours along its normal differ) are kept."""
+    import sketch2cloth.extract.udf_to_mesh as module
+
+    band = sample_narrow_band(FieldProbe(analytic.open_cylinder().udf), 64, 1.0)
+    clean = pseudo_signs(band)
+    lookup = {tuple(ijk): k for k, ijk in enumerate(band.ijk)}
+    offsets = np.vstack([np.eye(3, dtype=int), -np.eye(3, dtype=int)])
+
+    def neighbours(k):
+        return [lookup[key] for key in map(tuple, band.ijk[k] + offsets) if key in lookup]
+
+    # Vertices with all six neighbours in the band and on their own side: a sheet's side.
+    whole = {k for k in range(len(clean)) if len(neighbours(k)) == 6
+             and all(clean[n] == clean[k] for n in neighbours(k))}
+    pair = next((k, n) for k in sorted(whole) for n in neighbours(k) if n in whole)
+    alone = next(k for k in sorted(whole) if not {k, *neighbours(k)} & {
+        *pair, *neighbours(pair[0]), *neighbours(pair[1])})
+    wrong = np.zeros(len(clean), bool)
+    wrong[[alone, *pair]] = True  # one speck alone, and a speck of two
+    parity = module.propagate_parity
+
+    def corrupted(*args):
+        found = parity(*args)
+        return np.where(wrong, ~found, found)
+
+    monkeypatch.setattr(module, "propagate_parity", corrupted)
+    np.testing.assert_array_equal(pseudo_signs(band), clean)
 
 
 def test_band_keeps_every_cell_the_surface_crosses():

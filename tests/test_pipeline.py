@@ -377,8 +377,11 @@ def test_the_command_line_edits_the_stretched_mesh_it_exported(pipe, sketches, t
     assert line["box"] is None and line["box_from"] is None
     assert not (tmp_path / "e.box.json").exists()  # no stale stretch beside the new latent
     unstretched = trimesh.load(tmp_path / "e.obj", force="mesh", process=False)
-    assert np.ptp(unstretched.vertices[:, 0]) == pytest.approx(np.ptp(own.vertices[:, 0]),
-                                                               rel=0.015)
+    # It starts from the latent's own mesh, not the stretched one (scale[0] = 1.1 times as
+    # wide), though the view it follows was captured from the stretched mesh: it may widen
+    # toward the view, and stays nearer its own width than the stretched width by far.
+    width, own_width = np.ptp(unstretched.vertices[:, 0]), np.ptp(own.vertices[:, 0])
+    assert abs(width - own_width) < 0.5 * abs(width - scale[0] * own_width)
     assert main([*edit, "-o", str(tmp_path / "x.obj"), "--box", str(tmp_path / "none.json")]) == 2
     (tmp_path / "bad.json").write_text('{"scale": [1, 1], "offset": [0, 0, 0]}')
     assert main([*edit, "-o", str(tmp_path / "x.obj"), "--box", str(tmp_path / "bad.json")]) == 2

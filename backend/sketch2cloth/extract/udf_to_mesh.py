@@ -48,6 +48,10 @@ __all__ = [
 _ALONG = 0.5
 """Component of a unit gradient along an edge that counts as clearly along it."""
 
+_SPECK_AGREEING = 1
+"""A band vertex with at least five grid neighbours in the band, of which at most this many share
+its pseudo-sign, takes theirs (``pseudo_signs``)."""
+
 _FLOOR = 1e-3
 """Smallest |pseudo-signed value| in cell sizes: no grid vertex is exactly on the level set,
 which would give marching cubes coincident vertices that are not shared."""
@@ -104,6 +108,14 @@ def pseudo_signs(band: NarrowBand) -> np.ndarray:
     valley from ridge, and by min(1, |g|) at both ends (weak gradients count little). The
     relations are then propagated with ``propagate_parity``.
 
+    A learned field's gradients leave specks: a vertex alone on its side, all its neighbours
+    (or all but one) on the other. A sheet does not put a vertex there (across a sheet only
+    the neighbours along its normal differ; inside a strap, a sleeve or a hem the neighbours
+    along it agree), and marching cubes would wrap a cell-sized blister round it that folds
+    back on the sheet (session 45: on a decoded t-shirt 787 of 70,354 neighbouring face pairs
+    faced opposite ways, dark specks in the viewer). Such a vertex takes its neighbours' side
+    (``_SPECK_AGREEING``); an exact field has none.
+
     Args:
         band: the sampled band.
 
@@ -132,10 +144,15 @@ def pseudo_signs(band: NarrowBand) -> np.ndarray:
         flip.append(opposite & (valley >= ridge))
         shape = np.where(opposite, np.abs(valley - ridge), 1.0)
         confidence.append(np.abs(cos) * shape * trust[u] * trust[v])
-    parity = propagate_parity(
-        len(band.keys), np.concatenate(edges), np.concatenate(flip), np.concatenate(confidence)
-    )
-    return np.where(parity, -1.0, 1.0)
+    edges = np.concatenate(edges)
+    parity = propagate_parity(len(band.keys), edges, np.concatenate(flip),
+                              np.concatenate(confidence))
+    signs = np.where(parity, -1.0, 1.0)
+    neighbours = np.bincount(edges.ravel(), minlength=len(signs))
+    differ = signs[edges[:, 0]] != signs[edges[:, 1]]
+    differing = np.bincount(edges[differ].ravel(), minlength=len(signs))
+    speck = (neighbours >= 5) & (neighbours - differing <= _SPECK_AGREEING)
+    return np.where(speck, -signs, signs)
 
 
 def _band_marching_cubes(band: NarrowBand, signed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
