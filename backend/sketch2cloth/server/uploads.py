@@ -140,6 +140,29 @@ def json_body(request: Request) -> dict[str, Any]:
     return body
 
 
+def _image_bytes(request: Request, fields: Mapping[str, Any], name: str, what: str,
+                 not_text: str) -> bytes | None:
+    """The encoded bytes of the image field ``name`` (``what``, in messages): a multipart file
+    field or a text field holding base64 / a data URL, or a base64 string of a JSON body; None
+    when there is none (or a JSON null).
+
+    Raises:
+        ApiError: 400 ``not_text`` (``{type}``: the value's type) for a JSON value that is no
+            string, else as ``decode_base64_image``.
+    """
+    if request.mimetype == "multipart/form-data":
+        upload = request.files.get(name)
+        if upload is not None:
+            return upload.stream.read(MAX_SKETCH_BYTES + 1)
+        return decode_base64_image(fields[name], what) if name in fields else None
+    value = fields.get(name)
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise ApiError(400, "bad_request", not_text.format(type=type(value).__name__))
+    return decode_base64_image(value, what)
+
+
 def sketch_and_fields(request: Request) -> tuple[SketchUpload, Mapping[str, Any]]:
     """The request's sketch and its other fields (the JSON body, or the multipart form).
 
@@ -147,50 +170,33 @@ def sketch_and_fields(request: Request) -> tuple[SketchUpload, Mapping[str, Any]
     text fields. JSON: ``{"sketch": "<base64 or data URL>", ...}``.
     """
     if request.mimetype == "multipart/form-data":
-        upload = request.files.get("sketch")
-        if upload is not None:
-            data = upload.stream.read(MAX_SKETCH_BYTES + 1)
-        elif "sketch" in request.form:
-            data = decode_base64_image(request.form["sketch"])
-        else:
-            raise ApiError(400, "bad_request", "the multipart body has no field 'sketch'")
-        return inspect_image(data), request.form
-    if request.is_json:
-        body = json_body(request)
-        sketch = body.get("sketch")
-        if not isinstance(sketch, str):
-            raise ApiError(400, "bad_request", "the JSON body needs 'sketch': a base64 string "
-                           "or a data URL of the image")
-        return inspect_image(decode_base64_image(sketch)), body
-    raise ApiError(415, "unsupported_media_type",
-                   "send the sketch as multipart/form-data (file field 'sketch') or as JSON "
-                   "{\"sketch\": \"<base64 or data URL>\"}")
+        fields, missing = request.form, "the multipart body has no field 'sketch'"
+    elif request.is_json:
+        fields = json_body(request)
+        missing = "the JSON body needs 'sketch': a base64 string or a data URL of the image"
+    else:
+        raise ApiError(415, "unsupported_media_type",
+                       "send the sketch as multipart/form-data (file field 'sketch') or as JSON "
+                       "{\"sketch\": \"<base64 or data URL>\"}")
+    data = _image_bytes(request, fields, "sketch", "the sketch", missing)
+    if data is None:
+        raise ApiError(400, "bad_request", missing)
+    return inspect_image(data), fields
 
 
 def optional_image(request: Request, fields: Mapping[str, Any], name: str
                    ) -> SketchUpload | None:
-    """A second image a request may carry beside its sketch (``side``), checked as the sketch
-    is: a multipart file field or text field (base64 / a data URL), or a JSON string; None
-    when the request has no such field (or a JSON null).
+    """A second image a request may carry beside its sketch (``side``), read and checked as the
+    sketch is (``_image_bytes``, ``inspect_image``); None when the request has no such field
+    (or a JSON null).
 
     Raises:
         ApiError: 400 for a JSON value that is not a string, else as ``inspect_image``.
     """
     what = f"the {name} view"
-    if request.mimetype == "multipart/form-data":
-        upload = request.files.get(name)
-        if upload is not None:
-            return inspect_image(upload.stream.read(MAX_SKETCH_BYTES + 1), what)
-        if name not in fields:
-            return None
-        return inspect_image(decode_base64_image(fields[name], what), what)
-    value = fields.get(name)
-    if value is None:
-        return None
-    if not isinstance(value, str):
-        raise ApiError(400, "bad_request", f"'{name}' must be a base64 string or a data URL of "
-                       f"the image, got {type(value).__name__}")
-    return inspect_image(decode_base64_image(value, what), what)
+    data = _image_bytes(request, fields, name, what, f"'{name}' must be a base64 string or a "
+                        "data URL of the image, got {type}")
+    return None if data is None else inspect_image(data, what)
 
 
 def json_field(fields: Mapping[str, Any], name: str) -> Any:
