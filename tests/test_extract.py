@@ -269,6 +269,59 @@ def test_a_vertex_alone_on_its_side_takes_its_neighbours_side(monkeypatch):
     np.testing.assert_array_equal(pseudo_signs(band), clean)
 
 
+def test_a_lump_of_specks_where_the_field_is_flat_is_turned_back(monkeypatch):
+    """A 2 x 2 plate of wrong signs (each vertex with two neighbours on its side, four on the
+    other) is a learned field's noise where its gradients are weak, and is turned back; with a
+    distance field's unit gradients the same pattern can be a layer a cell thin between two
+    sheets, and stays. A line of three wrong signs is turned back either way, in two rounds."""
+    import dataclasses
+
+    import sketch2cloth.extract.udf_to_mesh as module
+
+    band = sample_narrow_band(FieldProbe(analytic.open_cylinder().udf), 64, 1.0)
+    clean = pseudo_signs(band)
+    lookup = {tuple(ijk): k for k, ijk in enumerate(band.ijk)}
+    offsets = np.vstack([np.eye(3, dtype=int), -np.eye(3, dtype=int)])
+
+    def whole(k):  # all six neighbours in the band and on k's side
+        keys = [tuple(key) for key in band.ijk[k] + offsets]
+        return all(key in lookup and clean[lookup[key]] == clean[k] for key in keys)
+
+    def plate(k):  # k and its neighbours along the first two axes, a 2 x 2 square
+        keys = [tuple(band.ijk[k] + d) for d in ((0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0))]
+        rows = [lookup.get(key) for key in keys]
+        return rows if None not in rows and all(whole(r) for r in rows) else None
+
+    def line(k):  # k and the next two along the first axis
+        rows = [lookup.get(tuple(band.ijk[k] + (d, 0, 0))) for d in range(3)]
+        return rows if None not in rows and all(whole(r) for r in rows) else None
+
+    def near(rows):
+        return {lookup.get(tuple(band.ijk[r] + d)) for r in rows for d in (0, *offsets)}
+
+    square = next(p for p in map(plate, range(len(clean))) if p is not None)
+    # A line of three: its ends are turned back first, then its middle, left alone.
+    three = next(r for r in map(line, range(len(clean))) if r is not None
+                 and not near(r) & near(square))
+    wrong = np.zeros(len(clean), bool)
+    wrong[square] = True
+    wrong[three] = True
+    kept = np.where(wrong, -clean, clean)
+    kept[three] = clean[three]
+    parity = module.propagate_parity
+
+    def corrupted(*args):
+        found = parity(*args)
+        return np.where(wrong, ~found, found)
+
+    monkeypatch.setattr(module, "propagate_parity", corrupted)
+    np.testing.assert_array_equal(pseudo_signs(band), kept)
+    gradients = band.gradients.copy()
+    gradients[square] *= 0.1  # the field flattens out there
+    flat = dataclasses.replace(band, gradients=gradients)
+    np.testing.assert_array_equal(pseudo_signs(flat), clean)
+
+
 def test_band_keeps_every_cell_the_surface_crosses():
     surface = SURFACES["bag"]()
     probe = FieldProbe(surface.udf)

@@ -52,6 +52,20 @@ _SPECK_AGREEING = 1
 """A band vertex with at least five grid neighbours in the band, of which at most this many share
 its pseudo-sign, takes theirs (``pseudo_signs``)."""
 
+_SPECK_DIFFERING = 4
+"""A band vertex with at least five grid neighbours in the band, at least this many of them on
+its other side, and a gradient shorter than ``_SPECK_WEAK`` takes their side (``pseudo_signs``)."""
+
+_SPECK_WEAK = 0.5
+"""Gradient length below which a band vertex's pseudo-sign counts as the field's guess: a learned
+field flattens out at its floor, where its gradient's direction is noise (the vertices the
+four-neighbour rule turns on decoded garments have median length 0.03-0.05; a distance field's
+is 1 everywhere)."""
+
+_SPECK_ROUNDS = 3
+"""Times the speck rules are applied (each round turns back what the last one left alone: the
+rest of a line or a lump of specks)."""
+
 _FLOOR = 1e-3
 """Smallest |pseudo-signed value| in cell sizes: no grid vertex is exactly on the level set,
 which would give marching cubes coincident vertices that are not shared."""
@@ -108,13 +122,21 @@ def pseudo_signs(band: NarrowBand) -> np.ndarray:
     valley from ridge, and by min(1, |g|) at both ends (weak gradients count little). The
     relations are then propagated with ``propagate_parity``.
 
-    A learned field's gradients leave specks: a vertex alone on its side, all its neighbours
-    (or all but one) on the other. A sheet does not put a vertex there (across a sheet only
-    the neighbours along its normal differ; inside a strap, a sleeve or a hem the neighbours
-    along it agree), and marching cubes would wrap a cell-sized blister round it that folds
-    back on the sheet (session 45: on a decoded t-shirt 787 of 70,354 neighbouring face pairs
-    faced opposite ways, dark specks in the viewer). Such a vertex takes its neighbours' side
-    (``_SPECK_AGREEING``); an exact field has none.
+    A learned field's gradients leave specks, and marching cubes wraps a cell-sized blister or
+    pleat round each that folds back on the sheet (dark specks in the viewer). Two kinds are
+    turned back, in ``_SPECK_ROUNDS`` rounds so the rest of a line or a lump follows:
+
+    - a vertex alone on its side, all its (five or six) neighbours but at most
+      ``_SPECK_AGREEING`` on the other: no sheet puts a vertex there (across a sheet only the
+      neighbours along its normal differ; inside a strap, a sleeve or a hem the neighbours
+      along it agree). Session 45: on 48 decoded test garments 11,923 neighbouring face pairs
+      facing opposite ways became 6,668.
+    - a vertex with at least ``_SPECK_DIFFERING`` neighbours on the other side (the tip of a
+      one-vertex bump, a line of specks) whose gradient is shorter than ``_SPECK_WEAK``: where a
+      learned field flattens out at its floor, the direction of its gradient, and so the
+      pseudo-sign, is noise. A distance field's gradient has length 1, and there four
+      differing neighbours can be a layer a cell thin between two sheets (an exact t-shirt's
+      underarm), which must stay. Session 46: 6,668 pairs became 469.
 
     Args:
         band: the sampled band.
@@ -149,10 +171,16 @@ def pseudo_signs(band: NarrowBand) -> np.ndarray:
                               np.concatenate(confidence))
     signs = np.where(parity, -1.0, 1.0)
     neighbours = np.bincount(edges.ravel(), minlength=len(signs))
-    differ = signs[edges[:, 0]] != signs[edges[:, 1]]
-    differing = np.bincount(edges[differ].ravel(), minlength=len(signs))
-    speck = (neighbours >= 5) & (neighbours - differing <= _SPECK_AGREEING)
-    return np.where(speck, -signs, signs)
+    weak = length < _SPECK_WEAK
+    for _ in range(_SPECK_ROUNDS):
+        differ = signs[edges[:, 0]] != signs[edges[:, 1]]
+        differing = np.bincount(edges[differ].ravel(), minlength=len(signs))
+        speck = (neighbours >= 5) & ((neighbours - differing <= _SPECK_AGREEING) | (
+            (differing >= _SPECK_DIFFERING) & weak))
+        if not speck.any():
+            break
+        signs = np.where(speck, -signs, signs)
+    return signs
 
 
 def _band_marching_cubes(band: NarrowBand, signed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
