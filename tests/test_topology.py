@@ -17,6 +17,7 @@ from sketch2cloth.geometry.topology import (
     boundary_loops,
     connected_components,
     face_areas,
+    folded_edges,
     is_consistently_oriented,
     mesh_stats,
     non_manifold_edges,
@@ -321,3 +322,20 @@ def test_stable_order_is_the_stable_argsort():
     for keys in (np.array([2**62, 5, 2**62, 0]), np.array([-3, 1, -3, 0]),
                  np.zeros(0, np.int64), np.array([7, 7, 7, 7])):
         np.testing.assert_array_equal(stable_order(keys), np.argsort(keys, kind="stable"))
+
+
+def test_folded_edges_count_neighbouring_faces_that_face_opposite_ways():
+    # Smooth bends and a right angle are not folds.
+    assert folded_edges(*grid(4, 4)) == 0
+    assert folded_edges(*open_cylinder()) == 0
+    assert folded_edges(*open_box()) == 0
+    # The second of two quads folded back over the first: one edge joins faces turned apart.
+    vertices, faces = grid(2, 1)
+    column = vertices[:, 0] == 2
+    vertices[column, 0], vertices[column, 2] = 0.3, 0.05
+    assert folded_edges(vertices, faces) == 1
+    # A face collapsed to a line has no normal, and no fold.
+    vertices, faces = grid(2, 1)
+    vertices[faces[0, 0]] = vertices[faces[0, 1]]
+    assert folded_edges(vertices, faces) == 0
+    assert folded_edges(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)) == 0

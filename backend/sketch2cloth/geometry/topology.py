@@ -388,6 +388,32 @@ def is_consistently_oriented(faces: np.ndarray) -> bool:
     return bool(len(np.unique(directed)) == len(directed))
 
 
+def folded_edges(vertices: np.ndarray, faces: np.ndarray) -> int:
+    """Number of edges shared by two faces that face opposite ways (a dihedral fold beyond 90
+    degrees: their normals' dot product is negative).
+
+    Cloth bends smoothly at a mesh's scale; a fold between neighbouring faces is a crease the
+    extraction left (a blister or pleat marching cubes wrapped round a wrong pseudo-sign), and
+    a viewer shades the back of the folded face: a dark speck. Degenerate faces (no normal)
+    count as no fold.
+
+    Args:
+        vertices: (V, 3) float array.
+        faces: (F, 3) int array, consistently oriented (``is_consistently_oriented``).
+    """
+    vertices = as_vertices(vertices)
+    faces = as_faces(faces, len(vertices))
+    if len(faces) == 0:
+        return 0
+    edges = _edges(faces)
+    sorted_edge = edges.inverse[edges.order]
+    pair = (edges.counts[sorted_edge] == 2) & np.r_[sorted_edge[1:] == sorted_edge[:-1], False]
+    first, second = edges.order[pair] // 3, edges.order[np.flatnonzero(pair) + 1] // 3
+    tri = vertices[faces]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    return int((np.einsum("ij,ij->i", normal[first], normal[second]) < 0).sum())
+
+
 def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Area of each triangle.
 
