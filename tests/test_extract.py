@@ -237,28 +237,37 @@ def test_a_field_that_gives_distances_alone_is_asked_gradients_only_where_used(n
     np.testing.assert_array_equal(cheap_band.gradients, band.gradients)
 
 
-def test_a_vertex_alone_on_its_side_takes_its_neighbours_side(monkeypatch):
-    """Sign specks a learned field's gradients leave (a vertex all of whose neighbours, or all
-    but one, lie on the other side) are turned back, so no blister folds back on the sheet; a
-    sheet's own signs (across it only the neighbours along its normal differ) are kept."""
+class _CylinderSigns:
+    """An exact open cylinder's band, its pseudo-signs, and its vertices' grid neighbours."""
+
+    OFFSETS = np.vstack([np.eye(3, dtype=int), -np.eye(3, dtype=int)])
+
+    def __init__(self) -> None:
+        self.band = sample_narrow_band(FieldProbe(analytic.open_cylinder().udf), 64, 1.0)
+        self.clean = pseudo_signs(self.band)
+        self.lookup = {tuple(ijk): k for k, ijk in enumerate(self.band.ijk)}
+
+    def at(self, k: int, offset) -> int | None:
+        """The band vertex at offset from vertex k, or None outside the band."""
+        return self.lookup.get(tuple(self.band.ijk[k] + np.asarray(offset)))
+
+    def neighbours(self, k: int) -> list[int]:
+        return [n for n in (self.at(k, d) for d in self.OFFSETS) if n is not None]
+
+    def whole(self, k: int) -> bool:
+        """All six neighbours in the band and on k's side: a sheet's side, away from it."""
+        found = self.neighbours(k)
+        return len(found) == 6 and all(self.clean[n] == self.clean[k] for n in found)
+
+    def near(self, rows) -> set[int | None]:
+        """The rows and their neighbours."""
+        return {self.at(r, d) for r in rows for d in (np.zeros(3, int), *self.OFFSETS)}
+
+
+def _corrupt_parity(monkeypatch, wrong: np.ndarray) -> None:
+    """Make the parity propagation put the ``wrong`` band vertices on the other side."""
     import sketch2cloth.extract.udf_to_mesh as module
 
-    band = sample_narrow_band(FieldProbe(analytic.open_cylinder().udf), 64, 1.0)
-    clean = pseudo_signs(band)
-    lookup = {tuple(ijk): k for k, ijk in enumerate(band.ijk)}
-    offsets = np.vstack([np.eye(3, dtype=int), -np.eye(3, dtype=int)])
-
-    def neighbours(k):
-        return [lookup[key] for key in map(tuple, band.ijk[k] + offsets) if key in lookup]
-
-    # Vertices with all six neighbours in the band and on their own side: a sheet's side.
-    whole = {k for k in range(len(clean)) if len(neighbours(k)) == 6
-             and all(clean[n] == clean[k] for n in neighbours(k))}
-    pair = next((k, n) for k in sorted(whole) for n in neighbours(k) if n in whole)
-    alone = next(k for k in sorted(whole) if not {k, *neighbours(k)} & {
-        *pair, *neighbours(pair[0]), *neighbours(pair[1])})
-    wrong = np.zeros(len(clean), bool)
-    wrong[[alone, *pair]] = True  # one speck alone, and a speck of two
     parity = module.propagate_parity
 
     def corrupted(*args):
@@ -266,7 +275,20 @@ def test_a_vertex_alone_on_its_side_takes_its_neighbours_side(monkeypatch):
         return np.where(wrong, ~found, found)
 
     monkeypatch.setattr(module, "propagate_parity", corrupted)
-    np.testing.assert_array_equal(pseudo_signs(band), clean)
+
+
+def test_a_vertex_alone_on_its_side_takes_its_neighbours_side(monkeypatch):
+    """Sign specks a learned field's gradients leave (a vertex all of whose neighbours, or all
+    but one, lie on the other side) are turned back, so no blister folds back on the sheet; a
+    sheet's own signs (across it only the neighbours along its normal differ) are kept."""
+    cyl = _CylinderSigns()
+    whole = {k for k in range(len(cyl.clean)) if cyl.whole(k)}
+    pair = next((k, n) for k in sorted(whole) for n in cyl.neighbours(k) if n in whole)
+    alone = next(k for k in sorted(whole) if not cyl.near([k]) & cyl.near(pair))
+    wrong = np.zeros(len(cyl.clean), bool)
+    wrong[[alone, *pair]] = True  # one speck alone, and a speck of two
+    _corrupt_parity(monkeypatch, wrong)
+    np.testing.assert_array_equal(pseudo_signs(cyl.band), cyl.clean)
 
 
 def test_a_lump_of_specks_where_the_field_is_flat_is_turned_back(monkeypatch):
@@ -276,50 +298,32 @@ def test_a_lump_of_specks_where_the_field_is_flat_is_turned_back(monkeypatch):
     sheets, and stays. A line of three wrong signs is turned back either way, in two rounds."""
     import dataclasses
 
-    import sketch2cloth.extract.udf_to_mesh as module
+    cyl = _CylinderSigns()
 
-    band = sample_narrow_band(FieldProbe(analytic.open_cylinder().udf), 64, 1.0)
-    clean = pseudo_signs(band)
-    lookup = {tuple(ijk): k for k, ijk in enumerate(band.ijk)}
-    offsets = np.vstack([np.eye(3, dtype=int), -np.eye(3, dtype=int)])
+    def made_of(offsets):  # the vertices at offsets from k, if all are whole
+        def rows(k):
+            found = [cyl.at(k, d) for d in offsets]
+            return found if None not in found and all(map(cyl.whole, found)) else None
+        return rows
 
-    def whole(k):  # all six neighbours in the band and on k's side
-        keys = [tuple(key) for key in band.ijk[k] + offsets]
-        return all(key in lookup and clean[lookup[key]] == clean[k] for key in keys)
-
-    def plate(k):  # k and its neighbours along the first two axes, a 2 x 2 square
-        keys = [tuple(band.ijk[k] + d) for d in ((0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0))]
-        rows = [lookup.get(key) for key in keys]
-        return rows if None not in rows and all(whole(r) for r in rows) else None
-
-    def line(k):  # k and the next two along the first axis
-        rows = [lookup.get(tuple(band.ijk[k] + (d, 0, 0))) for d in range(3)]
-        return rows if None not in rows and all(whole(r) for r in rows) else None
-
-    def near(rows):
-        return {lookup.get(tuple(band.ijk[r] + d)) for r in rows for d in (0, *offsets)}
-
-    square = next(p for p in map(plate, range(len(clean))) if p is not None)
+    plate = made_of([(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0)])  # a 2 x 2 square
+    line = made_of([(0, 0, 0), (1, 0, 0), (2, 0, 0)])  # along the first axis
+    vertices = range(len(cyl.clean))
+    square = next(r for r in map(plate, vertices) if r is not None)
     # A line of three: its ends are turned back first, then its middle, left alone.
-    three = next(r for r in map(line, range(len(clean))) if r is not None
-                 and not near(r) & near(square))
-    wrong = np.zeros(len(clean), bool)
+    three = next(r for r in map(line, vertices) if r is not None
+                 and not cyl.near(r) & cyl.near(square))
+    wrong = np.zeros(len(cyl.clean), bool)
     wrong[square] = True
     wrong[three] = True
-    kept = np.where(wrong, -clean, clean)
-    kept[three] = clean[three]
-    parity = module.propagate_parity
-
-    def corrupted(*args):
-        found = parity(*args)
-        return np.where(wrong, ~found, found)
-
-    monkeypatch.setattr(module, "propagate_parity", corrupted)
-    np.testing.assert_array_equal(pseudo_signs(band), kept)
-    gradients = band.gradients.copy()
+    kept = np.where(wrong, -cyl.clean, cyl.clean)
+    kept[three] = cyl.clean[three]
+    _corrupt_parity(monkeypatch, wrong)
+    np.testing.assert_array_equal(pseudo_signs(cyl.band), kept)
+    gradients = cyl.band.gradients.copy()
     gradients[square] *= 0.1  # the field flattens out there
-    flat = dataclasses.replace(band, gradients=gradients)
-    np.testing.assert_array_equal(pseudo_signs(flat), clean)
+    flat = dataclasses.replace(cyl.band, gradients=gradients)
+    np.testing.assert_array_equal(pseudo_signs(flat), cyl.clean)
 
 
 def test_band_keeps_every_cell_the_surface_crosses():
