@@ -1,7 +1,8 @@
 """What one side-view redraw adds to a front sketch: the depth a front view does not show.
 
     .venv/bin/python benchmarks/side_view.py [--data DATA] [--per-family 2]
-        [--real ../shared/data/real-dev] [--checkpoint C] [--threads 2] [--json rows.json]
+        [--real ../shared/data/real-dev] [--doodle] [--checkpoint C] [--threads 2]
+        [--json rows.json]
 
 A front view shows a garment's width and height, not its depth, and the generator draws every
 garment's cross-section aspect apart from what its front view draws (``depth_oracle.py``), so
@@ -20,11 +21,15 @@ normalised as training meshes are):
   (``SIDE_SETTINGS``, or ``--hold-weight``);
 - ``nothing held``: the front garment edited (``Pipeline.edit``, default settings, as the REST
   API's edit runs it after a Capture: the garment's box, warp and opening kept, the view in
-  the camera's frame) with the same side view, nothing held.
+  the camera's frame) with the same side view, nothing held;
+- ``doodled side`` (with ``--doodle``): as ``+ side``, the side view redrawn doodle-style first
+  (``augment_sketch``'s doodle regime, as ``silhouette_warp.py --doodle`` redraws front views:
+  wobbly, tilted, sheared strokes; seed 7), a stand-in for a person's rougher redraw.
 
 Chamfer x1e-3 (Sketch2Mesh protocol, sampling seed 0) against the truth; printed per garment
-with the edit's wall time, then mean, median and how many the side view made nearer. A
-person's redraw is rougher than the renderer's contour: this is the bound of one side view.
+with the edit's wall time, then mean, median and how many the side view made nearer. The
+renderer's contour is a perfect redraw: ``+ side`` is the bound of one side view, ``doodled
+side`` nearer what a hand gives.
 """
 
 from __future__ import annotations
@@ -46,7 +51,8 @@ from sketch2cloth.dataset.ingest import load_garment_mesh
 from sketch2cloth.evaluation.metrics import chamfer
 from sketch2cloth.pipeline import Pipeline
 from sketch2cloth.render.camera import azimuth_camera
-from sketch2cloth.render.contours import render_sketch
+from sketch2cloth.render.contours import render_contours, render_sketch
+from sketch2cloth.sketch.augment import augment_sketch
 
 SIDE = azimuth_camera(90)
 """The side the redraw is of: the camera on +x, the garment's left side."""
@@ -82,9 +88,11 @@ def on_a_page(view: np.ndarray) -> np.ndarray:
     return page
 
 
-def measure(pipe: Pipeline, name: str, family: str, sketch: np.ndarray, truth) -> dict:
+def measure(pipe: Pipeline, name: str, family: str, sketch: np.ndarray, truth,
+            doodle: np.random.Generator | None = None) -> dict:
     """One garment's row: its chamfers from the front sketch, with the side view through
-    ``generate``, and with it through a plain edit; the side fits' times."""
+    ``generate``, and with it through a plain edit; the side fits' times. With ``doodle``
+    (the redraws' random stream) also with the side view redrawn doodle-style."""
     garment = pipe.generate(sketch)
     side = render_sketch(*truth, SIDE)
     row = {"id": name, "family": family,
@@ -92,6 +100,12 @@ def measure(pipe: Pipeline, name: str, family: str, sketch: np.ndarray, truth) -
     both = pipe.generate(sketch, side=on_a_page(side))
     row["side_s"] = both.timings["side"]
     row["side"] = chamfer_e3(both.vertices, both.faces, truth)
+    if doodle is not None:
+        maps = render_contours(*truth, SIDE)
+        drawn = augment_sketch(maps.outline, maps.interior, maps.mask, doodle, p_doodle=1.0)
+        rough = pipe.generate(sketch, side=on_a_page(drawn))
+        row["doodle_s"] = rough.timings["side"]
+        row["doodle"] = chamfer_e3(rough.vertices, rough.faces, truth)
     t = time.perf_counter()
     edited = pipe.edit(garment.latent, side, SIDE, mesh=(garment.vertices, garment.faces),
                        box=(garment.box_scale, garment.box_offset)
@@ -106,7 +120,10 @@ def summary(title: str, rows: list[dict]) -> None:
     front = [r["front"] for r in rows]
     print(f"{title}: {len(rows)} garments; chamfer x1e-3 front {statistics.fmean(front):.3f} "
           f"(median {statistics.median(front):.3f})")
-    for key, label in (("side", "+ side (generate)"), ("plain", "+ side, nothing held")):
+    keys = [("side", "+ side (generate)"), ("plain", "+ side, nothing held")]
+    if all("doodle" in r for r in rows):
+        keys.append(("doodle", "+ doodled side"))
+    for key, label in keys:
         after = [r[key] for r in rows]
         nearer = sum(a < f for f, a in zip(front, after, strict=True))
         print(f"  {label:20s} {statistics.fmean(after):.3f} "
@@ -117,7 +134,7 @@ def summary(title: str, rows: list[dict]) -> None:
     for family in sorted({r["family"] for r in rows}):
         group = [r for r in rows if r["family"] == family]
         cells = "  ".join(f"{k} {statistics.fmean(r[k] for r in group):6.3f}"
-                          for k in ("front", "side", "plain"))
+                          for k in ("front", *(key for key, _ in keys)))
         print(f"  {family:10s} n {len(group):2d}  {cells}")
 
 
@@ -130,6 +147,8 @@ def main() -> None:
     ap.add_argument("--hold-weight", type=float, default=pipeline.SIDE_SETTINGS.hold_weight,
                     help="weight of the front view held while the side is fitted (the "
                          "pipeline's SIDE_SETTINGS)")
+    ap.add_argument("--doodle", action="store_true",
+                    help="also the side view redrawn doodle-style (a rougher redraw)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", type=Path, help="also write every garment's row here")
     args = ap.parse_args()
@@ -154,14 +173,16 @@ def main() -> None:
     if args.real is not None:
         sets.append((f"real meshes of {args.real}", real_garments(args.real)))
     results = {}
+    doodle = np.random.default_rng(7) if args.doodle else None
     for title, garments in sets:
         rows = []
         for name, family, sketch, truth in garments:
-            rows.append(measure(pipe, name, family, sketch, truth))
+            rows.append(measure(pipe, name, family, sketch, truth, doodle))
             r = rows[-1]
+            rough = f"  doodled {r['doodle']:6.3f} ({r['doodle_s']:.1f} s)" if doodle else ""
             print(f"[{len(rows):3d}] {name:32s} front {r['front']:6.3f}  + side {r['side']:6.3f}"
-                  f" ({r['side_s']:.1f} s)  nothing held {r['plain']:6.3f} ({r['plain_s']:.1f} s)",
-                  flush=True)
+                  f" ({r['side_s']:.1f} s)  nothing held {r['plain']:6.3f} ({r['plain_s']:.1f} s)"
+                  f"{rough}", flush=True)
         results[title] = rows
     for title, rows in results.items():
         summary(title, rows)
