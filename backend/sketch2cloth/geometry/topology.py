@@ -363,9 +363,11 @@ def non_manifold_vertices(faces: np.ndarray) -> int:
         return 0
     edges = _edges(faces)
     fan = corner_fans(faces)
-    corner_vertex = faces.reshape(-1)
-    fans = np.unique(np.stack([corner_vertex, fan], axis=1), axis=0)
-    fan_count = np.bincount(fans[:, 0], minlength=int(faces.max()) + 1)
+    # Distinct (vertex, fan) pairs as one integer key each: a 1-D unique is a plain sort, where
+    # a row-wise unique (axis=0) sorts the rows as opaque records, ten times slower.
+    fans = int(fan.max()) + 1
+    pairs = np.unique(faces.reshape(-1).astype(np.int64) * fans + fan)
+    fan_count = np.bincount(pairs // fans, minlength=int(faces.max()) + 1)
     bad = fan_count > 1
     bad[edges.unique[edges.counts > 2].reshape(-1)] = True
     return int(bad.sum())
