@@ -383,7 +383,8 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--side", nargs="+", metavar="SIDE",
                      help="a drawing of each garment's left side, one per SKETCH in order (any "
                           "size: it is scaled to the garment's height): sets the depth a front "
-                          "sketch cannot show (seconds more a sketch)")
+                          "sketch cannot show (seconds more a sketch). Draw it upright and in "
+                          "proportion: the garment follows its depth over height and its lean")
     gen.set_defaults(func=_generate)
 
     cap = sub.add_parser("capture", help="a mesh's contour sketch seen from a camera (the view "
