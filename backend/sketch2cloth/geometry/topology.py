@@ -331,7 +331,11 @@ def corner_fans(faces: np.ndarray) -> np.ndarray:
         faces: (F, 3) int array, F >= 1.
     """
     faces = as_faces(faces)
-    edges = _edges(faces)
+    return _corner_fans(faces, _edges(faces))
+
+
+def _corner_fans(faces: np.ndarray, edges: _Edges) -> np.ndarray:
+    """``corner_fans`` of checked faces whose half-edges ``_edges`` sorted."""
     sorted_edge = edges.inverse[edges.order]
     counts = edges.counts[sorted_edge]
     pair = (counts == 2) & np.r_[sorted_edge[1:] == sorted_edge[:-1], False]
@@ -361,8 +365,13 @@ def non_manifold_vertices(faces: np.ndarray) -> int:
     faces = as_faces(faces)
     if len(faces) == 0:
         return 0
-    edges = _edges(faces)
-    fan = corner_fans(faces)
+    return _non_manifold_vertices(faces, _edges(faces))
+
+
+def _non_manifold_vertices(faces: np.ndarray, edges: _Edges) -> int:
+    """``non_manifold_vertices`` of checked, non-empty faces whose half-edges ``_edges``
+    sorted."""
+    fan = _corner_fans(faces, edges)
     # Distinct (vertex, fan) pairs as one integer key each: a 1-D unique is a plain sort, where
     # a row-wise unique (axis=0) sorts the rows as opaque records, ten times slower.
     fans = int(fan.max()) + 1
@@ -384,7 +393,13 @@ def is_consistently_oriented(faces: np.ndarray) -> bool:
     faces = as_faces(faces)
     if len(faces) == 0:
         return True
-    half = _edges(faces).half
+    return _oriented(faces, _edges(faces))
+
+
+def _oriented(faces: np.ndarray, edges: _Edges) -> bool:
+    """``is_consistently_oriented`` of checked, non-empty faces whose half-edges ``_edges``
+    sorted."""
+    half = edges.half
     n = int(faces.max()) + 1
     directed = half[:, 0] * n + half[:, 1]
     return bool(len(np.unique(directed)) == len(directed))
@@ -610,13 +625,18 @@ def mesh_stats(vertices: np.ndarray, faces: np.ndarray) -> MeshStats:
     """
     vertices = as_vertices(vertices)
     faces = as_faces(faces, len(vertices))
+    area = float(face_areas(vertices, faces).sum())
+    if len(faces) == 0:
+        return MeshStats(len(vertices), 0, 0, 0, 0, 0, True, area)
+    edges = _edges(faces)  # sorted once for every count below
     return MeshStats(
         vertices=len(vertices),
         faces=len(faces),
-        components=connected_components(faces)[0],
-        boundary_loops=len(boundary_loops(faces)),
-        non_manifold_edges=non_manifold_edges(faces),
-        non_manifold_vertices=non_manifold_vertices(faces),
-        oriented=is_consistently_oriented(faces),
-        area=float(face_areas(vertices, faces).sum()),
+        components=_components(edges.order, edges.inverse, np.arange(len(faces)),
+                               len(faces))[0],
+        boundary_loops=len(_walk_loops(edges.unique[edges.counts == 1])),
+        non_manifold_edges=int((edges.counts > 2).sum()),
+        non_manifold_vertices=_non_manifold_vertices(faces, edges),
+        oriented=_oriented(faces, edges),
+        area=area,
     )
