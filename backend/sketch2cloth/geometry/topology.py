@@ -334,12 +334,17 @@ def corner_fans(faces: np.ndarray) -> np.ndarray:
     return _corner_fans(faces, _edges(faces))
 
 
+def _manifold_pairs(edges: _Edges) -> tuple[np.ndarray, np.ndarray]:
+    """(h1, h2): the two half-edge rows (row // 3 is the face) of every edge used by exactly
+    two faces."""
+    sorted_edge = edges.inverse[edges.order]
+    pair = (edges.counts[sorted_edge] == 2) & np.r_[sorted_edge[1:] == sorted_edge[:-1], False]
+    return edges.order[pair], edges.order[np.flatnonzero(pair) + 1]
+
+
 def _corner_fans(faces: np.ndarray, edges: _Edges) -> np.ndarray:
     """``corner_fans`` of checked faces whose half-edges ``_edges`` sorted."""
-    sorted_edge = edges.inverse[edges.order]
-    counts = edges.counts[sorted_edge]
-    pair = (counts == 2) & np.r_[sorted_edge[1:] == sorted_edge[:-1], False]
-    h1, h2 = edges.order[pair], edges.order[np.flatnonzero(pair) + 1]
+    h1, h2 = _manifold_pairs(edges)
     # Half-edge 3f + k starts at corner 3f + k and ends at corner 3f + (k + 1) % 3.
     start1, end1 = h1, h1 - h1 % 3 + (h1 + 1) % 3
     start2, end2 = h2, h2 - h2 % 3 + (h2 + 1) % 3
@@ -422,10 +427,7 @@ def folded_edges(vertices: np.ndarray, faces: np.ndarray) -> int:
     faces = as_faces(faces, len(vertices))
     if len(faces) == 0:
         return 0
-    edges = _edges(faces)
-    sorted_edge = edges.inverse[edges.order]
-    pair = (edges.counts[sorted_edge] == 2) & np.r_[sorted_edge[1:] == sorted_edge[:-1], False]
-    first, second = edges.order[pair] // 3, edges.order[np.flatnonzero(pair) + 1] // 3
+    first, second = (h // 3 for h in _manifold_pairs(_edges(faces)))
     tri = vertices[faces]
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     return int((np.einsum("ij,ij->i", normal[first], normal[second]) < 0).sum())
