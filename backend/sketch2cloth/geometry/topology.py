@@ -403,11 +403,12 @@ def is_consistently_oriented(faces: np.ndarray) -> bool:
 
 def _oriented(faces: np.ndarray, edges: _Edges) -> bool:
     """``is_consistently_oriented`` of checked, non-empty faces whose half-edges ``_edges``
-    sorted."""
-    half = edges.half
-    n = int(faces.max()) + 1
-    directed = half[:, 0] * n + half[:, 1]
-    return bool(len(np.unique(directed)) == len(directed))
+    sorted: no edge has more than two half-edges (two of three would run the same way) and the
+    two of every other edge run opposite ways."""
+    if (edges.counts > 2).any():
+        return False
+    h1, h2 = _manifold_pairs(edges)
+    return bool((edges.half[h1, 0] != edges.half[h2, 0]).all())
 
 
 def folded_edges(vertices: np.ndarray, faces: np.ndarray) -> int:
