@@ -38,6 +38,7 @@ import argparse
 import dataclasses
 import json
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -45,14 +46,18 @@ import cv2
 import numpy as np
 import torch
 
-from sketch2cloth import pipeline
-from sketch2cloth.dataset.build import guess_family, load_stored_mesh, stored_sketch
-from sketch2cloth.dataset.ingest import load_garment_mesh
-from sketch2cloth.evaluation.metrics import chamfer
-from sketch2cloth.pipeline import Pipeline
-from sketch2cloth.render.camera import azimuth_camera
-from sketch2cloth.render.contours import render_contours, render_sketch
-from sketch2cloth.sketch.augment import augment_sketch
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from silhouette_warp import by_family  # noqa: E402
+
+from sketch2cloth import pipeline  # noqa: E402
+from sketch2cloth.dataset.build import guess_family, load_stored_mesh, stored_sketch  # noqa: E402
+from sketch2cloth.dataset.ingest import load_garment_mesh  # noqa: E402
+from sketch2cloth.evaluation.metrics import chamfer  # noqa: E402
+from sketch2cloth.pipeline import Pipeline  # noqa: E402
+from sketch2cloth.render.camera import azimuth_camera  # noqa: E402
+from sketch2cloth.render.contours import render_contours, render_sketch  # noqa: E402
+from sketch2cloth.sketch.augment import augment_sketch  # noqa: E402
 
 SIDE = azimuth_camera(90)
 """The side the redraw is of: the camera on +x, the garment's left side."""
@@ -131,8 +136,7 @@ def summary(title: str, rows: list[dict]) -> None:
               f" {statistics.fmean(after) / statistics.fmean(front):.2f}x the front's mean; nearer"
               f" on {nearer} of {len(rows)}; edit median "
               f"{statistics.median(r[key + '_s'] for r in rows):.1f} s")
-    for family in sorted({r["family"] for r in rows}):
-        group = [r for r in rows if r["family"] == family]
+    for family, group in by_family(rows).items():
         cells = "  ".join(f"{k} {statistics.fmean(r[k] for r in group):6.3f}"
                           for k in ("front", *(key for key, _ in keys)))
         print(f"  {family:10s} n {len(group):2d}  {cells}")
