@@ -18,7 +18,7 @@ normalised as training meshes are):
   truth's side view (``azimuth_camera(90)``, the contour sketch the renderer draws of it: a
   perfect redraw), drawn small on a page of its own as a person would draw it, so the
   pipeline scales and places it (``placed_view``) and fits the side with the front held
-  (``SIDE_SETTINGS``, or ``--hold-weight``);
+  (``SIDE_SETTINGS``, or ``--hold-weight`` and ``--hold-limit``);
 - ``nothing held``: the front garment edited (``Pipeline.edit``, default settings, as the REST
   API's edit runs it after a Capture: the garment's box, warp and opening kept, the view in
   the camera's frame) with the same side view, nothing held;
@@ -151,6 +151,9 @@ def main() -> None:
     ap.add_argument("--hold-weight", type=float, default=pipeline.SIDE_SETTINGS.hold_weight,
                     help="weight of the front view held while the side is fitted (the "
                          "pipeline's SIDE_SETTINGS)")
+    ap.add_argument("--hold-limit", type=float, default=pipeline.SIDE_SETTINGS.hold_limit,
+                    help="the most the held front view may move, pixels (the pipeline's "
+                         "HELD_VIEW_LIMIT); 0 for no limit")
     ap.add_argument("--doodle", action="store_true",
                     help="also the side view redrawn doodle-style (a rougher redraw)")
     ap.add_argument("--threads", type=int, default=2)
@@ -167,8 +170,9 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     pipe = Pipeline.load(args.checkpoint, threads=args.threads)
     try:
-        pipeline.SIDE_SETTINGS = dataclasses.replace(pipeline.SIDE_SETTINGS,
-                                                     hold_weight=args.hold_weight)
+        pipeline.SIDE_SETTINGS = dataclasses.replace(
+            pipeline.SIDE_SETTINGS, hold_weight=args.hold_weight,
+            hold_limit=args.hold_limit if args.hold_limit else None)
     except ValueError as error:
         ap.error(str(error))
     sets = []

@@ -338,6 +338,38 @@ def test_holding_the_side_view_keeps_the_depth_a_front_view_cannot_see():
         0.5 * image_chamfer(start_side, render_sketch(*free.mesh, side))
 
 
+def test_a_hold_limit_backs_a_fit_off_until_the_held_view_stays_near_the_start():
+    """Weighed nothing, the held side view lets the fit deepen the tube as it widens it; with a
+    limit the result is a code part of the way back, its side within the limit and its front
+    still nearer the sketch than the start's; a limit no share of the way keeps gives up."""
+    front, side = azimuth_camera(0.0), azimuth_camera(90.0)
+    target = render_sketch(*oval_extract([1.0, -1.0], 0), front)  # wider, same depth
+    ink = sketch_ink(target, front)
+    z0 = np.zeros(2, np.float32)
+    start_side = render_sketch(*oval_extract(z0, 0), side)
+
+    def run(limit):
+        settings = EditSettings(anchor=0.0, steps=48, hold_weight=0.0, hold_limit=limit)
+        result = edit_latent(OvalDecoder(), oval_extract, z0, ink, front, TUBE_PRIOR, settings,
+                             hold=(side,))
+        return result, image_chamfer(start_side, render_sketch(*result.mesh, side))
+
+    free, free_moved = run(None)
+    assert free.fit < 0.5 * free.start_fit and free_moved > 3.0
+    assert free.to_json()["held"] == {"moved_px": round(free_moved, 3), "limited": False}
+    limited, moved = run(free_moved / 3)
+    assert moved <= free_moved / 3
+    assert 0 < oval_shape(limited.latent)[0] - 0.3 < oval_shape(free.latent)[0] - 0.3
+    assert limited.fit < limited.start_fit
+    assert limited.to_json()["held"] == {"moved_px": round(moved, 3), "limited": True}
+    stopped, moved = run(1e-3)
+    assert not stopped.changed and moved == 0.0
+    np.testing.assert_array_equal(stopped.latent, z0)
+    assert stopped.to_json()["held"] == {"moved_px": 0.0, "limited": True}
+    assert "held" not in edit_latent(OvalDecoder(), oval_extract, z0, ink, front, TUBE_PRIOR,
+                                     EditSettings(steps=8)).to_json()
+
+
 def test_topology_of_counts_loops_and_components():
     vertices, faces = tube_mesh(0.3, 0.4)
     assert topology_of(faces) == (2, 1)
@@ -349,7 +381,8 @@ def test_edit_settings_are_checked():
     for bad in [{"steps": 0}, {"steps": 10_000}, {"lr": 0}, {"probe": 2.0}, {"anchor": -1},
                 {"rounds": 0}, {"rounds": 5, "steps": 4}, {"round_resolution": 8},
                 {"topology_margin": 0.5}, {"final_candidates": 9}, {"backoff": (1.5,)},
-                {"hold_weight": -1.0}]:
+                {"hold_weight": -1.0}, {"hold_limit": 0.0}, {"hold_limit": -2.0},
+                {"hold_limit": float("inf")}, {"hold_limit": "1"}]:
         with pytest.raises(EditSettingsError):
             EditSettings(**bad)
 

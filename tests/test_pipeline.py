@@ -1135,6 +1135,37 @@ def test_a_second_reading_may_not_drop_the_parts_the_sketch_draws(pipe, coat_doo
     assert not loses(mesh["jacket"], mesh["skirt"], pants)  # the pants draw no sleeves
 
 
+def test_a_rough_side_view_does_not_undo_the_front_drawn_with_it(pipe, monkeypatch):
+    """A side view drawn tilted 12 degrees and half as deep again: fitted with the front held by
+    weight alone the t-shirt's front moves 9 px; with the held view's limit it stays within
+    ``HELD_VIEW_LIMIT`` of the front sketch's garment."""
+    from sketch2cloth import pipeline
+    from sketch2cloth.edit.contour import image_chamfer
+
+    g = generate_garment("tshirt", 5)
+    front_camera, side_camera = azimuth_camera(0), azimuth_camera(90)
+    front = render_sketch(g.vertices, g.faces, front_camera)
+    side = render_sketch(g.vertices, g.faces, side_camera)
+    h, w = side.shape
+    tilt = cv2.getRotationMatrix2D((w / 2, h / 2), 12, 1.0)
+    tilt[0] *= [1.5, 1.0, 1.0]
+    tilt[0, 2] -= 0.25 * w
+    rough = cv2.warpAffine(side, tilt, (w, h), borderValue=255)
+    alone = pipe.generate(front)
+    drawn = render_sketch(alone.vertices, alone.faces, front_camera) < 128
+
+    def front_moved() -> float:
+        garment = pipe.generate(front, side=rough)
+        assert garment.side.changed  # the depth followed the drawing as far as it could
+        return image_chamfer(drawn, render_sketch(garment.vertices, garment.faces,
+                                                  front_camera) < 128)
+
+    assert front_moved() <= pipeline.HELD_VIEW_LIMIT
+    monkeypatch.setattr(pipeline, "SIDE_SETTINGS",
+                        dataclasses.replace(pipeline.SIDE_SETTINGS, hold_limit=None))
+    assert front_moved() > 2 * pipeline.HELD_VIEW_LIMIT
+
+
 def test_a_sketch_redrawn_at_an_aspect_keeps_its_lines_in_a_box_of_that_shape(sketches):
     from sketch2cloth.pipeline import at_aspect, prepare_sketch, stroke_box
 

@@ -195,9 +195,32 @@ HELD_VIEW_WEIGHT = 0.25
 the views to hold are the person's (a side view fitted with the front held; the REST edit's
 ``hold``), not the encoder's (``FIT_SETTINGS``). Measured below."""
 
-SIDE_SETTINGS = EditSettings(hold_weight=HELD_VIEW_WEIGHT)
+HELD_VIEW_LIMIT = 2.0
+"""The most the person's held views may move (pixels, the 2D chamfer between a held view's
+contour as the starting mesh drew it and as the result draws it; ``EditSettings.hold_limit``)
+while an edit fits another view: a code that moves them further is backed off toward the start
+(``EditSettings.backoff``), and given up when every share of the way moves them too far. A
+side view a hand draws is rough (tilted, its proportions off): fitted with the front held by
+weight alone, the fit traded the front for it (a long-sleeved top came out short-sleeved).
+Session 47, the first 2 test garments of each family of DATA6K-v7 and real-dev, one run each
+(``benchmarks/side_view.py``'s garments; chamfer x1e-3; the front sketch alone 0.983 and
+4.867):
+
+| limit | side view as rendered: test, real-dev | redrawn doodle-style: test, real-dev |
+|---|---|---|
+| none | 0.622, 3.976 | 3.961, 5.905 |
+| 1.5 px | 0.606, 4.398 | 1.234, 4.712 |
+| 2 px | 0.605, 4.222 | 1.281, 4.531 |
+| 3 px | 0.622, 4.267 | 1.536, 4.533 |
+
+Fits to the rendered side views move the front 0.5-1.5 px; 2 px is as good as 1.5 on the test
+garments and lets real garments' fits, whose sides differ more from the decoder's, move the
+front a little more."""
+
+SIDE_SETTINGS = EditSettings(hold_weight=HELD_VIEW_WEIGHT, hold_limit=HELD_VIEW_LIMIT)
 """How ``generate(..., side=...)`` fits a garment to its side view: an edit's defaults, the
-front held with weight 0.25. ``benchmarks/side_view.py`` (session 45, the truth's side view in
+front held with weight 0.25 and moved at most ``HELD_VIEW_LIMIT``. ``benchmarks/side_view.py``
+(session 45, the truth's side view in
 the camera's frame; chamfer x1e-3 from the front sketch alone 0.879 on 32 test garments, 4.872
 on real-dev): nothing held 0.615 (nearer on 20) and 4.170 (8 of 8); the front held with weight
 1, the edit's default, 0.615 (15: most edits gave up, the held front outweighing the side) and

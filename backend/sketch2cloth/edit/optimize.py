@@ -88,6 +88,7 @@ class EditSettings:
     final_candidates: int = 2
     backoff: tuple[float, ...] = (0.7, 0.4, 0.2, 0.1)
     hold_weight: float = 1.0
+    hold_limit: float | None = None
 
     @classmethod
     def for_steps(cls, steps: int | None) -> EditSettings:
@@ -122,6 +123,10 @@ class EditSettings:
                                     f"{self.final_candidates!r}")
         if not all(isinstance(t, int | float) and 0 < t < 1 for t in self.backoff):
             raise EditSettingsError(f"backoff shares must lie in (0, 1), got {self.backoff!r}")
+        if self.hold_limit is not None and not (
+                isinstance(self.hold_limit, int | float) and 0 < self.hold_limit < float("inf")):
+            raise EditSettingsError(f"hold_limit must be a positive number or None, got "
+                                    f"{self.hold_limit!r}")
         if not self.topology_margin >= 1:
             raise EditSettingsError(f"topology_margin must be >= 1, got "
                                     f"{self.topology_margin!r}")
@@ -169,7 +174,10 @@ class EditResult:
     losses: the linearised chamfer term per step (squared image sizes). steps: gradient steps
     run. fits: true 2D chamfer (pixels) of each round's code at the rounds' resolution.
     start_fit, fit: 2D chamfer of the starting and of the chosen mesh (pixels). seconds: wall
-    time. radius: the chosen code's prior radius.
+    time. radius: the chosen code's prior radius. held_px: how far the held views moved in the
+    chosen mesh (the largest 2D chamfer to the start's, pixels; None: no view was held).
+    held_limited: a code that fitted better was passed over for moving a held view further
+    than ``EditSettings.hold_limit``, so the sketch was followed only part of the way or not.
     """
 
     latent: np.ndarray
@@ -181,6 +189,8 @@ class EditResult:
     fit: float = 0.0
     seconds: float = 0.0
     radius: float = 0.0
+    held_px: float | None = None
+    held_limited: bool = False
 
     @property
     def changed(self) -> bool:
@@ -188,11 +198,14 @@ class EditResult:
         return self.fit < self.start_fit
 
     def to_json(self) -> dict:
-        return {"steps": self.steps, "changed": self.changed,
-                "chamfer_2d_px": {"before": round(self.start_fit, 3),
-                                  "after": round(self.fit, 3),
-                                  "rounds": [round(f, 3) for f in self.fits]},
-                "seconds": round(self.seconds, 4), "latent_radius": round(self.radius, 4)}
+        out = {"steps": self.steps, "changed": self.changed,
+               "chamfer_2d_px": {"before": round(self.start_fit, 3),
+                                 "after": round(self.fit, 3),
+                                 "rounds": [round(f, 3) for f in self.fits]},
+               "seconds": round(self.seconds, 4), "latent_radius": round(self.radius, 4)}
+        if self.held_px is not None:
+            out["held"] = {"moved_px": round(self.held_px, 3), "limited": self.held_limited}
+        return out
 
 
 def project_points(points: torch.Tensor, camera: Camera) -> torch.Tensor:
@@ -432,24 +445,33 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
     held = [(cam, view, ink_pixels(view)) for cam in hold
             if (view := drawn(*start, cam)) is not None]
 
-    def fit_of(vertices: np.ndarray, faces: np.ndarray) -> tuple[float, float]:
-        """(the sketched view's chamfer, the score: it plus the weighted held views' change)"""
+    def fit_of(vertices: np.ndarray, faces: np.ndarray) -> tuple[float, float, float]:
+        """(the sketched view's chamfer, the score: it plus the weighted held views' change,
+        the largest held view's change)"""
         sketch = drawn(vertices, faces, camera)
         if sketch is None:
-            return float("inf"), float("inf")
+            return float("inf"), float("inf"), float("inf")
         fit = image_chamfer(target, sketch)
+        moved = 0.0
         value = fit
         for cam, view, _ink in held:
             now = drawn(vertices, faces, cam)
-            value += settings.hold_weight * (image_chamfer(view, now) if now is not None
-                                             else float("inf"))
-        return fit, value
+            change = image_chamfer(view, now) if now is not None else float("inf")
+            moved = max(moved, change)
+            value += settings.hold_weight * change
+        return fit, value, moved
 
-    def score(z: np.ndarray, res: int) -> tuple[tuple[float, float], tuple[int, int], tuple]:
+    def score(z: np.ndarray, res: int) -> tuple[tuple[float, float, float], tuple[int, int],
+                                                tuple]:
         vertices, faces = extract(z, res)
         return fit_of(vertices, faces), topology_of(faces), (vertices, faces)
 
-    (start_fit, start_score), start_topology = fit_of(*start), topology_of(start[1])
+    (start_fit, start_score, _moved), start_topology = fit_of(*start), topology_of(start[1])
+    limit = float("inf") if settings.hold_limit is None else settings.hold_limit
+
+    def keeps(topo: tuple[int, int], moved: float) -> bool:
+        """Whether a code keeps the start's topology and its held views near the start's."""
+        return topo == start_topology and moved <= limit
 
     _fit0, topo0, round_mesh = score(z0, settings.round_resolution)
     ranked: list[tuple[float, int, np.ndarray]] = []
@@ -467,32 +489,39 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
         z, round_losses = optimise_round(decoder, z, z0, samples, ink, camera, prior,
                                          settings, steps, seed + r, holds)
         losses += round_losses
-        (fit, value), topo, round_mesh = score(z, settings.round_resolution)
+        (fit, value, _moved), topo, round_mesh = score(z, settings.round_resolution)
         fits.append(fit)
         ranked.append((value * (1.0 if topo == topo0 else settings.topology_margin), r, z))
     ranked.sort(key=lambda item: (item[0], item[1]))
 
-    chosen, chosen_mesh, chosen_fit = z0, start, start_fit
-    tried: list[tuple[float, float, np.ndarray, tuple]] = []
+    chosen, chosen_mesh, chosen_fit, chosen_moved = z0, start, start_fit, 0.0
+    tried: list[tuple[float, float, float, np.ndarray, tuple]] = []
     for _value, _r, z in ranked[:settings.final_candidates]:
-        (fit, value), topo, final = score(z, resolution)
-        tried.append((value, fit, z, final))
-        if value < start_score and topo == start_topology:
-            chosen, chosen_mesh, chosen_fit = z, final, fit
+        (fit, value, moved), topo, final = score(z, resolution)
+        tried.append((value, fit, moved, z, final))
+        if value < start_score and keeps(topo, moved):
+            chosen, chosen_mesh, chosen_fit, chosen_moved = z, final, fit, moved
             break
     else:
         better = [t for t in tried if t[0] < start_score]
         if better:
-            _value, chosen_fit, chosen, chosen_mesh = min(better, key=lambda t: t[0])
-            # The best fit changed the garment's openings: go part of the way back.
+            _value, best_fit, best_moved, best, best_mesh = min(better, key=lambda t: t[0])
+            # The best fit changed the garment's openings, or moved a held view too far: go
+            # part of the way back. A fit that moves a held view too far even then is not
+            # taken; one that changed the openings is.
+            if best_moved <= limit:
+                chosen, chosen_mesh, chosen_fit, chosen_moved = best, best_mesh, best_fit, \
+                    best_moved
             for share in settings.backoff:
-                z = (z0 + share * (chosen - z0)).astype(np.float32)
-                (fit, value), topo, final = score(z, resolution)
-                if value < start_score and topo == start_topology:
-                    chosen, chosen_mesh, chosen_fit = z, final, fit
+                z = (z0 + share * (best - z0)).astype(np.float32)
+                (fit, value, moved), topo, final = score(z, resolution)
+                if value < start_score and keeps(topo, moved):
+                    chosen, chosen_mesh, chosen_fit, chosen_moved = z, final, fit, moved
                     break
+    limited = any(value < start_score and moved > limit for value, _f, moved, _z, _m in tried)
     return EditResult(chosen, chosen_mesh, losses, len(losses), fits, start_fit, chosen_fit,
-                      time.perf_counter() - t0, prior.radius_of(chosen))
+                      time.perf_counter() - t0, prior.radius_of(chosen),
+                      held_px=chosen_moved if held else None, held_limited=limited)
 
 
 def topology_of(faces: np.ndarray) -> tuple[int, int]:

@@ -22,6 +22,7 @@ from sketch2cloth.edit.optimize import MAX_EDIT_STEPS, EditSettings
 from sketch2cloth.extract.field import EmptySurfaceError
 from sketch2cloth.pipeline import (
     EXPORT_FORMATS,
+    HELD_VIEW_LIMIT,
     HELD_VIEW_WEIGHT,
     MAX_RESOLUTION,
     PipelineError,
@@ -323,7 +324,8 @@ def edit(garment_id: str) -> Response:
     settings = EditSettings.for_steps(steps)
     held = {}
     if hold:  # the person's views: held as generate holds the front while it fits a side
-        settings = dataclasses.replace(settings, hold_weight=HELD_VIEW_WEIGHT)
+        settings = dataclasses.replace(settings, hold_weight=HELD_VIEW_WEIGHT,
+                                       hold_limit=HELD_VIEW_LIMIT)
         held = {"hold": hold}
     with _model_errors("the edited garment has no surface ({})"):
         version, mesh = services.store.mesh(garment_id)

@@ -11,7 +11,12 @@ from typing import Any
 
 from sketch2cloth import __version__
 from sketch2cloth.edit.optimize import MAX_EDIT_STEPS
-from sketch2cloth.pipeline import EXPORT_FORMATS, HELD_VIEW_WEIGHT, MAX_RESOLUTION
+from sketch2cloth.pipeline import (
+    EXPORT_FORMATS,
+    HELD_VIEW_LIMIT,
+    HELD_VIEW_WEIGHT,
+    MAX_RESOLUTION,
+)
 from sketch2cloth.render.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE, PROJECTIONS
 from sketch2cloth.server.config import MAX_HELD_VIEWS, MIN_RESOLUTION
 from sketch2cloth.server.store import ID_PATTERN
@@ -100,8 +105,8 @@ _FIT_FLAG = ("then fit the garment to the sketch's lines: the latent is optimise
              "seconds more; default false)")
 _HOLD_FIELD = ("optional: views whose contour should stay as the current garment draws them "
                f"while the edited one is fitted (1 to {MAX_HELD_VIEWS} cameras, weighed "
-               f"{HELD_VIEW_WEIGHT}): a side view redrawn to a garment drawn from the front, with "
-               "the front held")
+               f"{HELD_VIEW_WEIGHT}, moved at most {HELD_VIEW_LIMIT} px on average): a side view "
+               "redrawn to a garment drawn from the front, with the front held")
 _SIDE_FIELD = ("optional: a drawing of the garment's left side (PNG, JPEG or WebP, any size: it "
                "is scaled to the garment's height and centred on it); the garment is then "
                "edited so its side contour follows it, setting the depth a front sketch cannot "
@@ -197,6 +202,20 @@ SCHEMAS: dict[str, Any] = {
                                "rounds": {"type": "array", "items": {"type": "number"}}}},
             "seconds": {"type": "number", "minimum": 0},
             "latent_radius": {"type": "number", "minimum": 0},
+            "held": {
+                "type": "object", "additionalProperties": False,
+                "required": ["moved_px", "limited"],
+                "description": "only when views were held (an edit's hold, a generated "
+                               "garment's side view): how far they moved",
+                "properties": {
+                    "moved_px": {"type": "number", "minimum": 0,
+                                 "description": "the largest 2D chamfer (pixels) between a "
+                                                "held view's contour before and after"},
+                    "limited": {"type": "boolean",
+                                "description": "true: a closer fit to the sketch was passed "
+                                               "over because it moved a held view more than "
+                                               f"{HELD_VIEW_LIMIT} px, so the sketch was "
+                                               "followed only part of the way"}}},
         },
     },
     "EditedVersion": {

@@ -31,6 +31,9 @@ export interface EditReport {
   steps: number;
   chamfer_2d_px: { before: number; after: number; rounds: number[] };
   seconds: number;
+  /** Only when views were held (a side view's edit holds the front): how far they moved, and
+   * whether a closer fit was passed over because it would have moved them too far. */
+  held?: { moved_px: number; limited: boolean };
 }
 
 /** One version of a garment, as create, edit and reset return it. */

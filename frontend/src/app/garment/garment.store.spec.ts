@@ -125,6 +125,34 @@ describe('GarmentStore', () => {
     expect(store.notice()).toBeNull();
   });
 
+  it('says when a side edit went only part of the way to keep the front as drawn', async () => {
+    const report = (changed: boolean, limited: boolean) => ({
+      ...version(2),
+      edit: {
+        changed,
+        steps: 32,
+        seconds: 3,
+        chamfer_2d_px: { before: 12.3, after: changed ? 8.0 : 12.3, rounds: [] },
+        held: { moved_px: changed ? 1.9 : 0, limited },
+      },
+    });
+    api.editGarment
+      .mockReturnValueOnce(of(report(true, true)))
+      .mockReturnValueOnce(of(report(true, false)))
+      .mockReturnValueOnce(of(report(false, true)));
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    await store.save(SKETCH);
+    expect(store.notice()).toContain('8.0 px');
+    expect(store.notice()).toContain('only part of the way');
+    await store.save(SKETCH);
+    expect(store.notice()).toContain('8.0 px');
+    expect(store.notice()).not.toContain('part of the way');
+    await store.save(SKETCH);
+    expect(store.notice()).toContain('unchanged');
+    expect(store.notice()).toContain('changing the front you drew');
+  });
+
   it('generates a new garment again after Start a new garment', async () => {
     await store.save(SKETCH);
     await store.capture(CAMERA);

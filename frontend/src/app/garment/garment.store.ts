@@ -158,14 +158,19 @@ export function editNotice(version: GarmentVersion): string | null {
   const report = version.edit;
   if (!report) return null;
   const { before, after } = report.chamfer_2d_px;
+  const limited = report.held?.limited
+    ? ' Following them closer would have changed the front you drew, so the garment went only ' +
+      'part of the way: draw the side in proportion and upright to get closer.'
+    : '';
   if (!report.changed) {
-    return (
-      'Nothing fitted your new lines better than the garment as it was, so it is unchanged. ' +
-      'Try redrawing more of the contour, or a clearer change.'
-    );
+    return report.held?.limited
+      ? 'Your new lines could not be followed without changing the front you drew, so the ' +
+          'garment is unchanged. Draw the side in proportion and upright.'
+      : 'Nothing fitted your new lines better than the garment as it was, so it is unchanged. ' +
+          'Try redrawing more of the contour, or a clearer change.';
   }
   return (
     `Edited: the contour now keeps within ${after.toFixed(1)} px of your lines on average ` +
-    `(it was ${before.toFixed(1)} px).`
+    `(it was ${before.toFixed(1)} px).${limited}`
   );
 }
