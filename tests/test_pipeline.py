@@ -240,16 +240,20 @@ def test_fitting_follows_the_sketch_closer_than_the_encoder_alone(pipe, sketches
     plain = pipe.generate(path)
     fitted = pipe.generate(path, fit=True)
     assert fitted.edit is not None and fitted.edit.changed and plain.edit is None
-    # The encoder's garment lies about 2.4 px from the strokes (the shipped weights of
-    # session 17; their trousers lie within 1 px already, so the fit keeps their code); the
-    # fit takes a sixth of that off at least and brings the contour within 1.8 px of the
-    # strokes (1.0 px).
+    # The encoder's garment lies about 2.9 px from the strokes (the shipped weights of
+    # session 35; their trousers lie within 1 px already, so the fit keeps their code); the
+    # fit takes a sixth of that off at least and brings the contour within 2.2 px of the
+    # strokes (1.93 px; 1.0 px before session 47 let the fit move the side view at most 1 px,
+    # FIT_SETTINGS.hold_limit).
     fitted_px, plain_px = _front_fit(fitted, sketch), _front_fit(plain, sketch)
-    assert fitted_px < 0.82 * plain_px and fitted_px < 1.8
+    assert fitted_px < 0.82 * plain_px and fitted_px < 2.2
     rng = np.random.default_rng(0)
     assert chamfer((fitted.vertices, fitted.faces), (truth.vertices, truth.faces), rng=rng) < \
         chamfer((plain.vertices, plain.faces), (truth.vertices, truth.faces), rng=rng)
     assert len(boundary_loops(fitted.faces)) == len(boundary_loops(plain.faces)) == 4
+    # The side view, which a front sketch cannot show, is held within FIT_SETTINGS' limit.
+    assert fitted.edit.held_px <= module.FIT_SETTINGS.hold_limit
+    assert fitted.edit.to_json()["held"]["moved_px"] == round(fitted.edit.held_px, 3)
     assert set(fitted.timings) >= {"encode", "extract", "fit", "total"}
     again = pipe.fit(plain, path)
     np.testing.assert_allclose(again.latent, fitted.latent, atol=1e-5)

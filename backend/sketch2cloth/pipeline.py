@@ -160,13 +160,18 @@ of a second layer can hold more than that until smoothing flattens it onto the s
 doubles (a version-4 decoder's tank, session 30: 1.2% of the area extracted, 0.4% smoothed,
 a second piece of the garment)."""
 
-FIT_SETTINGS = EditSettings(hold_weight=1.0)
+FIT_SETTINGS = EditSettings(hold_weight=1.0, hold_limit=1.0)
 """How ``Pipeline.fit`` optimises a generated garment's code: an edit's defaults, the side
-view held with weight 1. On 59 test garments (the first 30 and the skirts, dresses and tanks
-of the first 116, front sketches) the fit lowered the mean chamfer from 1.72 to 1.40 x1e-3
-with the side view held, and raised it to 1.95 without: fitted to the front alone, skirts
-bulged in depth and tore (2.8 -> 4.8). Weight 0.5 gave 1.53; holding only the garment's
-depth (the side silhouette's width at each height), 1.48 to 1.65."""
+view held with weight 1 and moved at most 1 px (``EditSettings.hold_limit``). On 59 test
+garments (the first 30 and the skirts, dresses and tanks of the first 116, front sketches)
+the fit lowered the mean chamfer from 1.72 to 1.40 x1e-3 with the side view held, and raised
+it to 1.95 without: fitted to the front alone, skirts bulged in depth and tore (2.8 -> 4.8).
+Weight 0.5 gave 1.53; holding only the garment's depth (the side silhouette's width at each
+height), 1.48 to 1.65. The limit (session 47; the first 4 test garments of each family of
+DATA6K-v7 and real-dev, one run, chamfer x1e-3, the plain garment 0.882 and 4.867): no limit
+0.871 (14 of 32 lower than plain) and 5.400 (1 of 8), 1 px 0.849 (15) and 4.908 (3), 0.5 px
+0.857 (11) and 4.875 (2): a front view cannot tell depth, and the fit had still traded the
+encoder's depth for a closer front."""
 
 FIT_STRETCH_ONLY_IF_CLOSER = True
 """After a fit that changed the garment, the mesh is stretched to the sketch's box
