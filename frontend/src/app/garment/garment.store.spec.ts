@@ -2,7 +2,7 @@ import { TestBed } from '@angular/core/testing';
 import { Observable, Subject, of, throwError } from 'rxjs';
 
 import { ApiError } from '../core/api-error';
-import { CameraJson, GarmentVersion } from '../core/api.models';
+import { CameraJson, EditReport, GarmentVersion } from '../core/api.models';
 import { ApiService } from '../core/api.service';
 import { TRAINING_FRONT } from '../core/views';
 import { GarmentStore } from './garment.store';
@@ -21,6 +21,18 @@ function version(number: number): GarmentVersion {
       ply: `/api/garments/g1/mesh.ply?version=${number}`,
     },
   } as GarmentVersion;
+}
+
+/** Version 2, made by an edit that went as `report` says (a fit from 12.3 to 4.56 px else). */
+function edited(report: Partial<EditReport>): GarmentVersion {
+  const edit: EditReport = {
+    changed: true,
+    steps: 32,
+    seconds: 3,
+    chamfer_2d_px: { before: 12.3, after: 4.56, rounds: [] },
+    ...report,
+  };
+  return { ...version(2), edit };
 }
 
 /** An ApiService whose answers each test sets. */
@@ -103,16 +115,9 @@ describe('GarmentStore', () => {
   });
 
   it('says what an edit did, and that a garment nothing fitted better was kept', async () => {
-    const report = (changed: boolean) => ({
-      ...version(2),
-      edit: {
-        changed,
-        steps: 32,
-        seconds: 3,
-        chamfer_2d_px: { before: 12.3, after: 4.56, rounds: [] },
-      },
-    });
-    api.editGarment.mockReturnValueOnce(of(report(true))).mockReturnValueOnce(of(report(false)));
+    api.editGarment
+      .mockReturnValueOnce(of(edited({})))
+      .mockReturnValueOnce(of(edited({ changed: false })));
     await store.save(SKETCH);
     expect(store.notice()).toBeNull();
     await store.capture(CAMERA);
@@ -126,27 +131,26 @@ describe('GarmentStore', () => {
   });
 
   it('says when a side edit went only part of the way to keep the front as drawn', async () => {
-    const report = (changed: boolean, limited: boolean) => ({
-      ...version(2),
-      edit: {
-        changed,
-        steps: 32,
-        seconds: 3,
-        chamfer_2d_px: { before: 12.3, after: changed ? 8.0 : 12.3, rounds: [] },
-        held: { moved_px: changed ? 1.9 : 0, limited },
-      },
-    });
+    const unchanged = { before: 12.3, after: 12.3, rounds: [] };
     api.editGarment
-      .mockReturnValueOnce(of(report(true, true)))
-      .mockReturnValueOnce(of(report(true, false)))
-      .mockReturnValueOnce(of(report(false, true)));
+      .mockReturnValueOnce(of(edited({ held: { moved_px: 1.9, limited: true } })))
+      .mockReturnValueOnce(of(edited({ held: { moved_px: 1.2, limited: false } })))
+      .mockReturnValueOnce(
+        of(
+          edited({
+            changed: false,
+            chamfer_2d_px: unchanged,
+            held: { moved_px: 0, limited: true },
+          }),
+        ),
+      );
     await store.save(SKETCH);
     await store.capture(CAMERA);
     await store.save(SKETCH);
-    expect(store.notice()).toContain('8.0 px');
+    expect(store.notice()).toContain('4.6 px');
     expect(store.notice()).toContain('only part of the way');
     await store.save(SKETCH);
-    expect(store.notice()).toContain('8.0 px');
+    expect(store.notice()).toContain('4.6 px');
     expect(store.notice()).not.toContain('part of the way');
     await store.save(SKETCH);
     expect(store.notice()).toContain('unchanged');
