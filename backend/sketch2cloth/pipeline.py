@@ -220,7 +220,9 @@ Session 47, the first 2 test garments of each family of DATA6K-v7 and real-dev, 
 
 Fits to the rendered side views move the front 0.5-1.5 px; 2 px is as good as 1.5 on the test
 garments and lets real garments' fits, whose sides differ more from the decoder's, move the
-front a little more."""
+front a little more. ``side_view.py --doodle`` with 4 test garments a family (session 47
+against session 46's run, which gave the same front garments to the last digit): rendered
+sides 0.586 -> 0.572 and 3.976 -> 4.222, doodled 3.287 -> 1.046 and 8.032 -> 4.789."""
 
 SIDE_SETTINGS = EditSettings(hold_weight=HELD_VIEW_WEIGHT, hold_limit=HELD_VIEW_LIMIT)
 """How ``generate(..., side=...)`` fits a garment to its side view: an edit's defaults, the

@@ -19,9 +19,11 @@ contour points are where the surface now draws its contour, and ends by scoring 
 reached with its true rendered contour; the best code is kept, never worse than the start.
 
 Views can be held (``hold``): the contour a held camera sees should stay as the starting mesh
-drew it, in the loss and in ranking the rounds' codes. ``Pipeline.fit`` uses this to fit a
-generated garment to the front sketch it came from while keeping the side view the encoder
-gave it: a front view cannot tell depth.
+drew it, in the loss and in ranking the rounds' codes, and with ``EditSettings.hold_limit``
+within that many pixels of it in the result (a code that moves it further is backed off
+toward the start as one that changed the garment's openings is, and given up if none keeps
+it). ``Pipeline.fit`` uses this to fit a generated garment to the front sketch it came from
+while keeping the side view the encoder gave it: a front view cannot tell depth.
 
 The code is kept a garment's code: it is optimised in units of the training codes' spread per
 dimension (``LatentPrior``), with an L2 pull toward its start and a penalty on leaving the
