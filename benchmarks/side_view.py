@@ -24,7 +24,16 @@ normalised as training meshes are):
   the camera's frame) with the same side view, nothing held;
 - ``doodled side`` (with ``--doodle``): as ``+ side``, the side view redrawn doodle-style first
   (``augment_sketch``'s doodle regime, as ``silhouette_warp.py --doodle`` redraws front views:
-  wobbly, tilted, sheared strokes; seed 7), a stand-in for a person's rougher redraw.
+  wobbly, tilted, sheared strokes; seed 7), a stand-in for a person's rougher redraw;
+- ``app``: the web app's flow, Side, Capture, redraw, Save: the front garment edited from the
+  camera the viewer's Side button frames it with (``app_side_camera``: perspective, the mesh's
+  bounding sphere filling a 4:3 view from +x, as ``garment-scene.ts`` frames it and
+  ``camera-math.ts`` sends it) with the truth's side contour from that camera, the training
+  front view held (``SIDE_SETTINGS``: the weight and limit the REST edit gives a ``hold``, and
+  as it does, the lines inside the outline the redraw leaves out kept: ``KEEP_INSIDE``);
+- ``app, traced`` (with ``--doodle``): as ``app``, the contour traced by hand over the capture
+  (``TRACED``: the doodle regime's wobbly, gapped strokes, upright and in place, proportions off
+  by a third of the doodle's warp; seed 8), which is how the app has a person redraw a side.
 
 Chamfer x1e-3 (Sketch2Mesh protocol, sampling seed 0) against the truth; printed per garment
 with the edit's wall time, then mean, median and how many the side view made nearer. The
@@ -55,12 +64,38 @@ from sketch2cloth.dataset.build import guess_family, load_stored_mesh, stored_sk
 from sketch2cloth.dataset.ingest import load_garment_mesh  # noqa: E402
 from sketch2cloth.evaluation.metrics import chamfer  # noqa: E402
 from sketch2cloth.pipeline import Pipeline  # noqa: E402
-from sketch2cloth.render.camera import azimuth_camera  # noqa: E402
+from sketch2cloth.render.camera import Camera, azimuth_camera  # noqa: E402
 from sketch2cloth.render.contours import render_contours, render_sketch  # noqa: E402
-from sketch2cloth.sketch.augment import augment_sketch  # noqa: E402
+from sketch2cloth.sketch.augment import AugmentConfig, augment_sketch  # noqa: E402
 
 SIDE = azimuth_camera(90)
 """The side the redraw is of: the camera on +x, the garment's left side."""
+
+APP_FOV_DEG = 35.0
+"""The Model Viewer's vertical field of view (``garment-scene.ts`` FOV_DEG)."""
+
+APP_CAPTURE = (512, 384)
+"""A Capture's image size from a 4:3 viewer (``camera-math.ts`` captureSize: long side 512)."""
+
+TRACED = AugmentConfig(aspect=0.0, rotation_deg=0.0, scale=(1.0, 1.0), shift=0.0,
+                       proportion_warp=4.0)
+"""A contour traced over the captured one: the doodle regime's strokes, upright and in place."""
+
+
+def app_side_camera(vertices: np.ndarray, size: tuple[int, int] = APP_CAPTURE) -> Camera:
+    """The camera the web app captures a garment's side with: the viewer's Side button puts it
+    on +x, level with the centre of the mesh's bounding sphere (three.js: the box's centre, the
+    farthest vertex from it), at the distance that fills the view with the sphere (8% margin,
+    ``frameDistance``), and Capture sends it as a perspective camera (``cameraJson``)."""
+    center = (vertices.min(0) + vertices.max(0)) / 2
+    radius = float(np.linalg.norm(vertices - center, axis=1).max())
+    half_v = np.radians(APP_FOV_DEG) / 2
+    half_h = np.arctan(np.tan(half_v) * min(size[0] / size[1], 1.0))
+    distance = 1.08 * radius / np.sin(min(half_v, half_h))
+    return Camera(position=(float(center[0] + distance), float(center[1]), float(center[2])),
+                  target=tuple(float(c) for c in center), projection="perspective",
+                  fov_deg=APP_FOV_DEG, ortho_height=float(2 * distance * np.tan(half_v)),
+                  image_size=size)
 
 
 def chamfer_e3(vertices: np.ndarray, faces: np.ndarray, truth) -> float:
@@ -94,10 +129,12 @@ def on_a_page(view: np.ndarray) -> np.ndarray:
 
 
 def measure(pipe: Pipeline, name: str, family: str, sketch: np.ndarray, truth,
-            doodle: np.random.Generator | None = None) -> dict:
+            doodle: np.random.Generator | None = None,
+            traced: np.random.Generator | None = None) -> dict:
     """One garment's row: its chamfers from the front sketch, with the side view through
-    ``generate``, and with it through a plain edit; the side fits' times. With ``doodle``
-    (the redraws' random stream) also with the side view redrawn doodle-style."""
+    ``generate``, through a plain edit and through the web app's edit; the side fits' times.
+    With ``doodle`` and ``traced`` (the redraws' random streams) also with the side view
+    redrawn doodle-style and traced over the app's capture."""
     garment = pipe.generate(sketch)
     side = render_sketch(*truth, SIDE)
     row = {"id": name, "family": family,
@@ -118,6 +155,23 @@ def measure(pipe: Pipeline, name: str, family: str, sketch: np.ndarray, truth,
                        warp=garment.warp, opening=garment.opening)
     row["plain_s"] = time.perf_counter() - t
     row["plain"] = chamfer_e3(edited.vertices, edited.faces, truth)
+    camera = app_side_camera(garment.vertices)
+    redraws = {"app": render_sketch(*truth, camera)}
+    if traced is not None:
+        maps = render_contours(*truth, camera)
+        redraws["traced"] = augment_sketch(maps.outline, maps.interior, maps.mask, traced,
+                                           p_doodle=1.0, config=TRACED)
+    for key, redraw in redraws.items():
+        t = time.perf_counter()
+        edited = pipe.edit(garment.latent, redraw, camera,
+                           mesh=(garment.vertices, garment.faces),
+                           settings=dataclasses.replace(pipeline.SIDE_SETTINGS,
+                                                        keep_inside=pipeline.KEEP_INSIDE),
+                           box=(garment.box_scale, garment.box_offset)
+                           if garment.box_scale is not None else None,
+                           warp=garment.warp, opening=garment.opening, hold=(Camera(),))
+        row[key + "_s"] = time.perf_counter() - t
+        row[key] = chamfer_e3(edited.vertices, edited.faces, truth)
     return row
 
 
@@ -125,9 +179,10 @@ def summary(title: str, rows: list[dict]) -> None:
     front = [r["front"] for r in rows]
     print(f"{title}: {len(rows)} garments; chamfer x1e-3 front {statistics.fmean(front):.3f} "
           f"(median {statistics.median(front):.3f})")
-    keys = [("side", "+ side (generate)"), ("plain", "+ side, nothing held")]
+    keys = [("side", "+ side (generate)"), ("plain", "+ side, nothing held"),
+            ("app", "+ side, web app")]
     if all("doodle" in r for r in rows):
-        keys.append(("doodle", "+ doodled side"))
+        keys += [("doodle", "+ doodled side"), ("traced", "+ traced side, web app")]
     for key, label in keys:
         after = [r[key] for r in rows]
         nearer = sum(a < f for f, a in zip(front, after, strict=True))
@@ -182,15 +237,17 @@ def main() -> None:
         sets.append((f"real meshes of {args.real}", real_garments(args.real)))
     results = {}
     doodle = np.random.default_rng(7) if args.doodle else None
+    traced = np.random.default_rng(8) if args.doodle else None
     for title, garments in sets:
         rows = []
         for name, family, sketch, truth in garments:
-            rows.append(measure(pipe, name, family, sketch, truth, doodle))
+            rows.append(measure(pipe, name, family, sketch, truth, doodle, traced))
             r = rows[-1]
-            rough = f"  doodled {r['doodle']:6.3f} ({r['doodle_s']:.1f} s)" if doodle else ""
+            rough = (f"  doodled {r['doodle']:6.3f} ({r['doodle_s']:.1f} s)  traced "
+                     f"{r['traced']:6.3f} ({r['traced_s']:.1f} s)") if doodle else ""
             print(f"[{len(rows):3d}] {name:32s} front {r['front']:6.3f}  + side {r['side']:6.3f}"
                   f" ({r['side_s']:.1f} s)  nothing held {r['plain']:6.3f} ({r['plain_s']:.1f} s)"
-                  f"{rough}", flush=True)
+                  f"  app {r['app']:6.3f} ({r['app_s']:.1f} s){rough}", flush=True)
         results[title] = rows
     for title, rows in results.items():
         summary(title, rows)

@@ -21,6 +21,7 @@ from sketch2cloth.edit.contour import (
     EditInputError,
     contour_samples,
     image_chamfer,
+    lines_left_out,
     placed_view,
     sketch_ink,
     unproject,
@@ -370,6 +371,71 @@ def test_a_hold_limit_backs_a_fit_off_until_the_held_view_stays_near_the_start()
                                      EditSettings(steps=8)).to_json()
 
 
+def sleeve_shape(z) -> tuple[float, float]:
+    """(body radius, sleeve radius): an open tube and, in front of it, a thinner, shorter one
+    (a sleeve seen over the body), each widened by its own code number."""
+    return 0.3 + 0.1 * float(z[0]), 0.1 + 0.1 * float(z[1])
+
+
+class SleeveDecoder(TubeDecoder):
+    """The exact UDF of ``sleeve_shape(z)``'s two tubes."""
+
+    def query(self, state, points: torch.Tensor) -> torch.Tensor:
+        z = state[0][:, None]
+        x, y, w = points[..., 0], points[..., 1], points[..., 2]
+
+        def tube(radius, centre, half):
+            rho = torch.sqrt(x ** 2 + (w - centre) ** 2 + 1e-12)
+            over = (y.abs() - half).clamp_min(0)
+            return torch.sqrt((rho - radius) ** 2 + over ** 2 + 1e-12)
+
+        return torch.minimum(tube(0.3 + 0.1 * z[..., 0], 0.0, 0.4),
+                             tube(0.1 + 0.1 * z[..., 1], 0.55, 0.25))
+
+
+def sleeve_extract(z, resolution):
+    body, sleeve = sleeve_shape(z)
+    vertices, faces = tube_mesh(body, 0.4)
+    arm, arm_faces = tube_mesh(sleeve, 0.25)
+    return (np.concatenate([vertices, arm + [0.0, 0.0, 0.55]]),
+            np.concatenate([faces, arm_faces + len(vertices)]))
+
+
+def test_an_outline_redrawn_alone_keeps_the_lines_inside_it_where_they_were():
+    """A person redraws a garment's outline wider and leaves the sleeve drawn over the body
+    out: with ``keep_inside`` the body widens and the sleeve, whose lines lie far from every
+    stroke, is kept as it was; taken as drawn, it swells toward the outline."""
+    front = azimuth_camera(0.0)
+    outline = render_sketch(*sleeve_extract([1.0, 0.0], 0), front, interior=False)
+    ink = sketch_ink(outline, front)
+    z0 = np.zeros(2, np.float32)
+
+    def run(keep):
+        return edit_latent(SleeveDecoder(), sleeve_extract, z0, ink, front, TUBE_PRIOR,
+                           EditSettings(anchor=0.0, keep_inside=keep))
+
+    kept, pulled = run(0.03), run(None)
+    assert sleeve_shape(kept.latent)[0] == pytest.approx(0.4, abs=0.02)
+    assert sleeve_shape(kept.latent)[1] == pytest.approx(0.1, abs=0.02)
+    assert kept.fit < 0.5 * kept.start_fit
+    assert sleeve_shape(pulled.latent)[1] > 0.18
+
+
+def test_lines_left_out_are_the_inside_lines_no_stroke_lies_near():
+    front = azimuth_camera(0.0)
+    start = sleeve_extract(np.zeros(2), 0)
+    full = render_sketch(*start, front) < 128
+    outline = render_sketch(*start, front, interior=False) < 128
+    left_out = lines_left_out(*start, front, outline, 8.0)
+    # The sleeve's two sides and its rims, inside the body's outline, off it.
+    assert left_out.sum() > 100 and not (left_out & outline).any()
+    cols = np.nonzero(left_out)[1]
+    assert np.abs(cols - 128).max() < 0.3 * 128  # the sleeve's x extent, not the body's
+    # Drawn again (here: exactly), nothing is left out; a blank redraw leaves all out.
+    assert not lines_left_out(*start, front, full, 8.0).any()
+    assert lines_left_out(*start, front, np.zeros_like(full), 8.0).sum() >= left_out.sum()
+
+
 def test_topology_of_counts_loops_and_components():
     vertices, faces = tube_mesh(0.3, 0.4)
     assert topology_of(faces) == (2, 1)
@@ -382,7 +448,8 @@ def test_edit_settings_are_checked():
                 {"rounds": 0}, {"rounds": 5, "steps": 4}, {"round_resolution": 8},
                 {"topology_margin": 0.5}, {"final_candidates": 9}, {"backoff": (1.5,)},
                 {"hold_weight": -1.0}, {"hold_limit": 0.0}, {"hold_limit": -2.0},
-                {"hold_limit": float("inf")}, {"hold_limit": "1"}]:
+                {"hold_limit": float("inf")}, {"hold_limit": "1"}, {"keep_inside": 0.0},
+                {"keep_inside": True}, {"keep_inside": float("nan")}]:
         with pytest.raises(EditSettingsError):
             EditSettings(**bad)
 

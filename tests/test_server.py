@@ -41,7 +41,13 @@ from sketch2cloth.edit.contour import contour_samples, sketch_ink
 from sketch2cloth.edit.optimize import EditResult, EditSettings
 from sketch2cloth.extract.field import EmptySurfaceError
 from sketch2cloth.garments.generate import generate_garment
-from sketch2cloth.pipeline import HELD_VIEW_LIMIT, HELD_VIEW_WEIGHT, Garment3D, Pipeline
+from sketch2cloth.pipeline import (
+    HELD_VIEW_LIMIT,
+    HELD_VIEW_WEIGHT,
+    KEEP_INSIDE,
+    Garment3D,
+    Pipeline,
+)
 from sketch2cloth.render.camera import Camera, azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 from sketch2cloth.server import create_app
@@ -129,7 +135,8 @@ class FakePipeline:
         self.edit_openings.append(opening)
         self.edit_warps.append(warp)
         self.edit_holds.append((tuple(hold), settings and settings.hold_weight,
-                                settings and settings.hold_limit))
+                                settings and settings.hold_limit,
+                                settings and settings.keep_inside))
         sketch_ink(sketch, camera)  # SketchError / BlankSketchError
         contour_samples(*(mesh or (_tshirt().vertices, _tshirt().faces)), camera)
         g = _edited_tshirt()
@@ -520,8 +527,9 @@ def test_edits_fit_the_stretched_garment_and_keep_its_stretch_and_opening(tmp_pa
 
 def test_an_edit_holds_the_views_it_names_and_refuses_bad_ones(tmp_path, doc):
     """``hold``: the cameras go to the pipeline's edit with the person's weight and limit
-    (``HELD_VIEW_WEIGHT``, ``HELD_VIEW_LIMIT``) and are kept with the version; without it
-    nothing is held, at the edit's own weight and no limit; a hold that is no list of 1-4
+    (``HELD_VIEW_WEIGHT``, ``HELD_VIEW_LIMIT``), the lines the redraw leaves out inside the
+    outline kept (``KEEP_INSIDE``), and are kept with the version; without it nothing is held,
+    at the edit's own weight, no limit and the sketch as drawn; a hold that is no list of 1-4
     cameras is a 400."""
     fake = FakePipeline()
     app = _app(tmp_path, PIPELINE=fake)
@@ -533,16 +541,18 @@ def test_an_edit_holds_the_views_it_names_and_refuses_bad_ones(tmp_path, doc):
                     {"sketch": sketch, "camera": side, "hold": [front]})
     assert held.status == 200 and held.json["edit"]["held"] == {"moved_px": 1.25,
                                                                   "limited": True}
-    assert fake.edit_holds[-1] == ((Camera.from_json(front),), HELD_VIEW_WEIGHT, HELD_VIEW_LIMIT)
+    assert fake.edit_holds[-1] == ((Camera.from_json(front),), HELD_VIEW_WEIGHT, HELD_VIEW_LIMIT,
+                                   KEEP_INSIDE)
     record = app.extensions["sketch2cloth"].store.get(gid)
     assert record.versions[-1].info["hold"] == [Camera.from_json(front).to_json()]
     body, ctype = multipart({"sketch": ("sketch", base64.b64decode(sketch.split(",")[1]),
                                         "image/png"),
                              "camera": json.dumps(side), "hold": json.dumps([front])})
     assert api("POST", f"/api/garments/{gid}/edit", body, ctype).status == 200
-    assert fake.edit_holds[-1][1:] == (HELD_VIEW_WEIGHT, HELD_VIEW_LIMIT)
+    assert fake.edit_holds[-1][1:] == (HELD_VIEW_WEIGHT, HELD_VIEW_LIMIT, KEEP_INSIDE)
     plain = api.json("POST", f"/api/garments/{gid}/edit", {"sketch": sketch, "camera": side})
-    assert plain.status == 200 and fake.edit_holds[-1] == ((), EditSettings().hold_weight, None)
+    assert plain.status == 200 and fake.edit_holds[-1] == ((), EditSettings().hold_weight, None,
+                                                           None)
     assert "held" not in plain.json["edit"]
     assert "hold" not in app.extensions["sketch2cloth"].store.get(gid).versions[-1].info
     for hold, code in (("front", "bad_request"), ([], "bad_request"), ([front] * 5, "bad_request"),

@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -224,7 +224,42 @@ front a little more. ``side_view.py --doodle`` with 4 test garments a family (se
 against session 46's run, which gave the same front garments to the last digit): rendered
 sides 0.586 -> 0.572 and 3.976 -> 4.222, doodled 3.287 -> 1.046 and 8.032 -> 4.789."""
 
-SIDE_SETTINGS = EditSettings(hold_weight=HELD_VIEW_WEIGHT, hold_limit=HELD_VIEW_LIMIT)
+KEEP_INSIDE = 0.03
+"""How far (a share of the image's longer side) a line the garment draws inside its outline
+may lie from every stroke of a view redrawn over its capture before it is taken as left out and
+kept as the garment drew it (``EditSettings.keep_inside``), in the REST edit that holds views
+(the web app's side edit): the app asks for the side outline to be redrawn, and a redraw of
+the outline alone pulled a long sleeve drawn over the body out to the body's outline. Session
+48, a scratch run of the app's side edit on the first 2 test garments of each family of
+DATA6K-v7 (the truth's side contour traced by hand over the capture, ``benchmarks/side_view.py``'s
+``TRACED``; chamfer x1e-3, the front sketch alone 0.983):
+
+| keep_inside | perfect redraw | traced | traced, the inside lines left out |
+|---|---:|---:|---:|
+| none | 0.610 | 0.750 | 0.902 |
+| 0.01 | 0.618 | 0.738 | 0.814 |
+| 0.03 | 0.609 | 0.737 | 0.833 |
+
+Every inside line kept, whatever was drawn near it (the capture's, as a person who redraws only
+the outline keeps them): 0.766 with the inside lines left out. 0.01 and 0.03 are alike within
+these 16 garments' noise; the wider reach is less apt to keep a line beside the person's own
+redraw of it (a sleeve moved by more than the reach is followed, and its old lines kept too).
+Not for ``generate(..., side=...)``: a side drawn on a page of its own, tilted and out of
+proportion, leaves the garment's own lines out wherever its outline misses the garment's, and
+keeping them made a doodled side worse (32 test garments 1.046 -> 1.167, a pair of shorts 2.99
+-> 5.76)."""
+
+
+def held_settings(settings: EditSettings, keep_inside: float | None = None) -> EditSettings:
+    """``settings`` for an edit of the person's view with the person's other views held: the
+    held views weighed ``HELD_VIEW_WEIGHT`` and moved at most ``HELD_VIEW_LIMIT``, and
+    ``keep_inside`` (``EditSettings.keep_inside``; ``KEEP_INSIDE`` for a view redrawn over its
+    capture)."""
+    return replace(settings, hold_weight=HELD_VIEW_WEIGHT, hold_limit=HELD_VIEW_LIMIT,
+                   keep_inside=keep_inside)
+
+
+SIDE_SETTINGS = held_settings(EditSettings())
 """How ``generate(..., side=...)`` fits a garment to its side view: an edit's defaults, the
 front held with weight 0.25 and moved at most ``HELD_VIEW_LIMIT``. ``benchmarks/side_view.py``
 (session 45, the truth's side view in

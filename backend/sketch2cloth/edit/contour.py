@@ -23,7 +23,7 @@ import numpy as np
 
 from sketch2cloth.geometry.topology import boundary_edge_frames
 from sketch2cloth.render.camera import Camera, RenderError
-from sketch2cloth.render.contours import contour_maps
+from sketch2cloth.render.contours import ContourMaps, contour_maps, render_contours
 from sketch2cloth.render.raster import as_mesh_arrays, rasterize
 from sketch2cloth.sketch.preprocess import (
     MIN_INK_PIXELS,
@@ -62,6 +62,26 @@ class ContourSamples:
     def on_boundary(self) -> np.ndarray:
         """(N,) bool: which points lie on the mesh's boundary."""
         return np.abs(self.tangents).sum(axis=1) > 0
+
+
+def inside_lines(maps: ContourMaps) -> np.ndarray:
+    """(H, W) bool: the stroke pixels of a contour sketch that lie inside its outline, off it
+    by more than a pixel (the interior lines: a sleeve drawn over the body, a fold)."""
+    near_outline = cv2.dilate(maps.outline.astype(np.uint8), np.ones((3, 3), np.uint8))
+    return maps.interior & ~near_outline.astype(bool)
+
+
+def lines_left_out(vertices: np.ndarray, faces: np.ndarray, camera: Camera, ink: np.ndarray,
+                   reach_px: float) -> np.ndarray:
+    """(H, W) bool: the lines a mesh draws inside its outline from ``camera`` that a redraw
+    (``ink``, its (H, W) bool strokes) leaves out: those further than ``reach_px`` from every
+    stroke. A person who redraws a captured view's outline leaves the sleeve drawn over the
+    body out; the edit then keeps it where it was (``EditSettings.keep_inside``)."""
+    inside = inside_lines(render_contours(vertices, faces, camera))
+    if not ink.any():
+        return inside
+    away = cv2.distanceTransform((~ink).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return inside & (away > reach_px)
 
 
 def unproject(camera: Camera, pixels: np.ndarray, depth: np.ndarray) -> np.ndarray:

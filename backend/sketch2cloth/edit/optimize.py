@@ -41,7 +41,12 @@ import numpy as np
 import torch
 from scipy.spatial import cKDTree
 
-from sketch2cloth.edit.contour import ContourSamples, contour_samples, image_chamfer
+from sketch2cloth.edit.contour import (
+    ContourSamples,
+    contour_samples,
+    image_chamfer,
+    lines_left_out,
+)
 from sketch2cloth.geometry.topology import boundary_loops, connected_components
 from sketch2cloth.model.decoders import UDFDecoder
 from sketch2cloth.render.camera import Camera
@@ -76,6 +81,13 @@ class EditSettings:
         between a held view's contour now and as the starting mesh drew it (silhouette and
         interior lines, so cloth that bulges, tears or folds into itself shows) against the
         sketched view's, in the loss and in ranking the rounds' codes.
+    hold_limit: the most a held view may move in the result (pixels; None: no limit). A code
+        that moves one further is backed off as one that changed the topology is.
+    keep_inside: the lines the starting mesh draws inside its outline from the sketch's
+        camera (a sleeve over the body, a neckline's back) that lie further than this share
+        of the image's longer side from every stroke of the sketch are taken as left out, not
+        erased: they join the sketch as the start draws them (``lines_left_out``), so a redraw
+        of the outline alone does not pull a sleeve out to it. None: the sketch as drawn.
     """
 
     steps: int = 32
@@ -91,6 +103,7 @@ class EditSettings:
     backoff: tuple[float, ...] = (0.7, 0.4, 0.2, 0.1)
     hold_weight: float = 1.0
     hold_limit: float | None = None
+    keep_inside: float | None = None
 
     @classmethod
     def for_steps(cls, steps: int | None) -> EditSettings:
@@ -125,10 +138,12 @@ class EditSettings:
                                     f"{self.final_candidates!r}")
         if not all(isinstance(t, int | float) and 0 < t < 1 for t in self.backoff):
             raise EditSettingsError(f"backoff shares must lie in (0, 1), got {self.backoff!r}")
-        if self.hold_limit is not None and not (
-                isinstance(self.hold_limit, int | float) and 0 < self.hold_limit < float("inf")):
-            raise EditSettingsError(f"hold_limit must be a positive number or None, got "
-                                    f"{self.hold_limit!r}")
+        for name in ("hold_limit", "keep_inside"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not (
+                    isinstance(value, int | float) and 0 < value < float("inf"))):
+                raise EditSettingsError(f"{name} must be a positive number or None, got "
+                                        f"{value!r}")
         if not self.topology_margin >= 1:
             raise EditSettingsError(f"topology_margin must be >= 1, got "
                                     f"{self.topology_margin!r}")
@@ -444,6 +459,12 @@ def edit_latent(decoder: UDFDecoder, extract: Extractor, latent: np.ndarray, ink
 
     start = mesh if mesh is not None else extract(z0, resolution)
     contour_samples(*start, camera)  # raises EditInputError if the camera sees nothing
+    if settings.keep_inside is not None:
+        kept = lines_left_out(*start, camera, target,
+                              settings.keep_inside * max(camera.image_size))
+        if kept.any():
+            target = target | kept
+            ink = np.concatenate([np.asarray(ink, np.float64), ink_pixels(kept)])
     held = [(cam, view, ink_pixels(view)) for cam in hold
             if (view := drawn(*start, cam)) is not None]
 

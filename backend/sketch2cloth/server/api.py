@@ -7,7 +7,6 @@ own, so any number of them can serve one store.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -22,11 +21,11 @@ from sketch2cloth.edit.optimize import MAX_EDIT_STEPS, EditSettings
 from sketch2cloth.extract.field import EmptySurfaceError
 from sketch2cloth.pipeline import (
     EXPORT_FORMATS,
-    HELD_VIEW_LIMIT,
-    HELD_VIEW_WEIGHT,
+    KEEP_INSIDE,
     MAX_RESOLUTION,
     PipelineError,
     export_bytes,
+    held_settings,
 )
 from sketch2cloth.render.camera import Camera, CameraError, RenderError
 from sketch2cloth.render.contours import render_sketch
@@ -323,9 +322,9 @@ def edit(garment_id: str) -> Response:
                                         record.version().info.get("resolution")))
     settings = EditSettings.for_steps(steps)
     held = {}
-    if hold:  # the person's views: held as generate holds the front while it fits a side
-        settings = dataclasses.replace(settings, hold_weight=HELD_VIEW_WEIGHT,
-                                       hold_limit=HELD_VIEW_LIMIT)
+    if hold:  # the person's views, held as generate holds the front while it fits a side; the
+        # view was redrawn over its capture, so the lines inside it that it leaves out stay
+        settings = held_settings(settings, KEEP_INSIDE)
         held = {"hold": hold}
     with _model_errors("the edited garment has no surface ({})"):
         version, mesh = services.store.mesh(garment_id)

@@ -15,6 +15,7 @@ from sketch2cloth.pipeline import (
     EXPORT_FORMATS,
     HELD_VIEW_LIMIT,
     HELD_VIEW_WEIGHT,
+    KEEP_INSIDE,
     MAX_RESOLUTION,
 )
 from sketch2cloth.render.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE, PROJECTIONS
@@ -106,7 +107,10 @@ _FIT_FLAG = ("then fit the garment to the sketch's lines: the latent is optimise
 _HOLD_FIELD = ("optional: views whose contour should stay as the current garment draws them "
                f"while the edited one is fitted (1 to {MAX_HELD_VIEWS} cameras, weighed "
                f"{HELD_VIEW_WEIGHT}, moved at most {HELD_VIEW_LIMIT} px on average): a side view "
-               "redrawn to a garment drawn from the front, with the front held")
+               "redrawn to a garment drawn from the front, with the front held. The lines the "
+               "garment draws inside its outline that the redrawn view leaves out (more than "
+               f"{KEEP_INSIDE:.0%} of the image's longer side from every stroke: a sleeve over "
+               "the body) are kept as they are")
 _SIDE_FIELD = ("optional: a drawing of the garment's left side (PNG, JPEG or WebP, any size: it "
                "is scaled to the garment's height and centred on it); the garment is then "
                "edited so its side contour follows it, setting the depth a front sketch cannot "
