@@ -65,7 +65,11 @@ from sketch2cloth.dataset.ingest import load_garment_mesh  # noqa: E402
 from sketch2cloth.evaluation.metrics import chamfer  # noqa: E402
 from sketch2cloth.pipeline import Pipeline  # noqa: E402
 from sketch2cloth.render.camera import Camera, azimuth_camera  # noqa: E402
-from sketch2cloth.render.contours import render_contours, render_sketch  # noqa: E402
+from sketch2cloth.render.contours import (  # noqa: E402
+    render_contours,
+    render_sketch,
+    sketch_image,
+)
 from sketch2cloth.sketch.augment import AugmentConfig, augment_sketch  # noqa: E402
 
 SIDE = azimuth_camera(90)
@@ -136,42 +140,40 @@ def measure(pipe: Pipeline, name: str, family: str, sketch: np.ndarray, truth,
     With ``doodle`` and ``traced`` (the redraws' random streams) also with the side view
     redrawn doodle-style and traced over the app's capture."""
     garment = pipe.generate(sketch)
-    side = render_sketch(*truth, SIDE)
+    side_maps = render_contours(*truth, SIDE)
+    side = sketch_image(side_maps)
     row = {"id": name, "family": family,
            "front": chamfer_e3(garment.vertices, garment.faces, truth)}
     both = pipe.generate(sketch, side=on_a_page(side))
     row["side_s"] = both.timings["side"]
     row["side"] = chamfer_e3(both.vertices, both.faces, truth)
     if doodle is not None:
-        maps = render_contours(*truth, SIDE)
-        drawn = augment_sketch(maps.outline, maps.interior, maps.mask, doodle, p_doodle=1.0)
+        drawn = augment_sketch(side_maps.outline, side_maps.interior, side_maps.mask, doodle,
+                               p_doodle=1.0)
         rough = pipe.generate(sketch, side=on_a_page(drawn))
         row["doodle_s"] = rough.timings["side"]
         row["doodle"] = chamfer_e3(rough.vertices, rough.faces, truth)
-    t = time.perf_counter()
-    edited = pipe.edit(garment.latent, side, SIDE, mesh=(garment.vertices, garment.faces),
-                       box=(garment.box_scale, garment.box_offset)
-                       if garment.box_scale is not None else None,
-                       warp=garment.warp, opening=garment.opening)
-    row["plain_s"] = time.perf_counter() - t
-    row["plain"] = chamfer_e3(edited.vertices, edited.faces, truth)
-    camera = app_side_camera(garment.vertices)
-    redraws = {"app": render_sketch(*truth, camera)}
-    if traced is not None:
-        maps = render_contours(*truth, camera)
-        redraws["traced"] = augment_sketch(maps.outline, maps.interior, maps.mask, traced,
-                                           p_doodle=1.0, config=TRACED)
-    for key, redraw in redraws.items():
+    box = (garment.box_scale, garment.box_offset) if garment.box_scale is not None else None
+
+    def edit(key: str, redraw: np.ndarray, camera, **options) -> None:
+        """Edit the front garment from ``camera`` toward ``redraw``; its chamfer and time."""
         t = time.perf_counter()
         edited = pipe.edit(garment.latent, redraw, camera,
-                           mesh=(garment.vertices, garment.faces),
-                           settings=dataclasses.replace(pipeline.SIDE_SETTINGS,
-                                                        keep_inside=pipeline.KEEP_INSIDE),
-                           box=(garment.box_scale, garment.box_offset)
-                           if garment.box_scale is not None else None,
-                           warp=garment.warp, opening=garment.opening, hold=(Camera(),))
+                           mesh=(garment.vertices, garment.faces), box=box, warp=garment.warp,
+                           opening=garment.opening, **options)
         row[key + "_s"] = time.perf_counter() - t
         row[key] = chamfer_e3(edited.vertices, edited.faces, truth)
+
+    edit("plain", side, SIDE)
+    camera = app_side_camera(garment.vertices)
+    maps = render_contours(*truth, camera)
+    redraws = {"app": sketch_image(maps)}
+    if traced is not None:
+        redraws["traced"] = augment_sketch(maps.outline, maps.interior, maps.mask, traced,
+                                           p_doodle=1.0, config=TRACED)
+    app = dataclasses.replace(pipeline.SIDE_SETTINGS, keep_inside=pipeline.KEEP_INSIDE)
+    for key, redraw in redraws.items():
+        edit(key, redraw, camera, settings=app, hold=(Camera(),))
     return row
 
 
