@@ -100,6 +100,7 @@ class FakePipeline:
         self.edit_openings: list = []  # and the ``opening``
         self.edit_warps: list = []  # and the ``warp``
         self.edit_holds: list = []  # and the views to hold, with their weight and limit
+        self.edit_latents: list = []  # and the code it starts from
 
     def generate(self, sketch, resolution: int = 128, fit: bool = False,
                  side=None) -> Garment3D:
@@ -132,6 +133,7 @@ class FakePipeline:
         """The checks of Pipeline.edit, then the next procedural t-shirt, latent + 1."""
         t = time.perf_counter()
         self.edit_boxes.append(box)
+        self.edit_latents.append(np.asarray(latent, np.float32).copy())
         self.edit_openings.append(opening)
         self.edit_warps.append(warp)
         self.edit_holds.append((tuple(hold), settings and settings.hold_weight,
@@ -482,6 +484,51 @@ def _lifecycle(api: ApiClient) -> None:
         assert gone.status == 404 and gone.error_code == "not_found"
     gone = api.json("POST", f"/api/garments/{gid}/capture", {"camera": {}})
     assert gone.status == 404
+
+
+def test_reset_to_a_named_version_and_edit_from_it(tmp_path, doc):
+    """A garment's history can be walked: reset with a version makes that one current (its
+    mesh is served and the next edit starts from its code, stored as a new version, the
+    history kept); no version, or no JSON body, is version 1 as before; a version that is no
+    positive integer is a 400 and one the garment lacks a 404, the current version kept."""
+    fake = FakePipeline()
+    app = _app(tmp_path, PIPELINE=fake)
+    api = ApiClient(_flask_sender(app.test_client()), doc)
+    gid = api.upload(sketch_png()).json["id"]
+    front, shot = _front_view_sketch(api, gid)
+    for _ in range(2):
+        assert api.json("POST", f"/api/garments/{gid}/edit",
+                        {"sketch": shot, "camera": front, "steps": 3}).status == 200
+    v2 = api("GET", f"/api/garments/{gid}/mesh.obj?version=2").data
+
+    back = api.json("POST", f"/api/garments/{gid}/reset", {"version": 2})
+    assert back.status == 200 and back.json["version"] == 2 and back.json["source"] == "edit"
+    garment = api("GET", f"/api/garments/{gid}").json
+    assert garment["current_version"] == 2 and len(garment["versions"]) == 3
+    assert api("GET", f"/api/garments/{gid}/mesh.obj").data == v2
+
+    edited = api.json("POST", f"/api/garments/{gid}/edit",
+                      {"sketch": shot, "camera": front, "steps": 3})
+    assert edited.status == 200 and edited.json["version"] == 4
+    np.testing.assert_array_equal(fake.edit_latents[-1], np.full(16, 1.0))  # version 2's code
+    assert [v["version"] for v in api("GET", f"/api/garments/{gid}").json["versions"]] == [
+        1, 2, 3, 4]
+
+    for body in [{"version": 0}, {"version": -1}, {"version": "2"}, {"version": True},
+                 {"version": 1.5}, {"version": None}]:
+        bad = api.json("POST", f"/api/garments/{gid}/reset", body)
+        assert bad.status == 400 and bad.error_code == "bad_request", body
+        assert "positive integer" in bad.json["error"]["message"]
+    assert api("POST", f"/api/garments/{gid}/reset", b"[2]", "application/json").status == 400
+    missing = api.json("POST", f"/api/garments/{gid}/reset", {"version": 9})
+    assert missing.status == 404 and "no version 9" in missing.json["error"]["message"]
+    assert api("GET", f"/api/garments/{gid}").json["current_version"] == 4
+
+    for body, ctype in [(None, None), (b"", "application/json"), (b"{}", "application/json"),
+                        (b"version=3", "application/x-www-form-urlencoded")]:
+        assert api.json("POST", f"/api/garments/{gid}/reset", {"version": 4}).status == 200
+        first = api("POST", f"/api/garments/{gid}/reset", body, ctype)
+        assert first.status == 200 and first.json["version"] == 1, (body, ctype)
 
 
 def _front_view_sketch(api: ApiClient, gid: str) -> tuple[dict, str]:

@@ -37,8 +37,10 @@ def test_every_control_has_a_name_and_the_paper_order(page: Page) -> None:
         expect(control).to_have_accessible_name(re.compile(r"\w"))
     pad = page.get_by_role("toolbar", name="Sketch tools").get_by_role("button")
     expect(pad).to_have_text(["Brush", "Eraser", "Clear", "Save", "", ""])
-    expect(page.get_by_role("toolbar", name="Model tools").get_by_role("button")).to_have_text(
-        ["Front", "Side", "Capture", "Reset", "Save Model"])
+    model = page.get_by_role("toolbar", name="Model tools").get_by_role("button")
+    expect(model).to_have_text(["Front", "Side", "Capture", "", "", "Reset", "Save Model"])
+    expect(model.nth(3)).to_have_accessible_name("Previous version")
+    expect(model.nth(4)).to_have_accessible_name("Next version")
 
 
 def test_the_keyboard_reaches_every_enabled_control_in_order(page: Page) -> None:

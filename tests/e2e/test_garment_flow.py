@@ -1,6 +1,6 @@
 """The paper's whole interaction in a real browser against a real server with the shipped model:
 draw -> Save -> a mesh -> turn it -> Capture -> redraw the contour -> Save -> an edited mesh ->
-Save Model -> Reset.
+Save Model -> back and on through the versions -> a reload opens the garment again -> Reset.
 """
 
 from __future__ import annotations
@@ -142,6 +142,27 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
     assert len(faces) == edited_version["stats"]["faces"]
     indices = np.array(faces)
     assert indices.shape[1] == 3 and indices.min() >= 1 and indices.max() <= vertices
+
+    # The versions: back to the first garment and on to the edit again, each made current.
+    facts = page.locator(".facts")
+    expect(facts).to_contain_text("Version 2 of 2 (edit)")
+    expect(page.get_by_role("button", name="Next version")).to_be_disabled()
+    page.get_by_role("button", name="Previous version").click()
+    wait_for_version(page, 1)
+    expect(facts).to_contain_text("Version 1 of 2 (sketch)")
+    expect(page.get_by_role("button", name="Previous version")).to_be_disabled()
+    page.get_by_role("button", name="Next version").click()
+    wait_for_version(page, 2)
+    assert [p.post_data_json for p in posts[-2:]] == [{"version": 1}, {"version": 2}]
+    assert all(p.url.endswith(f"/garments/{edited_version['id']}/reset") for p in posts[-2:])
+
+    # A reload of the page opens the same garment at the version on show.
+    with page.expect_request(f"**/api/garments/{edited_version['id']}") as opened:
+        page.reload()
+    assert opened.value.method == "GET"
+    wait_for_version(page, 2)
+    expect(facts).to_contain_text("Version 2 of 2 (edit)")
+    assert garment_mask(viewer_pixels(page)).mean() > 0.01, "the reloaded garment is not drawn"
 
     # Reset returns to the first garment.
     page.get_by_role("button", name="Reset").click()

@@ -7,13 +7,14 @@ own, so any number of them can serve one store.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
 import cv2
-from flask import Blueprint, Response, current_app, jsonify, request, url_for
+from flask import Blueprint, Request, Response, current_app, jsonify, request, url_for
 
 from sketch2cloth import __version__
 from sketch2cloth.edit.contour import EditInputError
@@ -361,10 +362,22 @@ def edit(garment_id: str) -> Response:
     return jsonify(body)
 
 
+def _reset_version(request: Request) -> int:
+    """The version a reset makes current: 1, or a JSON body's ``version``."""
+    if not request.is_json or not request.get_data(cache=True):
+        return 1  # no body (curl -X POST), as before a version could be named
+    number = json_body(request).get("version", 1)
+    if isinstance(number, bool) or not isinstance(number, int) or number < 1:
+        raise ApiError(400, "bad_request",
+                       f"version must be a positive integer, got {json.dumps(number)}")
+    return number
+
+
 @bp.post("/garments/<garment_id>/reset")
 def reset(garment_id: str) -> Response:
+    number = _reset_version(request)
     try:
-        record = _services().store.set_current(garment_id, 1)
+        record = _services().store.set_current(garment_id, number)
     except GarmentNotFoundError as error:
         raise _not_found(error) from None
     return jsonify(_garment_version_json(record))

@@ -229,6 +229,13 @@ SCHEMAS: dict[str, Any] = {
                        "edit": _ref("EditResult")},
         "description": "the new version an edit made, now current",
     },
+    "ResetRequest": {
+        "type": "object",
+        "properties": {"version": {
+            "type": "integer", "minimum": 1, "default": 1,
+            "description": "the version to make current (GET /api/garments/{id} lists them); "
+                           "every version stays, and an edit of it is stored as a new one"}},
+    },
     "EditJson": {
         "type": "object", "required": ["sketch", "camera"],
         "properties": {
@@ -395,9 +402,14 @@ def openapi_document() -> dict[str, Any]:
         }},
         "/api/garments/{id}/reset": {"post": {
             "operationId": "resetGarment", "tags": ["garments"],
-            "summary": "make the version generated from the first sketch current again",
+            "summary": "make the version generated from the first sketch current again, or "
+                       "another version: the next edit starts from it",
             "parameters": [_ID],
-            "responses": {"200": _json("version 1, now current", _ref("GarmentVersion")),
+            "requestBody": {"required": False, "content": {
+                "application/json": {"schema": _ref("ResetRequest")}}},
+            "responses": {"200": _json("that version, now current", _ref("GarmentVersion")),
+                          "400": _error("version is not a positive integer, or a JSON body "
+                                        "that is not an object"),
                           "404": _NOT_FOUND},
         }},
     }

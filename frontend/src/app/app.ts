@@ -38,8 +38,11 @@ import { SketchPad } from './sketch-pad/sketch-pad';
         [mesh]="store.mesh()"
         [task]="store.task()?.label ?? null"
         [elapsed]="store.elapsed()"
+        [versions]="store.versions()"
         (capture)="store.capture($event)"
         (reset)="store.reset()"
+        (previous)="store.previous()"
+        (next)="store.next()"
         (saveModel)="store.download($event)"
       />
     </main>
@@ -49,4 +52,9 @@ import { SketchPad } from './sketch-pad/sketch-pad';
 })
 export class App {
   protected readonly store = inject(GarmentStore);
+
+  constructor() {
+    // A reload shows the garment the page showed (the server keeps every garment).
+    void this.store.restore();
+  }
 }

@@ -51,3 +51,13 @@ export interface GarmentVersion {
   /** Only in an edit's answer. */
   edit?: EditReport;
 }
+
+/** A garment and every version it has, as `GET /api/garments/{id}` returns it. */
+export interface GarmentInfo {
+  id: string;
+  created: string;
+  /** The version the next edit starts from. */
+  current_version: number;
+  /** Every version, oldest first; each as a `GarmentVersion` without its `id`. */
+  versions: Omit<GarmentVersion, 'id'>[];
+}

@@ -85,15 +85,29 @@ describe('ApiService', () => {
     expect((await reply).size).toBe(4);
   });
 
-  it('resets and downloads mesh files by their URLs', async () => {
+  it('resets to version 1 or to a named version, and downloads mesh files by their URLs', async () => {
     const reset = firstValueFrom(api.reset('abc'));
-    http.expectOne({ method: 'POST', url: '/api/garments/abc/reset' }).flush(VERSION);
+    const first = http.expectOne({ method: 'POST', url: '/api/garments/abc/reset' });
+    expect(first.request.body).toEqual({ version: 1 });
+    first.flush(VERSION);
     expect((await reset).id).toBe('abc');
+    const back = firstValueFrom(api.reset('a/b', 2));
+    const named = http.expectOne({ method: 'POST', url: '/api/garments/a%2Fb/reset' });
+    expect(named.request.body).toEqual({ version: 2 });
+    named.flush(VERSION);
+    expect((await back).version).toBe(2);
     const file = firstValueFrom(api.meshFile(VERSION.files.glb));
     const request = http.expectOne(VERSION.files.glb);
     expect(request.request.method).toBe('GET');
     request.flush(new Blob(['glTF']));
     expect(await (await file).text()).toBe('glTF');
+  });
+
+  it('reads a garment with its versions', async () => {
+    const info = { id: 'abc', created: 'now', current_version: 2, versions: [VERSION, VERSION] };
+    const reply = firstValueFrom(api.garment('abc'));
+    http.expectOne({ method: 'GET', url: '/api/garments/abc' }).flush(info);
+    expect((await reply).current_version).toBe(2);
   });
 
   it("turns the server's JSON error into an ApiError with its message", async () => {

@@ -3,7 +3,7 @@ import { Injectable, inject } from '@angular/core';
 import { Observable, catchError, from, switchMap, throwError } from 'rxjs';
 
 import { toApiError } from './api-error';
-import { CameraJson, GarmentVersion } from './api.models';
+import { CameraJson, GarmentInfo, GarmentVersion } from './api.models';
 
 const API = '/api';
 
@@ -39,10 +39,16 @@ export class ApiService {
     return this.call(this.http.post(url, { camera }, { responseType: 'blob' }));
   }
 
-  /** Back to the version generated from the first sketch. */
-  reset(id: string): Observable<GarmentVersion> {
+  /** Makes a version current again (the next edit starts from it): the one generated from
+   * the first sketch, or `version`. Every version stays. */
+  reset(id: string, version = 1): Observable<GarmentVersion> {
     const url = `${API}/garments/${encodeURIComponent(id)}/reset`;
-    return this.call(this.http.post<GarmentVersion>(url, {}));
+    return this.call(this.http.post<GarmentVersion>(url, { version }));
+  }
+
+  /** A garment and the list of its versions. */
+  garment(id: string): Observable<GarmentInfo> {
+    return this.call(this.http.get<GarmentInfo>(`${API}/garments/${encodeURIComponent(id)}`));
   }
 
   /** A mesh file, by one of the URLs in `GarmentVersion.files`. */

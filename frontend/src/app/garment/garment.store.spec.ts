@@ -2,8 +2,9 @@ import { TestBed } from '@angular/core/testing';
 import { Observable, Subject, of, throwError } from 'rxjs';
 
 import { ApiError } from '../core/api-error';
-import { CameraJson, EditReport, GarmentVersion } from '../core/api.models';
+import { CameraJson, EditReport, GarmentInfo, GarmentVersion } from '../core/api.models';
 import { ApiService } from '../core/api.service';
+import { GARMENT_MEMORY, LAST_GARMENT_KEY } from '../core/last-garment';
 import { TRAINING_FRONT } from '../core/views';
 import { GarmentStore } from './garment.store';
 
@@ -40,14 +41,33 @@ class FakeApi {
   createGarment = vi.fn((): Observable<GarmentVersion> => of(version(1)));
   editGarment = vi.fn((): Observable<GarmentVersion> => of(version(2)));
   capture = vi.fn((): Observable<Blob> => of(new Blob(['png'])));
-  reset = vi.fn((): Observable<GarmentVersion> => of(version(1)));
+  reset = vi.fn((_id: string, number = 1): Observable<GarmentVersion> => of(version(number)));
+  garment = vi.fn((): Observable<GarmentInfo> =>
+    of({
+      id: 'g1',
+      created: 'then',
+      current_version: 2,
+      versions: [1, 2, 3].map((n) => {
+        const { id: _id, ...rest } = version(n);
+        return rest;
+      }),
+    }),
+  );
   meshFile = vi.fn((url: string): Observable<Blob> => of(new Blob([url])));
 }
 
 describe('GarmentStore', () => {
   let store: GarmentStore;
   let api: FakeApi;
+  let memory: Map<string, string>;
   const bitmap = { width: 512, height: 384 } as ImageBitmap;
+  /** A Storage over `memory`, as the browser's localStorage. */
+  const storage = () =>
+    ({
+      getItem: (key: string) => memory.get(key) ?? null,
+      setItem: (key: string, value: string) => void memory.set(key, value),
+      removeItem: (key: string) => void memory.delete(key),
+    }) as Storage;
 
   beforeEach(() => {
     vi.stubGlobal(
@@ -55,7 +75,13 @@ describe('GarmentStore', () => {
       vi.fn(async () => bitmap),
     );
     api = new FakeApi();
-    TestBed.configureTestingModule({ providers: [{ provide: ApiService, useValue: api }] });
+    memory = new Map();
+    TestBed.configureTestingModule({
+      providers: [
+        { provide: ApiService, useValue: api },
+        { provide: GARMENT_MEMORY, useFactory: storage },
+      ],
+    });
     store = TestBed.inject(GarmentStore);
   });
 
@@ -216,9 +242,98 @@ describe('GarmentStore', () => {
     await store.capture(CAMERA);
     await store.save(SKETCH);
     await store.reset();
-    expect(api.reset).toHaveBeenCalledWith('g1');
+    expect(api.reset).toHaveBeenCalledWith('g1', 1);
     expect(store.garment()?.version).toBe(1);
     expect(store.mesh()?.frame).toBe(false);
+  });
+
+  it('steps back and on through the versions, each made current on the server', async () => {
+    await store.save(SKETCH);
+    expect([store.versions(), store.hasPrevious(), store.hasNext()]).toEqual([1, false, false]);
+    await store.capture(CAMERA);
+    api.editGarment.mockReturnValueOnce(of(version(2))).mockReturnValueOnce(of(version(3)));
+    await store.save(SKETCH);
+    await store.save(SKETCH);
+    expect([store.versions(), store.hasPrevious(), store.hasNext()]).toEqual([3, true, false]);
+
+    await store.previous();
+    expect(api.reset).toHaveBeenLastCalledWith('g1', 2);
+    expect(store.garment()?.version).toBe(2);
+    expect(store.mesh()?.frame).toBe(false);
+    expect([store.versions(), store.hasPrevious(), store.hasNext()]).toEqual([3, true, true]);
+    await store.previous();
+    await store.previous(); // nothing before version 1
+    expect(api.reset).toHaveBeenCalledTimes(2);
+    expect(store.garment()?.version).toBe(1);
+    await store.next();
+    expect(api.reset).toHaveBeenLastCalledWith('g1', 2);
+
+    // An edit of version 2 is the newest version, 4; the history is kept.
+    api.editGarment.mockReturnValueOnce(of(version(4)));
+    await store.save(SKETCH);
+    expect([store.versions(), store.hasNext()]).toEqual([4, false]);
+    await store.next();
+    expect(api.reset).toHaveBeenCalledTimes(3);
+    expect(store.editing()).toBe(true);
+  });
+
+  it('counts the versions of each new garment afresh', async () => {
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    await store.save(SKETCH);
+    expect(store.versions()).toBe(2);
+    store.startNew();
+    api.createGarment.mockReturnValueOnce(of({ ...version(1), id: 'g2' }));
+    await store.save(SKETCH);
+    expect([store.versions(), store.hasNext()]).toEqual([1, false]);
+  });
+
+  it('remembers the garment on show and opens it again after a reload', async () => {
+    await store.restore();
+    expect(api.garment).not.toHaveBeenCalled(); // nothing remembered yet
+    await store.save(SKETCH);
+    expect(memory.get(LAST_GARMENT_KEY)).toBe('g1');
+
+    TestBed.resetTestingModule(); // the page reloads; the browser's storage stays
+    TestBed.configureTestingModule({
+      providers: [
+        { provide: ApiService, useValue: api },
+        { provide: GARMENT_MEMORY, useFactory: storage },
+      ],
+    });
+    const reloaded = TestBed.inject(GarmentStore);
+    expect(reloaded.garment()).toBeNull();
+    await reloaded.restore();
+    expect(api.garment).toHaveBeenCalledWith('g1');
+    expect(reloaded.garment()).toEqual(version(2)); // the current version, of 3
+    expect(reloaded.mesh()?.frame).toBe(true);
+    expect([reloaded.versions(), reloaded.hasPrevious(), reloaded.hasNext()]).toEqual([
+      3,
+      true,
+      true,
+    ]);
+    expect(reloaded.editing()).toBe(false);
+    await reloaded.restore(); // once a garment is on show, nothing more
+    expect(api.garment).toHaveBeenCalledTimes(1);
+  });
+
+  it('forgets a remembered garment the server no longer has, and says why it cannot open one', async () => {
+    memory.set(LAST_GARMENT_KEY, 'gone');
+    api.garment.mockReturnValueOnce(
+      throwError(() => new ApiError("No garment 'gone'.", 404, 'not_found')),
+    );
+    await store.restore();
+    expect(memory.has(LAST_GARMENT_KEY)).toBe(false);
+    expect(store.garment()).toBeNull();
+    expect(store.error()).toBeNull();
+
+    memory.set(LAST_GARMENT_KEY, 'g1');
+    api.garment.mockReturnValueOnce(
+      throwError(() => new ApiError('The server cannot be reached.', 0, 'network')),
+    );
+    await store.restore();
+    expect(store.error()).toBe('Opening your last garment failed. The server cannot be reached.');
+    expect(memory.get(LAST_GARMENT_KEY)).toBe('g1');
   });
 
   it('downloads the mesh of the version on show under its name', async () => {

@@ -1,9 +1,10 @@
 import { Injectable, computed, inject, signal } from '@angular/core';
 import { firstValueFrom } from 'rxjs';
 
-import { describeError } from '../core/api-error';
+import { ApiError, describeError } from '../core/api-error';
 import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
 import { ApiService } from '../core/api.service';
+import { GARMENT_MEMORY, recallGarment, rememberGarment } from '../core/last-garment';
 import { saveFile } from '../core/save-file';
 import { TRAINING_FRONT, facesView } from '../core/views';
 
@@ -29,6 +30,7 @@ const TICK_MS = 100;
 @Injectable({ providedIn: 'root' })
 export class GarmentStore {
   private readonly api = inject(ApiService);
+  private readonly memory = inject(GARMENT_MEMORY);
   private readonly now = signal(Date.now());
   private ticker: ReturnType<typeof setInterval> | undefined;
 
@@ -38,10 +40,19 @@ export class GarmentStore {
   private readonly running = signal<Task | null>(null);
   private readonly failure = signal<string | null>(null);
   private readonly remark = signal<string | null>(null);
+  private readonly newest = signal(0);
 
   /** The version on show, with its mesh. */
   readonly mesh = this.shownMesh.asReadonly();
   readonly garment = computed(() => this.shownMesh()?.version ?? null);
+  /** How many versions the garment on show has (its newest version's number; 0: none). */
+  readonly versions = this.newest.asReadonly();
+  /** Whether there is an earlier version to step back to, or a later one to step on to. */
+  readonly hasPrevious = computed(() => (this.garment()?.version ?? 1) > 1);
+  readonly hasNext = computed(() => {
+    const garment = this.garment();
+    return garment !== null && garment.version < this.newest();
+  });
   /** The latest captured view as a contour sketch; the Sketch Pad takes each new one. */
   readonly contour = this.capturedContour.asReadonly();
   /** Whether Save edits the garment (after a Capture) rather than generating a new one. */
@@ -100,10 +111,45 @@ export class GarmentStore {
 
   /** Back to the garment generated from the first sketch. */
   reset(): Promise<void> {
+    return this.goTo(1, 'Resetting the garment');
+  }
+
+  /** Steps back to the version before the one on show (versions are numbered in the order
+   * they were made); the next edit starts from it and is stored as a new version. */
+  previous(): Promise<void> {
     const garment = this.garment();
-    if (!garment) return Promise.resolve();
-    return this.run('Resetting the garment', async () => {
-      await this.show(await firstValueFrom(this.api.reset(garment.id)), false);
+    if (!garment || garment.version <= 1) return Promise.resolve();
+    return this.goTo(garment.version - 1, `Going back to version ${garment.version - 1}`);
+  }
+
+  /** Steps on to the version after the one on show. */
+  next(): Promise<void> {
+    const garment = this.garment();
+    if (!garment || garment.version >= this.newest()) return Promise.resolve();
+    return this.goTo(garment.version + 1, `Going on to version ${garment.version + 1}`);
+  }
+
+  /** Shows the garment the page showed before it was reloaded (the browser remembers its id;
+   * the server keeps the garment), at its current version, framed. A garment the server no
+   * longer has is forgotten quietly. */
+  restore(): Promise<void> {
+    const id = recallGarment(this.memory);
+    if (!id || this.garment()) return Promise.resolve();
+    return this.run('Opening your last garment', async () => {
+      let info;
+      try {
+        info = await firstValueFrom(this.api.garment(id));
+      } catch (error) {
+        if (error instanceof ApiError && error.status === 404) {
+          rememberGarment(this.memory, null);
+          return;
+        }
+        throw error;
+      }
+      const current = info.versions.find((v) => v.version === info.current_version);
+      if (!current) return;
+      await this.show({ ...current, id: info.id }, true);
+      this.newest.set(Math.max(...info.versions.map((v) => v.version)));
     });
   }
 
@@ -130,9 +176,20 @@ export class GarmentStore {
     this.remark.set(null);
   }
 
+  private goTo(number: number, label: string): Promise<void> {
+    const garment = this.garment();
+    if (!garment) return Promise.resolve();
+    return this.run(label, async () => {
+      await this.show(await firstValueFrom(this.api.reset(garment.id, number)), false);
+    });
+  }
+
   private async show(version: GarmentVersion, frame: boolean): Promise<void> {
     const glb = await (await firstValueFrom(this.api.meshFile(version.files.glb))).arrayBuffer();
+    const same = this.garment()?.id === version.id;
     this.shownMesh.set({ version, glb, frame });
+    this.newest.set(same ? Math.max(this.newest(), version.version) : version.version);
+    rememberGarment(this.memory, version.id);
   }
 
   private async run(label: string, work: () => Promise<void>): Promise<void> {

@@ -21,8 +21,10 @@ describe('ModelViewer', () => {
   let host: HTMLElement;
   let scene: { [K in keyof ViewerScene]: ReturnType<typeof vi.fn> };
 
+  /** A button's accessible name: its aria-label, else its text. */
+  const nameOf = (b: HTMLButtonElement) => b.getAttribute('aria-label') ?? b.textContent?.trim();
   const button = (name: string) =>
-    [...host.querySelectorAll('button')].find((b) => b.textContent?.trim() === name)!;
+    [...host.querySelectorAll('button')].find((b) => nameOf(b) === name)!;
   const canvas = () => host.querySelector('canvas')!;
 
   beforeEach(async () => {
@@ -46,9 +48,17 @@ describe('ModelViewer', () => {
     await fixture.whenStable();
   }
 
-  it('has Front, Side, Capture, Reset and Save Model, idle until a garment is shown', () => {
-    const names = [...host.querySelectorAll('button')].map((b) => b.textContent?.trim());
-    expect(names).toEqual(['Front', 'Side', 'Capture', 'Reset', 'Save Model']);
+  it('has Front, Side, Capture, the versions and Save Model, idle until a garment is shown', () => {
+    const names = [...host.querySelectorAll('button')].map(nameOf);
+    expect(names).toEqual([
+      'Front',
+      'Side',
+      'Capture',
+      'Previous version',
+      'Next version',
+      'Reset',
+      'Save Model',
+    ]);
     expect(names.every((name) => button(name!).disabled)).toBe(true);
     expect(host.querySelector('.hint')?.textContent).toContain('Draw a garment');
   });
@@ -63,6 +73,28 @@ describe('ModelViewer', () => {
     expect(scene.show).toHaveBeenLastCalledWith(expect.any(ArrayBuffer), false);
     expect(canvas().dataset['version']).toBe('2');
     expect(button('Reset').disabled).toBe(false);
+  });
+
+  it('steps back and on through the versions it is told there are', async () => {
+    const steps: string[] = [];
+    fixture.componentInstance.previous.subscribe(() => steps.push('previous'));
+    fixture.componentInstance.next.subscribe(() => steps.push('next'));
+    fixture.componentRef.setInput('versions', 3);
+    await show(1);
+    expect(host.querySelector('.facts')?.textContent).toContain('Version 1 of 3 (sketch)');
+    expect(button('Previous version').disabled).toBe(true);
+    expect(button('Next version').disabled).toBe(false);
+    button('Previous version').click();
+    button('Next version').click();
+    await show(3);
+    expect(button('Previous version').disabled).toBe(false);
+    expect(button('Next version').disabled).toBe(true);
+    button('Previous version').click();
+    button('Next version').click();
+    expect(steps).toEqual(['next', 'previous']);
+    fixture.componentRef.setInput('task', 'Editing the garment');
+    await fixture.whenStable();
+    expect(button('Previous version').disabled).toBe(true);
   });
 
   it("sends the scene's camera on Capture, by button and by C", async () => {

@@ -44,8 +44,8 @@ const FORMATS: readonly { value: MeshFormat; label: string }[] = [
   { value: 'glb', label: 'GLB' },
 ];
 
-/** The right half of the app: the garment in 3D, with Front and Side views, Capture, Reset and
- * Save Model. */
+/** The right half of the app: the garment in 3D, with Front and Side views, Capture, the
+ * versions (back, on, Reset) and Save Model. */
 @Component({
   selector: 'app-model-viewer',
   imports: [DecimalPipe],
@@ -60,10 +60,15 @@ export class ModelViewer {
   /** What the server is doing, if anything, and for how many seconds so far. */
   readonly task = input<string | null>(null);
   readonly elapsed = input(0);
+  /** How many versions the garment has (the newest one's number). */
+  readonly versions = input(0);
 
   /** The camera of the view on screen, for the server to render as a sketch. */
   readonly capture = output<CameraJson>();
   readonly reset = output<void>();
+  /** Step to the version before or after the one on show. */
+  readonly previous = output<void>();
+  readonly next = output<void>();
   readonly saveModel = output<MeshFormat>();
 
   protected readonly views = VIEWS;
@@ -74,6 +79,15 @@ export class ModelViewer {
   protected readonly problem = signal<string | null>(null);
   protected readonly ready = computed(() => this.shown() !== null && this.task() === null);
   protected readonly canReset = computed(() => this.ready() && this.shown()?.version !== 1);
+  /** "Version 2", or "Version 2 of 3" once there are several. */
+  protected readonly versionLabel = computed(() => {
+    const number = this.shown()?.version ?? 0;
+    return this.versions() > 1 ? `Version ${number} of ${this.versions()}` : `Version ${number}`;
+  });
+  protected readonly canGoBack = computed(() => this.ready() && (this.shown()?.version ?? 1) > 1);
+  protected readonly canGoOn = computed(
+    () => this.ready() && (this.shown()?.version ?? Infinity) < this.versions(),
+  );
 
   private readonly canvas = viewChild.required<ElementRef<HTMLCanvasElement>>('canvas');
   private readonly createScene = inject(VIEWER_SCENE);
@@ -111,6 +125,14 @@ export class ModelViewer {
 
   protected requestReset(): void {
     if (this.canReset()) this.reset.emit();
+  }
+
+  protected requestPrevious(): void {
+    if (this.canGoBack()) this.previous.emit();
+  }
+
+  protected requestNext(): void {
+    if (this.canGoOn()) this.next.emit();
   }
 
   protected chooseFormat(event: Event): void {
