@@ -163,6 +163,10 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
     wait_for_version(page, 2)
     expect(facts).to_contain_text("Version 2 of 2 (edit)")
     assert garment_mask(viewer_pixels(page)).mean() > 0.01, "the reloaded garment is not drawn"
+    # ... with the redrawn view on the pad, and Save still editing from the captured camera.
+    expect(page.get_by_text("Redraw the captured view")).to_be_visible()
+    expect(page.get_by_role("button", name="Save", exact=True)).to_be_enabled()
+    np.testing.assert_array_equal(pad_pixels(page), redrawn)
 
     # Reset returns to the first garment.
     page.get_by_role("button", name="Reset").click()

@@ -141,3 +141,24 @@ def test_decode_reads_what_the_pad_sends() -> None:
     pixels[1, 2] = 0
     url = "data:image/png;base64," + base64.b64encode(png_of(pixels)).decode()
     np.testing.assert_array_equal(np.asarray(decode(url)), pixels)
+
+
+def test_a_reload_brings_the_drawing_back_and_clear_forgets_it(page: Page) -> None:
+    """Nothing drawn is lost to a reload: the page comes back as drawn (one undoable page, Save
+    ready); a cleared page stays clear."""
+    draw(page, [LINE])
+    drawn = pad_pixels(page)
+    page.reload()
+    page.get_by_role("button", name="Brush").wait_for()
+    expect(page.get_by_role("button", name="Save", exact=True)).to_be_enabled()
+    np.testing.assert_array_equal(pad_pixels(page), drawn)
+    page.keyboard.press("Control+z")
+    assert pad_pixels(page).min() == 255, "the restored drawing is not one undoable page"
+    page.keyboard.press("Control+Shift+z")
+    np.testing.assert_array_equal(pad_pixels(page), drawn)
+
+    page.keyboard.press("Delete")
+    page.reload()
+    page.get_by_role("button", name="Brush").wait_for()
+    assert pad_pixels(page).min() == 255, "a cleared page came back with ink"
+    expect(page.get_by_role("button", name="Save", exact=True)).to_be_disabled()

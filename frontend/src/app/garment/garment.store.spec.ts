@@ -4,7 +4,7 @@ import { Observable, Subject, of, throwError } from 'rxjs';
 import { ApiError } from '../core/api-error';
 import { CameraJson, EditReport, GarmentInfo, GarmentVersion } from '../core/api.models';
 import { ApiService } from '../core/api.service';
-import { GARMENT_MEMORY, LAST_GARMENT_KEY } from '../core/last-garment';
+import { APP_MEMORY, GARMENT_KEY, VIEW_KEY } from '../core/memory';
 import { TRAINING_FRONT } from '../core/views';
 import { GarmentStore } from './garment.store';
 
@@ -79,7 +79,7 @@ describe('GarmentStore', () => {
     TestBed.configureTestingModule({
       providers: [
         { provide: ApiService, useValue: api },
-        { provide: GARMENT_MEMORY, useFactory: storage },
+        { provide: APP_MEMORY, useFactory: storage },
       ],
     });
     store = TestBed.inject(GarmentStore);
@@ -292,13 +292,13 @@ describe('GarmentStore', () => {
     await store.restore();
     expect(api.garment).not.toHaveBeenCalled(); // nothing remembered yet
     await store.save(SKETCH);
-    expect(memory.get(LAST_GARMENT_KEY)).toBe('g1');
+    expect(memory.get(GARMENT_KEY)).toBe('g1');
 
     TestBed.resetTestingModule(); // the page reloads; the browser's storage stays
     TestBed.configureTestingModule({
       providers: [
         { provide: ApiService, useValue: api },
-        { provide: GARMENT_MEMORY, useFactory: storage },
+        { provide: APP_MEMORY, useFactory: storage },
       ],
     });
     const reloaded = TestBed.inject(GarmentStore);
@@ -317,23 +317,47 @@ describe('GarmentStore', () => {
     expect(api.garment).toHaveBeenCalledTimes(1);
   });
 
+  it('remembers the captured view, so Save after a reload still edits from it', async () => {
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    expect(JSON.parse(memory.get(VIEW_KEY)!)).toEqual(CAMERA);
+
+    TestBed.resetTestingModule();
+    TestBed.configureTestingModule({
+      providers: [
+        { provide: ApiService, useValue: api },
+        { provide: APP_MEMORY, useFactory: storage },
+      ],
+    });
+    const reloaded = TestBed.inject(GarmentStore);
+    await reloaded.restore();
+    expect(reloaded.editing()).toBe(true);
+    await reloaded.save('data:image/png;base64,EDIT');
+    expect(api.editGarment).toHaveBeenLastCalledWith('g1', 'data:image/png;base64,EDIT', CAMERA, [
+      TRAINING_FRONT,
+    ]);
+    reloaded.startNew();
+    expect(memory.has(VIEW_KEY)).toBe(false);
+    expect(memory.get(GARMENT_KEY)).toBe('g1');
+  });
+
   it('forgets a remembered garment the server no longer has, and says why it cannot open one', async () => {
-    memory.set(LAST_GARMENT_KEY, 'gone');
+    memory.set(GARMENT_KEY, 'gone');
     api.garment.mockReturnValueOnce(
       throwError(() => new ApiError("No garment 'gone'.", 404, 'not_found')),
     );
     await store.restore();
-    expect(memory.has(LAST_GARMENT_KEY)).toBe(false);
+    expect(memory.has(GARMENT_KEY)).toBe(false);
     expect(store.garment()).toBeNull();
     expect(store.error()).toBeNull();
 
-    memory.set(LAST_GARMENT_KEY, 'g1');
+    memory.set(GARMENT_KEY, 'g1');
     api.garment.mockReturnValueOnce(
       throwError(() => new ApiError('The server cannot be reached.', 0, 'network')),
     );
     await store.restore();
     expect(store.error()).toBe('Opening your last garment failed. The server cannot be reached.');
-    expect(memory.get(LAST_GARMENT_KEY)).toBe('g1');
+    expect(memory.get(GARMENT_KEY)).toBe('g1');
   });
 
   it('downloads the mesh of the version on show under its name', async () => {

@@ -4,7 +4,7 @@ import { firstValueFrom } from 'rxjs';
 import { ApiError, describeError } from '../core/api-error';
 import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
 import { ApiService } from '../core/api.service';
-import { GARMENT_MEMORY, recallGarment, rememberGarment } from '../core/last-garment';
+import { APP_MEMORY, GARMENT_KEY, VIEW_KEY, recall, recallJson, remember } from '../core/memory';
 import { saveFile } from '../core/save-file';
 import { TRAINING_FRONT, facesView } from '../core/views';
 
@@ -30,7 +30,7 @@ const TICK_MS = 100;
 @Injectable({ providedIn: 'root' })
 export class GarmentStore {
   private readonly api = inject(ApiService);
-  private readonly memory = inject(GARMENT_MEMORY);
+  private readonly memory = inject(APP_MEMORY);
   private readonly now = signal(Date.now());
   private ticker: ReturnType<typeof setInterval> | undefined;
 
@@ -106,6 +106,7 @@ export class GarmentStore {
       const png = await firstValueFrom(this.api.capture(garment.id, camera));
       this.capturedContour.set(await createImageBitmap(png));
       this.editView.set(camera);
+      remember(this.memory, VIEW_KEY, JSON.stringify(camera));
     });
   }
 
@@ -130,10 +131,11 @@ export class GarmentStore {
   }
 
   /** Shows the garment the page showed before it was reloaded (the browser remembers its id;
-   * the server keeps the garment), at its current version, framed. A garment the server no
-   * longer has is forgotten quietly. */
+   * the server keeps the garment), at its current version, framed, and makes Save edit from
+   * the view captured before the reload, if any. A garment the server no longer has is
+   * forgotten quietly. */
   restore(): Promise<void> {
-    const id = recallGarment(this.memory);
+    const id = recall(this.memory, GARMENT_KEY);
     if (!id || this.garment()) return Promise.resolve();
     return this.run('Opening your last garment', async () => {
       let info;
@@ -141,15 +143,22 @@ export class GarmentStore {
         info = await firstValueFrom(this.api.garment(id));
       } catch (error) {
         if (error instanceof ApiError && error.status === 404) {
-          rememberGarment(this.memory, null);
+          remember(this.memory, GARMENT_KEY, null);
+          remember(this.memory, VIEW_KEY, null);
           return;
         }
         throw error;
       }
       const current = info.versions.find((v) => v.version === info.current_version);
       if (!current) return;
+      const view = recallJson<CameraJson>(this.memory, VIEW_KEY);
       await this.show({ ...current, id: info.id }, true);
       this.newest.set(Math.max(...info.versions.map((v) => v.version)));
+      if (view) {
+        // A view captured before the reload: Save edits from it, as the Sketch Pad shows it.
+        this.editView.set(view);
+        remember(this.memory, VIEW_KEY, JSON.stringify(view));
+      }
     });
   }
 
@@ -166,6 +175,7 @@ export class GarmentStore {
   /** Leaves editing: the next Save generates a new garment. */
   startNew(): void {
     this.editView.set(null);
+    remember(this.memory, VIEW_KEY, null);
   }
 
   dismissError(): void {
@@ -189,7 +199,8 @@ export class GarmentStore {
     const same = this.garment()?.id === version.id;
     this.shownMesh.set({ version, glb, frame });
     this.newest.set(same ? Math.max(this.newest(), version.version) : version.version);
-    rememberGarment(this.memory, version.id);
+    if (!same) remember(this.memory, VIEW_KEY, null);
+    remember(this.memory, GARMENT_KEY, version.id);
   }
 
   private async run(label: string, work: () => Promise<void>): Promise<void> {

@@ -5,6 +5,7 @@ import {
   afterRenderEffect,
   computed,
   effect,
+  inject,
   input,
   model,
   output,
@@ -13,6 +14,7 @@ import {
   viewChild,
 } from '@angular/core';
 
+import { APP_MEMORY, SKETCH_KEY, recallJson, remember } from '../core/memory';
 import { Shortcut, findShortcut } from '../core/shortcuts';
 import { paintSketch, paintStroke, pagePoint } from './paint';
 import { Point, SketchHistory, Stroke, Tool, clampWidth, MAX_WIDTH, MIN_WIDTH } from './sketch';
@@ -33,6 +35,13 @@ const SHORTCUTS: readonly Shortcut<PadCommand>[] = [
 
 /** The pointer button a pen's eraser end reports (Pointer Events). */
 const PEN_ERASER_BUTTON = 5;
+
+/** The drawing as the browser remembers it across reloads: the page flattened to a PNG. */
+interface SavedDrawing {
+  readonly width: number;
+  readonly height: number;
+  readonly png: string;
+}
 
 interface LiveStroke {
   readonly pointerId: number;
@@ -74,6 +83,7 @@ export class SketchPad {
   protected readonly maxWidth = MAX_WIDTH;
 
   private readonly canvas = viewChild.required<ElementRef<HTMLCanvasElement>>('canvas');
+  private readonly memory = inject(APP_MEMORY);
   private live: LiveStroke | null = null;
 
   constructor() {
@@ -92,8 +102,11 @@ export class SketchPad {
       if (canvas.width !== page.width) canvas.width = page.width;
       if (canvas.height !== page.height) canvas.height = page.height;
       const context = this.context();
-      if (context) paintSketch(context, page, strokes);
+      if (!context) return;
+      paintSketch(context, page, strokes);
+      this.rememberDrawing(canvas);
     });
+    void this.restoreDrawing();
   }
 
   protected setTool(tool: Tool): void {
@@ -197,6 +210,38 @@ export class SketchPad {
       points: live.points,
     };
     paintStroke(context, stroke, from);
+  }
+
+  /** Remembers the drawing as painted (a reload brings it back); a page with nothing to send
+   * is forgotten. */
+  private rememberDrawing(canvas: HTMLCanvasElement): void {
+    if (this.history.blank()) {
+      remember(this.memory, SKETCH_KEY, null);
+      return;
+    }
+    const { width, height } = canvas;
+    const drawing: SavedDrawing = { width, height, png: canvas.toDataURL('image/png') };
+    remember(this.memory, SKETCH_KEY, JSON.stringify(drawing));
+  }
+
+  /** The drawing of the page before a reload, as a page of its own (Undo clears it), unless
+   * something was drawn or captured since. */
+  private async restoreDrawing(): Promise<void> {
+    const saved = recallJson<SavedDrawing>(this.memory, SKETCH_KEY);
+    if (!saved || typeof saved.png !== 'string' || !saved.png.startsWith('data:image/png')) {
+      return;
+    }
+    const { width, height } = saved;
+    if (![width, height].every((n) => Number.isInteger(n) && n > 0 && n <= 4096)) return;
+    const image = new Image();
+    image.src = saved.png;
+    try {
+      await image.decode();
+    } catch {
+      return; // not an image after all: start afresh
+    }
+    if (this.history.canUndo()) return;
+    this.history.push({ kind: 'page', width, height, image });
   }
 
   private context(): CanvasRenderingContext2D | null {

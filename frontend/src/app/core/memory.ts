@@ -1,0 +1,55 @@
+import { InjectionToken } from '@angular/core';
+
+/** What the browser remembers across reloads of the page, each under its key: the garment on
+ * show (its id), the captured view Save edits from (its camera JSON) and the Sketch Pad's
+ * drawing (a PNG data URL and its page size). The garments themselves are kept by the server. */
+export const GARMENT_KEY = 'sketch2cloth.garment';
+export const VIEW_KEY = 'sketch2cloth.view';
+export const SKETCH_KEY = 'sketch2cloth.sketch';
+
+/**
+ * Where the app remembers them: the browser's localStorage, or null where the browser keeps
+ * none (storage switched off), in which case a reload starts afresh.
+ */
+export const APP_MEMORY = new InjectionToken<Storage | null>('APP_MEMORY', {
+  providedIn: 'root',
+  factory: () => {
+    try {
+      return globalThis.localStorage ?? null;
+    } catch {
+      return null; // a browser that forbids storage throws on the first touch
+    }
+  },
+});
+
+/** The text remembered under `key`, if any. */
+export function recall(memory: Storage | null, key: string): string | null {
+  try {
+    const value = memory?.getItem(key) ?? null;
+    return value && value.trim() ? value : null;
+  } catch {
+    return null;
+  }
+}
+
+/** Remembers `value` under `key` (null: forgets it); storage that refuses (full, switched off)
+ * is ignored: only the reload forgets. */
+export function remember(memory: Storage | null, key: string, value: string | null): void {
+  try {
+    if (value === null) memory?.removeItem(key);
+    else memory?.setItem(key, value);
+  } catch {
+    // the work is still on the server and on screen
+  }
+}
+
+/** JSON remembered under `key`, or null when there is none or it does not parse. */
+export function recallJson<T>(memory: Storage | null, key: string): T | null {
+  const text = recall(memory, key);
+  if (text === null) return null;
+  try {
+    return JSON.parse(text) as T;
+  } catch {
+    return null;
+  }
+}
