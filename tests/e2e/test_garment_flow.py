@@ -172,3 +172,32 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
     page.get_by_role("button", name="Reset").click()
     wait_for_version(page, 1)
     expect(page.get_by_role("button", name="Reset")).to_be_disabled()
+
+
+def test_your_garments_lists_each_garment_made_here_and_opens_it_again(page: Page) -> None:
+    """Each new garment joins "Your garments" (edits do not); choosing one shows it again, and
+    a reload keeps the list and the garment chosen."""
+    ids = []
+    for shift in (0.0, 0.06):
+        page.keyboard.press("Delete")
+        draw(page, [[(x + shift, y) for x, y in stroke] for stroke in TSHIRT])
+        with page.expect_response("**/api/garments") as created:
+            page.get_by_role("button", name="Save", exact=True).click()
+        ids.append(created.value.json()["id"])
+        wait_for_version(page, 1)
+    garments = page.get_by_label("Your garments")
+    expect(garments.locator("option")).to_have_count(2)
+    expect(garments.locator("option")).to_contain_text(["Garment 1", "Garment 2"])
+    expect(garments).to_have_value(ids[1])
+
+    with page.expect_request(f"**/api/garments/{ids[0]}") as opened:
+        garments.select_option(ids[0])
+    assert opened.value.method == "GET"
+    wait_for_version(page, 1)
+    expect(garments).to_have_value(ids[0])
+    expect(page.get_by_role("button", name="Save", exact=True)).to_be_enabled()
+
+    page.reload()
+    wait_for_version(page, 1)
+    expect(garments.locator("option")).to_have_count(2)
+    expect(garments).to_have_value(ids[0])

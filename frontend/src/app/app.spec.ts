@@ -4,6 +4,7 @@ import { of, throwError } from 'rxjs';
 import { App } from './app';
 import { ApiError } from './core/api-error';
 import { ApiService } from './core/api.service';
+import { APP_MEMORY, GARMENTS_KEY } from './core/memory';
 import { GarmentStore } from './garment/garment.store';
 import { VIEWER_SCENE } from './model-viewer/viewer-scene';
 
@@ -46,5 +47,35 @@ describe('App', () => {
     alert?.querySelector('button')?.click();
     await fixture.whenStable();
     expect(host.querySelector('[role=alert]')).toBeNull();
+  });
+
+  it('lists the garments made in this browser and opens the one chosen', async () => {
+    const made = [
+      { id: 'g1', created: '2026-12-25T10:00:00Z' },
+      { id: 'g2', created: '2026-12-25T11:30:00Z' },
+    ];
+    const memory = new Map([[GARMENTS_KEY, JSON.stringify(made)]]);
+    TestBed.overrideProvider(APP_MEMORY, {
+      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
+    });
+    const fixture = TestBed.createComponent(App);
+    const open = vi.spyOn(TestBed.inject(GarmentStore), 'open').mockResolvedValue();
+    await fixture.whenStable();
+    const select = (fixture.nativeElement as HTMLElement).querySelector<HTMLSelectElement>(
+      'label.made select',
+    )!;
+    expect([...select.options].map((o) => o.textContent?.trim())).toEqual([
+      expect.stringMatching(/^Garment 1 · Dec 25, \d\d:00$/),
+      expect.stringMatching(/^Garment 2 · Dec 25, \d\d:30$/),
+    ]);
+    select.value = 'g2';
+    select.dispatchEvent(new Event('change'));
+    expect(open).toHaveBeenCalledWith('g2');
+  });
+
+  it('lists nothing before a garment is made', async () => {
+    const fixture = TestBed.createComponent(App);
+    await fixture.whenStable();
+    expect((fixture.nativeElement as HTMLElement).querySelector('label.made')).toBeNull();
   });
 });

@@ -1,3 +1,4 @@
+import { DatePipe } from '@angular/common';
 import { ChangeDetectionStrategy, Component, inject } from '@angular/core';
 
 import { GarmentStore } from './garment/garment.store';
@@ -7,11 +8,23 @@ import { SketchPad } from './sketch-pad/sketch-pad';
 /** The paper's interface: the Sketch Pad on the left, the Model Viewer on the right. */
 @Component({
   selector: 'app-root',
-  imports: [SketchPad, ModelViewer],
+  imports: [DatePipe, SketchPad, ModelViewer],
   template: `
     <header class="app-head">
       <h1>Sketch2Cloth</h1>
       <p>Draw a garment, see it in 3D, turn it, capture a view and redraw it to edit.</p>
+      @if (store.made().length > 0) {
+        <label class="made">
+          Your garments
+          <select [disabled]="store.busy()" (change)="open($event)">
+            @for (made of store.made(); track made.id; let i = $index) {
+              <option [value]="made.id" [selected]="made.id === store.garment()?.id">
+                Garment {{ i + 1 }} · {{ made.created | date: 'MMM d, HH:mm' }}
+              </option>
+            }
+          </select>
+        </label>
+      }
     </header>
     @if (store.error(); as message) {
       <div class="error" role="alert">
@@ -56,5 +69,9 @@ export class App {
   constructor() {
     // A reload shows the garment the page showed (the server keeps every garment).
     void this.store.restore();
+  }
+
+  protected open(event: Event): void {
+    void this.store.open((event.target as HTMLSelectElement).value);
   }
 }

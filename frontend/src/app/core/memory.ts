@@ -1,9 +1,11 @@
 import { InjectionToken } from '@angular/core';
 
 /** What the browser remembers across reloads of the page, each under its key: the garment on
- * show (its id), the captured view Save edits from (its camera JSON) and the Sketch Pad's
- * drawing (a PNG data URL and its page size). The garments themselves are kept by the server. */
+ * show (its id), the garments made in this browser (ids and times), the captured view Save
+ * edits from (its camera JSON) and the Sketch Pad's drawing (a PNG data URL and its page
+ * size). The garments themselves are kept by the server. */
 export const GARMENT_KEY = 'sketch2cloth.garment';
+export const GARMENTS_KEY = 'sketch2cloth.garments';
 export const VIEW_KEY = 'sketch2cloth.view';
 export const SKETCH_KEY = 'sketch2cloth.sketch';
 
@@ -52,4 +54,27 @@ export function recallJson<T>(memory: Storage | null, key: string): T | null {
   } catch {
     return null;
   }
+}
+
+/** A garment made in this browser, as "Your garments" lists it. */
+export interface MadeGarment {
+  readonly id: string;
+  /** When it was generated (ISO 8601, the server's `created`). */
+  readonly created: string;
+}
+
+/** The most garments "Your garments" keeps (the oldest drop off the list, not the server). */
+export const MAX_MADE = 50;
+
+/** The garments made in this browser, oldest first (entries that are not garments skipped). */
+export function recallMade(memory: Storage | null): MadeGarment[] {
+  const list = recallJson<unknown>(memory, GARMENTS_KEY);
+  if (!Array.isArray(list)) return [];
+  return list.filter(
+    (g): g is MadeGarment =>
+      typeof g === 'object' &&
+      g !== null &&
+      typeof (g as MadeGarment).id === 'string' &&
+      typeof (g as MadeGarment).created === 'string',
+  );
 }

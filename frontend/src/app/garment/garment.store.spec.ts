@@ -4,7 +4,7 @@ import { Observable, Subject, of, throwError } from 'rxjs';
 import { ApiError } from '../core/api-error';
 import { CameraJson, EditReport, GarmentInfo, GarmentVersion } from '../core/api.models';
 import { ApiService } from '../core/api.service';
-import { APP_MEMORY, GARMENT_KEY, VIEW_KEY } from '../core/memory';
+import { APP_MEMORY, GARMENTS_KEY, GARMENT_KEY, VIEW_KEY } from '../core/memory';
 import { TRAINING_FRONT } from '../core/views';
 import { GarmentStore } from './garment.store';
 
@@ -15,6 +15,7 @@ function version(number: number): GarmentVersion {
   return {
     id: 'g1',
     version: number,
+    created: `2026-12-25T10:0${number}:00Z`,
     source: number === 1 ? 'sketch' : 'edit',
     files: {
       obj: `/api/garments/g1/mesh.obj?version=${number}`,
@@ -339,6 +340,62 @@ describe('GarmentStore', () => {
     reloaded.startNew();
     expect(memory.has(VIEW_KEY)).toBe(false);
     expect(memory.get(GARMENT_KEY)).toBe('g1');
+  });
+
+  it('lists the garments made in this browser and opens each again', async () => {
+    expect(store.made()).toEqual([]);
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    await store.save(SKETCH); // an edit is not a new garment
+    store.startNew();
+    const second = { ...version(1), id: 'g2', created: '2026-12-25T11:00:00Z' };
+    api.createGarment.mockReturnValueOnce(of(second));
+    await store.save(SKETCH);
+    expect(store.made()).toEqual([
+      { id: 'g1', created: version(1).created },
+      { id: 'g2', created: second.created },
+    ]);
+    expect(JSON.parse(memory.get(GARMENTS_KEY)!)).toEqual(store.made());
+    await store.capture(CAMERA);
+
+    await store.open('g1');
+    expect(api.garment).toHaveBeenCalledWith('g1');
+    expect(store.garment()).toEqual(version(2)); // its current version
+    expect(store.mesh()?.frame).toBe(true);
+    expect(store.versions()).toBe(3);
+    expect(store.editing()).toBe(false); // the view was captured of the other garment
+    expect(memory.get(GARMENT_KEY)).toBe('g1');
+    await store.open('g1'); // on show already
+    expect(api.garment).toHaveBeenCalledTimes(1);
+  });
+
+  it('takes a garment the server lost off the list and says so', async () => {
+    await store.save(SKETCH);
+    memory.set(
+      GARMENTS_KEY,
+      JSON.stringify([{ id: 'gone', created: '2026-01-01T00:00:00Z' }, ...store.made()]),
+    );
+    TestBed.resetTestingModule();
+    TestBed.configureTestingModule({
+      providers: [
+        { provide: ApiService, useValue: api },
+        { provide: APP_MEMORY, useFactory: storage },
+      ],
+    });
+    const reloaded = TestBed.inject(GarmentStore);
+    await reloaded.restore();
+    expect(reloaded.made().map((g) => g.id)).toEqual(['gone', 'g1']);
+    api.garment.mockReturnValueOnce(
+      throwError(() => new ApiError("No garment 'gone'.", 404, 'not_found')),
+    );
+    const shown = reloaded.mesh();
+    await reloaded.open('gone');
+    expect(reloaded.error()).toBe(
+      'Opening the garment failed. It is no longer on the server, so it was taken off your garments.',
+    );
+    expect(reloaded.mesh()).toBe(shown);
+    expect(reloaded.made().map((g) => g.id)).toEqual(['g1']);
+    expect(JSON.parse(memory.get(GARMENTS_KEY)!).map((g: { id: string }) => g.id)).toEqual(['g1']);
   });
 
   it('forgets a remembered garment the server no longer has, and says why it cannot open one', async () => {

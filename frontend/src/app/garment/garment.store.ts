@@ -4,7 +4,18 @@ import { firstValueFrom } from 'rxjs';
 import { ApiError, describeError } from '../core/api-error';
 import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
 import { ApiService } from '../core/api.service';
-import { APP_MEMORY, GARMENT_KEY, VIEW_KEY, recall, recallJson, remember } from '../core/memory';
+import {
+  APP_MEMORY,
+  GARMENTS_KEY,
+  GARMENT_KEY,
+  MAX_MADE,
+  MadeGarment,
+  VIEW_KEY,
+  recall,
+  recallJson,
+  recallMade,
+  remember,
+} from '../core/memory';
 import { saveFile } from '../core/save-file';
 import { TRAINING_FRONT, facesView } from '../core/views';
 
@@ -41,10 +52,13 @@ export class GarmentStore {
   private readonly failure = signal<string | null>(null);
   private readonly remark = signal<string | null>(null);
   private readonly newest = signal(0);
+  private readonly madeHere = signal<readonly MadeGarment[]>(recallMade(this.memory));
 
   /** The version on show, with its mesh. */
   readonly mesh = this.shownMesh.asReadonly();
   readonly garment = computed(() => this.shownMesh()?.version ?? null);
+  /** The garments made in this browser, oldest first ("Your garments"). */
+  readonly made = this.madeHere.asReadonly();
   /** How many versions the garment on show has (its newest version's number; 0: none). */
   readonly versions = this.newest.asReadonly();
   /** Whether there is an earlier version to step back to, or a later one to step on to. */
@@ -94,7 +108,9 @@ export class GarmentStore {
     const fit = this.fitToLines();
     const label = fit ? 'Generating and fitting the garment' : 'Generating the garment';
     return this.run(label, async () => {
-      await this.show(await firstValueFrom(this.api.createGarment(sketch, fit)), true);
+      const created = await firstValueFrom(this.api.createGarment(sketch, fit));
+      await this.show(created, true);
+      this.addMade({ id: created.id, created: created.created });
     });
   }
 
@@ -137,28 +153,27 @@ export class GarmentStore {
   restore(): Promise<void> {
     const id = recall(this.memory, GARMENT_KEY);
     if (!id || this.garment()) return Promise.resolve();
+    const view = recallJson<CameraJson>(this.memory, VIEW_KEY);
     return this.run('Opening your last garment', async () => {
-      let info;
-      try {
-        info = await firstValueFrom(this.api.garment(id));
-      } catch (error) {
-        if (error instanceof ApiError && error.status === 404) {
-          remember(this.memory, GARMENT_KEY, null);
-          remember(this.memory, VIEW_KEY, null);
-          return;
-        }
-        throw error;
-      }
-      const current = info.versions.find((v) => v.version === info.current_version);
-      if (!current) return;
-      const view = recallJson<CameraJson>(this.memory, VIEW_KEY);
-      await this.show({ ...current, id: info.id }, true);
-      this.newest.set(Math.max(...info.versions.map((v) => v.version)));
+      if (!(await this.load(id))) return;
       if (view) {
         // A view captured before the reload: Save edits from it, as the Sketch Pad shows it.
         this.editView.set(view);
         remember(this.memory, VIEW_KEY, JSON.stringify(view));
       }
+    });
+  }
+
+  /** Shows another garment made in this browser ("Your garments"), at its current version,
+   * framed; the next Save generates a new garment, or edits this one after a Capture. */
+  open(id: string): Promise<void> {
+    if (this.garment()?.id === id) return Promise.resolve();
+    return this.run('Opening the garment', async () => {
+      if (!(await this.load(id))) {
+        const gone = 'It is no longer on the server, so it was taken off your garments.';
+        throw new ApiError(gone, 404, 'not_found');
+      }
+      this.editView.set(null); // a view captured of the other garment
     });
   }
 
@@ -184,6 +199,47 @@ export class GarmentStore {
 
   dismissNotice(): void {
     this.remark.set(null);
+  }
+
+  /** Shows garment `id` at its current version, framed; false (and forgets the garment) when
+   * the server no longer has it. */
+  private async load(id: string): Promise<boolean> {
+    let info;
+    try {
+      info = await firstValueFrom(this.api.garment(id));
+    } catch (error) {
+      if (error instanceof ApiError && error.status === 404) {
+        this.forget(id);
+        return false;
+      }
+      throw error;
+    }
+    const current = info.versions.find((v) => v.version === info.current_version);
+    if (!current) return false;
+    await this.show({ ...current, id: info.id }, true);
+    this.newest.set(Math.max(...info.versions.map((v) => v.version)));
+    if (!this.madeHere().some((g) => g.id === info.id)) {
+      this.addMade({ id: info.id, created: info.created });
+    }
+    return true;
+  }
+
+  private addMade(garment: MadeGarment): void {
+    const list = [...this.madeHere().filter((g) => g.id !== garment.id), garment]
+      .sort((a, b) => a.created.localeCompare(b.created))
+      .slice(-MAX_MADE);
+    this.madeHere.set(list);
+    remember(this.memory, GARMENTS_KEY, JSON.stringify(list));
+  }
+
+  private forget(id: string): void {
+    if (recall(this.memory, GARMENT_KEY) === id) {
+      remember(this.memory, GARMENT_KEY, null);
+      remember(this.memory, VIEW_KEY, null);
+    }
+    const list = this.madeHere().filter((g) => g.id !== id);
+    this.madeHere.set(list);
+    remember(this.memory, GARMENTS_KEY, list.length ? JSON.stringify(list) : null);
   }
 
   private goTo(number: number, label: string): Promise<void> {
