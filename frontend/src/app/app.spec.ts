@@ -71,6 +71,8 @@ describe('App', () => {
     select.value = 'g2';
     select.dispatchEvent(new Event('change'));
     expect(open).toHaveBeenCalledWith('g2');
+    await fixture.whenStable();
+    expect(select.value).toBe(''); // nothing was opened (open is a stand-in): nothing is named
   });
 
   it('lists nothing before a garment is made', async () => {

@@ -71,7 +71,10 @@ export class App {
     void this.store.restore();
   }
 
-  protected open(event: Event): void {
-    void this.store.open((event.target as HTMLSelectElement).value);
+  protected async open(event: Event): Promise<void> {
+    const select = event.target as HTMLSelectElement;
+    await this.store.open(select.value);
+    // The list names the garment on show, also when the one chosen could not be opened.
+    select.value = this.store.garment()?.id ?? '';
   }
 }
