@@ -77,14 +77,20 @@ describe('GarmentStore', () => {
     );
     api = new FakeApi();
     memory = new Map();
+    store = pageStore();
+  });
+
+  /** The store of a freshly loaded page: a new injector, the same server and storage. */
+  function pageStore(): GarmentStore {
+    TestBed.resetTestingModule();
     TestBed.configureTestingModule({
       providers: [
         { provide: ApiService, useValue: api },
         { provide: APP_MEMORY, useFactory: storage },
       ],
     });
-    store = TestBed.inject(GarmentStore);
-  });
+    return TestBed.inject(GarmentStore);
+  }
 
   afterEach(() => {
     vi.unstubAllGlobals();
@@ -295,14 +301,7 @@ describe('GarmentStore', () => {
     await store.save(SKETCH);
     expect(memory.get(GARMENT_KEY)).toBe('g1');
 
-    TestBed.resetTestingModule(); // the page reloads; the browser's storage stays
-    TestBed.configureTestingModule({
-      providers: [
-        { provide: ApiService, useValue: api },
-        { provide: APP_MEMORY, useFactory: storage },
-      ],
-    });
-    const reloaded = TestBed.inject(GarmentStore);
+    const reloaded = pageStore(); // the page reloads; the browser's storage stays
     expect(reloaded.garment()).toBeNull();
     await reloaded.restore();
     expect(api.garment).toHaveBeenCalledWith('g1');
@@ -323,14 +322,7 @@ describe('GarmentStore', () => {
     await store.capture(CAMERA);
     expect(JSON.parse(memory.get(VIEW_KEY)!)).toEqual(CAMERA);
 
-    TestBed.resetTestingModule();
-    TestBed.configureTestingModule({
-      providers: [
-        { provide: ApiService, useValue: api },
-        { provide: APP_MEMORY, useFactory: storage },
-      ],
-    });
-    const reloaded = TestBed.inject(GarmentStore);
+    const reloaded = pageStore();
     await reloaded.restore();
     expect(reloaded.editing()).toBe(true);
     await reloaded.save('data:image/png;base64,EDIT');
@@ -375,14 +367,7 @@ describe('GarmentStore', () => {
       GARMENTS_KEY,
       JSON.stringify([{ id: 'gone', created: '2026-01-01T00:00:00Z' }, ...store.made()]),
     );
-    TestBed.resetTestingModule();
-    TestBed.configureTestingModule({
-      providers: [
-        { provide: ApiService, useValue: api },
-        { provide: APP_MEMORY, useFactory: storage },
-      ],
-    });
-    const reloaded = TestBed.inject(GarmentStore);
+    const reloaded = pageStore();
     await reloaded.restore();
     expect(reloaded.made().map((g) => g.id)).toEqual(['gone', 'g1']);
     api.garment.mockReturnValueOnce(
