@@ -511,8 +511,10 @@ def test_reset_to_a_named_version_and_edit_from_it(tmp_path, doc):
                       {"sketch": shot, "camera": front, "steps": 3})
     assert edited.status == 200 and edited.json["version"] == 4
     np.testing.assert_array_equal(fake.edit_latents[-1], np.full(16, 1.0))  # version 2's code
-    assert [v["version"] for v in api("GET", f"/api/garments/{gid}").json["versions"]] == [
-        1, 2, 3, 4]
+    versions = api("GET", f"/api/garments/{gid}").json["versions"]
+    assert [v["version"] for v in versions] == [1, 2, 3, 4]
+    assert [v.get("parent") for v in versions] == [None, 1, 2, 2]  # 4 branches from 2
+    assert edited.json["parent"] == 2
 
     for body in [{"version": 0}, {"version": -1}, {"version": "2"}, {"version": True},
                  {"version": 1.5}, {"version": None}]:

@@ -145,7 +145,7 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
 
     # The versions: back to the first garment and on to the edit again, each made current.
     facts = page.locator(".facts")
-    expect(facts).to_contain_text("Version 2 of 2 (edit)")
+    expect(facts).to_contain_text("Version 2 of 2 (edit of 1)")
     expect(page.get_by_role("button", name="Next version")).to_be_disabled()
     page.get_by_role("button", name="Previous version").click()
     wait_for_version(page, 1)
@@ -161,7 +161,7 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
         page.reload()
     assert opened.value.method == "GET"
     wait_for_version(page, 2)
-    expect(facts).to_contain_text("Version 2 of 2 (edit)")
+    expect(facts).to_contain_text("Version 2 of 2 (edit of 1)")
     assert garment_mask(viewer_pixels(page)).mean() > 0.01, "the reloaded garment is not drawn"
     # ... with the redrawn view on the pad, and Save still editing from the captured camera.
     expect(page.get_by_text("Redraw the captured view")).to_be_visible()

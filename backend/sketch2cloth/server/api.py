@@ -104,7 +104,8 @@ def _version_json(garment_id: str, version: VersionRecord) -> dict[str, Any]:
     return {"version": version.number, "created": version.created, "source": version.source,
             "resolution": info.get("resolution"), "stats": info["stats"],
             "timings": info.get("timings", {}), "files": _files(garment_id, version.number),
-            **{key: info[key] for key in ("reading", "fit", "side", "opening") if key in info}}
+            **{key: info[key] for key in ("parent", "reading", "fit", "side", "opening")
+               if key in info}}
 
 
 def _garment_version_json(record: GarmentRecord, number: int | None = None) -> dict[str, Any]:

@@ -98,8 +98,12 @@ _OPENING_PROPERTY = {"opening": {
                    "closed": {"type": "boolean", "description": "a drawn neckline: the strip "
                               "ends at its last height (a jacket's front runs on past the "
                               "hem)"}}}}
-_VERSION_ALL = {**_VERSION_PROPERTIES, **_READING_PROPERTY, **_FIT_PROPERTY,
-                **_SIDE_PROPERTY, **_OPENING_PROPERTY}
+_PARENT_PROPERTY = {"parent": {
+    "type": "integer", "minimum": 1,
+    "description": "present for an edit: the version it was made from (the current one when "
+                   "it was made; a reset to a version makes edits branch from it)"}}
+_VERSION_ALL = {**_VERSION_PROPERTIES, **_PARENT_PROPERTY, **_READING_PROPERTY,
+                **_FIT_PROPERTY, **_SIDE_PROPERTY, **_OPENING_PROPERTY}
 
 _FIT_FLAG = ("then fit the garment to the sketch's lines: the latent is optimised, as an edit "
              "from the front view does, so the mesh follows the drawing more closely (a few "

@@ -43,6 +43,8 @@ export interface GarmentVersion {
   created: string;
   /** How it was made: 'sketch' for version 1. */
   source: string;
+  /** Only for an edit: the version it was made from. */
+  parent?: number;
   resolution: number | null;
   stats: MeshStats;
   timings: Record<string, number>;

@@ -86,7 +86,12 @@ describe('ModelViewer', () => {
     expect(button('Next version').disabled).toBe(false);
     button('Previous version').click();
     button('Next version').click();
-    await show(3);
+    fixture.componentRef.setInput('mesh', {
+      ...shown(3),
+      version: { ...shown(3).version, source: 'edit', parent: 1 },
+    });
+    await fixture.whenStable();
+    expect(host.querySelector('.facts')?.textContent).toContain('Version 3 of 3 (edit of 1)');
     expect(button('Previous version').disabled).toBe(false);
     expect(button('Next version').disabled).toBe(true);
     button('Previous version').click();

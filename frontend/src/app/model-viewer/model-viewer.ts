@@ -79,10 +79,13 @@ export class ModelViewer {
   protected readonly problem = signal<string | null>(null);
   protected readonly ready = computed(() => this.shown() !== null && this.task() === null);
   protected readonly canReset = computed(() => this.ready() && this.shown()?.version !== 1);
-  /** "Version 2", or "Version 2 of 3" once there are several. */
+  /** "Version 1 (sketch)", or "Version 4 of 4 (edit of 2)" once there are several. */
   protected readonly versionLabel = computed(() => {
-    const number = this.shown()?.version ?? 0;
-    return this.versions() > 1 ? `Version ${number} of ${this.versions()}` : `Version ${number}`;
+    const shown = this.shown();
+    if (!shown) return '';
+    const of = this.versions() > 1 ? ` of ${this.versions()}` : '';
+    const made = shown.parent ? `${shown.source} of ${shown.parent}` : shown.source;
+    return `Version ${shown.version}${of} (${made})`;
   });
   protected readonly canGoBack = computed(() => this.ready() && (this.shown()?.version ?? 1) > 1);
   protected readonly canGoOn = computed(

@@ -85,6 +85,8 @@ export class SketchPad {
   private readonly canvas = viewChild.required<ElementRef<HTMLCanvasElement>>('canvas');
   private readonly memory = inject(APP_MEMORY);
   private live: LiveStroke | null = null;
+  /** Until the drawing before a reload is back, the blank first page is not remembered over it. */
+  private restoring = true;
 
   constructor() {
     effect(() => {
@@ -215,6 +217,7 @@ export class SketchPad {
   /** Remembers the drawing as painted (a reload brings it back); a page with nothing to send
    * is forgotten. */
   private rememberDrawing(canvas: HTMLCanvasElement): void {
+    if (this.restoring && !this.history.canUndo()) return;
     if (this.history.blank()) {
       remember(this.memory, SKETCH_KEY, null);
       return;
@@ -227,6 +230,14 @@ export class SketchPad {
   /** The drawing of the page before a reload, as a page of its own (Undo clears it), unless
    * something was drawn or captured since. */
   private async restoreDrawing(): Promise<void> {
+    try {
+      await this.bringBack();
+    } finally {
+      this.restoring = false;
+    }
+  }
+
+  private async bringBack(): Promise<void> {
     const saved = recallJson<SavedDrawing>(this.memory, SKETCH_KEY);
     if (!saved || typeof saved.png !== 'string' || !saved.png.startsWith('data:image/png')) {
       return;
