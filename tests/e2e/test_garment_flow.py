@@ -175,8 +175,8 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
 
 
 def test_your_garments_lists_each_garment_made_here_and_opens_it_again(page: Page) -> None:
-    """Each new garment joins "Your garments" (edits do not); choosing one shows it again, and
-    a reload keeps the list and the garment chosen."""
+    """Each new garment joins "Your garments" (edits do not); choosing one shows it again, a
+    reload keeps the list and the garment chosen, and Delete (once confirmed) removes it."""
     ids = []
     for shift in (0.0, 0.06):
         page.keyboard.press("Delete")
@@ -201,3 +201,23 @@ def test_your_garments_lists_each_garment_made_here_and_opens_it_again(page: Pag
     wait_for_version(page, 1)
     expect(garments.locator("option")).to_have_count(2)
     expect(garments).to_have_value(ids[0])
+
+    # Delete, once confirmed: off the server, off the list, off the screen.
+    questions = []
+    page.once("dialog", lambda dialog: (questions.append(dialog.message), dialog.dismiss()))
+    page.get_by_role("button", name="Delete this garment").click()
+    assert questions == ["Delete garment 1 and its only version from the server? This cannot "
+                         "be undone."]
+    expect(garments.locator("option")).to_have_count(2)
+    page.once("dialog", lambda dialog: dialog.accept())
+    with page.expect_response(f"**/api/garments/{ids[0]}") as deleted:
+        page.get_by_role("button", name="Delete this garment").click()
+    assert deleted.value.request.method == "DELETE" and deleted.value.status == 204
+    expect(garments.locator("option")).to_have_count(1)
+    expect(page.locator(VIEWER)).not_to_have_attribute("data-version", re.compile("."))
+    expect(page.get_by_text("Draw a garment on the Sketch Pad")).to_be_visible()
+    assert page.request.get(f"{page.url.rstrip('/')}/api/garments/{ids[0]}").status == 404
+    page.reload()
+    page.get_by_role("button", name="Brush").wait_for()
+    expect(garments.locator("option")).to_have_count(1)
+    expect(page.locator(VIEWER)).not_to_have_attribute("data-version", re.compile("."))

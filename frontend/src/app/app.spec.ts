@@ -3,6 +3,7 @@ import { of, throwError } from 'rxjs';
 
 import { App } from './app';
 import { ApiError } from './core/api-error';
+import { GarmentVersion } from './core/api.models';
 import { ApiService } from './core/api.service';
 import { APP_MEMORY, GARMENTS_KEY } from './core/memory';
 import { GarmentStore } from './garment/garment.store';
@@ -79,5 +80,34 @@ describe('App', () => {
     const fixture = TestBed.createComponent(App);
     await fixture.whenStable();
     expect((fixture.nativeElement as HTMLElement).querySelector('label.made')).toBeNull();
+  });
+
+  it('deletes the garment on show only once the person confirms it', async () => {
+    const memory = new Map([
+      [GARMENTS_KEY, JSON.stringify([{ id: 'g1', created: '2026-12-25T10:00:00Z' }])],
+    ]);
+    TestBed.overrideProvider(APP_MEMORY, {
+      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
+    });
+    const fixture = TestBed.createComponent(App);
+    const store = TestBed.inject(GarmentStore);
+    vi.spyOn(store, 'garment').mockReturnValue({ id: 'g1' } as GarmentVersion);
+    vi.spyOn(store, 'versions').mockReturnValue(3);
+    const remove = vi.spyOn(store, 'deleteGarment').mockResolvedValue();
+    const confirm = vi.fn(() => false);
+    vi.stubGlobal('confirm', confirm);
+    await fixture.whenStable();
+    const button = (fixture.nativeElement as HTMLElement).querySelector<HTMLButtonElement>(
+      'button[aria-label="Delete this garment"]',
+    )!;
+    button.click();
+    expect(confirm).toHaveBeenCalledWith(
+      'Delete garment 1 and all 3 versions from the server? This cannot be undone.',
+    );
+    expect(remove).not.toHaveBeenCalled();
+    confirm.mockReturnValue(true);
+    button.click();
+    expect(remove).toHaveBeenCalledTimes(1);
+    vi.unstubAllGlobals();
   });
 });

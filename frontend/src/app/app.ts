@@ -24,6 +24,18 @@ import { SketchPad } from './sketch-pad/sketch-pad';
             }
           </select>
         </label>
+        <button
+          type="button"
+          class="delete"
+          [disabled]="store.busy() || !store.garment()"
+          (click)="deleteGarment()"
+          title="Delete the garment on show, with all its versions, from the server"
+          aria-label="Delete this garment"
+        >
+          <svg aria-hidden="true" viewBox="0 0 24 24">
+            <path d="M5 7h14M10 7V4h4v3M7 7l1 13h8l1-13" />
+          </svg>
+        </button>
       }
     </header>
     @if (store.error(); as message) {
@@ -69,6 +81,19 @@ export class App {
   constructor() {
     // A reload shows the garment the page showed (the server keeps every garment).
     void this.store.restore();
+  }
+
+  /** Deletes the garment on show once the person confirms it (it cannot be undone). */
+  protected deleteGarment(): void {
+    const garment = this.store.garment();
+    if (!garment) return;
+    const number = this.store.made().findIndex((made) => made.id === garment.id) + 1;
+    const name = number > 0 ? `garment ${number}` : 'this garment';
+    const versions = this.store.versions();
+    const all = versions > 1 ? `all ${versions} versions` : 'its only version';
+    if (globalThis.confirm(`Delete ${name} and ${all} from the server? This cannot be undone.`)) {
+      void this.store.deleteGarment();
+    }
   }
 
   protected async open(event: Event): Promise<void> {

@@ -103,6 +103,14 @@ describe('ApiService', () => {
     expect(await (await file).text()).toBe('glTF');
   });
 
+  it('deletes a garment', async () => {
+    const reply = firstValueFrom(api.deleteGarment('a/b'), { defaultValue: undefined });
+    http
+      .expectOne({ method: 'DELETE', url: '/api/garments/a%2Fb' })
+      .flush(null, { status: 204, statusText: 'No Content' });
+    await expect(reply).resolves.toBeNull();
+  });
+
   it('reads a garment with its versions', async () => {
     const info = { id: 'abc', created: 'now', current_version: 2, versions: [VERSION, VERSION] };
     const reply = firstValueFrom(api.garment('abc'));

@@ -51,6 +51,12 @@ export class ApiService {
     return this.call(this.http.get<GarmentInfo>(`${API}/garments/${encodeURIComponent(id)}`));
   }
 
+  /** Removes a garment and all its versions from the server. */
+  deleteGarment(id: string): Observable<void> {
+    const url = `${API}/garments/${encodeURIComponent(id)}`;
+    return this.call(this.http.delete<void>(url));
+  }
+
   /** A mesh file, by one of the URLs in `GarmentVersion.files`. */
   meshFile(url: string): Observable<Blob> {
     return this.call(this.http.get(url, { responseType: 'blob' }));

@@ -55,6 +55,7 @@ class FakeApi {
     }),
   );
   meshFile = vi.fn((url: string): Observable<Blob> => of(new Blob([url])));
+  deleteGarment = vi.fn((): Observable<void> => of(undefined));
 }
 
 describe('GarmentStore', () => {
@@ -381,6 +382,45 @@ describe('GarmentStore', () => {
     expect(reloaded.mesh()).toBe(shown);
     expect(reloaded.made().map((g) => g.id)).toEqual(['g1']);
     expect(JSON.parse(memory.get(GARMENTS_KEY)!).map((g: { id: string }) => g.id)).toEqual(['g1']);
+  });
+
+  it('deletes the garment on show: off the server, off the list, off the screen', async () => {
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    store.startNew();
+    const second = { ...version(1), id: 'g2', created: '2026-12-25T11:00:00Z' };
+    api.createGarment.mockReturnValueOnce(of(second));
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+
+    await store.deleteGarment();
+    expect(api.deleteGarment).toHaveBeenCalledWith('g2');
+    expect(store.garment()).toBeNull();
+    expect(store.mesh()).toBeNull();
+    expect([store.versions(), store.editing()]).toEqual([0, false]);
+    expect(store.made().map((g) => g.id)).toEqual(['g1']);
+    expect(memory.has(GARMENT_KEY)).toBe(false);
+    expect(memory.has(VIEW_KEY)).toBe(false);
+    await store.deleteGarment(); // nothing on show: nothing to delete
+    expect(api.deleteGarment).toHaveBeenCalledTimes(1);
+
+    // Deleted elsewhere already: it goes all the same. A server that cannot be reached keeps it.
+    await store.open('g1');
+    api.deleteGarment.mockReturnValueOnce(
+      throwError(() => new ApiError("No garment 'g1'.", 404, 'not_found')),
+    );
+    await store.deleteGarment();
+    expect(store.garment()).toBeNull();
+    expect(store.error()).toBeNull();
+    expect(store.made()).toEqual([]);
+    await store.save(SKETCH);
+    api.deleteGarment.mockReturnValueOnce(
+      throwError(() => new ApiError('The server cannot be reached.', 0, 'network')),
+    );
+    await store.deleteGarment();
+    expect(store.error()).toBe('Deleting the garment failed. The server cannot be reached.');
+    expect(store.garment()?.id).toBe('g1');
+    expect(store.made().map((g) => g.id)).toEqual(['g1']);
   });
 
   it('forgets a remembered garment the server no longer has, and says why it cannot open one', async () => {

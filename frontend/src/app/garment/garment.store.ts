@@ -187,6 +187,24 @@ export class GarmentStore {
     });
   }
 
+  /** Deletes the garment on show from the server, with all its versions, and takes it off
+   * "Your garments"; the viewer is then empty and the next Save generates a new garment. */
+  deleteGarment(): Promise<void> {
+    const garment = this.garment();
+    if (!garment) return Promise.resolve();
+    return this.run('Deleting the garment', async () => {
+      try {
+        await firstValueFrom(this.api.deleteGarment(garment.id));
+      } catch (error) {
+        if (!(error instanceof ApiError && error.status === 404)) throw error;
+      }
+      this.forget(garment.id);
+      this.shownMesh.set(null);
+      this.newest.set(0);
+      this.editView.set(null);
+    });
+  }
+
   /** Leaves editing: the next Save generates a new garment. */
   startNew(): void {
     this.editView.set(null);

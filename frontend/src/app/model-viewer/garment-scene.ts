@@ -139,6 +139,16 @@ export class GarmentScene implements ViewerScene {
     return true;
   }
 
+  clear(): void {
+    this.latest++;
+    if (this.garment) {
+      this.scene.remove(this.garment);
+      this.garment.geometry.dispose();
+      this.garment = null;
+    }
+    this.render();
+  }
+
   dispose(): void {
     this.latest++;
     this.resizer.disconnect();

@@ -33,6 +33,7 @@ describe('ModelViewer', () => {
       cameraJson: vi.fn(() => CAMERA),
       key: vi.fn((key: string) => key === 'ArrowLeft'),
       view: vi.fn(),
+      clear: vi.fn(),
       dispose: vi.fn(),
     };
     TestBed.configureTestingModule({
@@ -100,6 +101,17 @@ describe('ModelViewer', () => {
     fixture.componentRef.setInput('task', 'Editing the garment');
     await fixture.whenStable();
     expect(button('Previous version').disabled).toBe(true);
+  });
+
+  it('is empty again when the garment is taken away (deleted)', async () => {
+    await show(2);
+    fixture.componentRef.setInput('mesh', null);
+    await fixture.whenStable();
+    expect(scene.clear).toHaveBeenCalledTimes(1);
+    expect(canvas().dataset['version']).toBeUndefined();
+    expect(host.querySelector('.facts')).toBeNull();
+    expect(host.querySelector('.hint')?.textContent).toContain('Draw a garment');
+    expect(button('Capture').disabled).toBe(true);
   });
 
   it("sends the scene's camera on Capture, by button and by C", async () => {

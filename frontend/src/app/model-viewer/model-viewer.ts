@@ -107,7 +107,8 @@ export class ModelViewer {
     effect(() => {
       const scene = this.scene();
       const mesh = this.mesh();
-      if (scene && mesh) untracked(() => this.display(scene, mesh));
+      if (!scene) return;
+      untracked(() => (mesh ? this.display(scene, mesh) : this.empty(scene)));
     });
     inject(DestroyRef).onDestroy(() => this.scene()?.dispose());
   }
@@ -154,6 +155,14 @@ export class ModelViewer {
     event.preventDefault();
     if (command === 'capture') this.requestCapture();
     else this.requestSave();
+  }
+
+  /** No garment (none yet, or the one on show was deleted). */
+  private empty(scene: ViewerScene): void {
+    if (this.shown() === null) return;
+    scene.clear();
+    this.shown.set(null);
+    this.problem.set(null);
   }
 
   private async display(scene: ViewerScene, mesh: ShownMesh): Promise<void> {

@@ -15,6 +15,8 @@ export interface ViewerScene {
   key(key: string): boolean;
   /** Turns the camera to a named view of the garment (the front, or its left side), framed. */
   view(which: NamedView): void;
+  /** Takes the garment off the screen (it was deleted); a show still loading is dropped. */
+  clear(): void;
   dispose(): void;
 }
 
