@@ -155,6 +155,12 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
     wait_for_version(page, 2)
     assert [p.post_data_json for p in posts[-2:]] == [{"version": 1}, {"version": 2}]
     assert all(p.url.endswith(f"/garments/{edited_version['id']}/reset") for p in posts[-2:])
+    page.locator(VIEWER).focus()  # and by Page Up / Page Down on the 3D view
+    page.keyboard.press("PageUp")
+    wait_for_version(page, 1)
+    page.keyboard.press("PageDown")
+    wait_for_version(page, 2)
+    assert [p.post_data_json for p in posts[-2:]] == [{"version": 1}, {"version": 2}]
 
     # A reload of the page opens the same garment at the version on show.
     with page.expect_request(f"**/api/garments/{edited_version['id']}") as opened:

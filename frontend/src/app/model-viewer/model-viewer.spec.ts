@@ -98,6 +98,11 @@ describe('ModelViewer', () => {
     button('Previous version').click();
     button('Next version').click();
     expect(steps).toEqual(['next', 'previous']);
+    const pageUp = new KeyboardEvent('keydown', { key: 'PageUp', cancelable: true });
+    canvas().dispatchEvent(pageUp);
+    canvas().dispatchEvent(new KeyboardEvent('keydown', { key: 'PageDown' })); // none after 3
+    expect(steps).toEqual(['next', 'previous', 'previous']);
+    expect(pageUp.defaultPrevented).toBe(true);
     fixture.componentRef.setInput('task', 'Editing the garment');
     await fixture.whenStable();
     expect(button('Previous version').disabled).toBe(true);

@@ -144,7 +144,13 @@ export class ModelViewer {
   }
 
   protected onCanvasKey(event: KeyboardEvent): void {
-    if (!event.ctrlKey && !event.metaKey && !event.altKey && this.scene()?.key(event.key)) {
+    if (event.ctrlKey || event.metaKey || event.altKey) return;
+    if (event.key === 'PageUp' || event.key === 'PageDown') {
+      // The versions, as the arrows beside Reset step them.
+      event.preventDefault();
+      if (event.key === 'PageUp') this.requestPrevious();
+      else this.requestNext();
+    } else if (this.scene()?.key(event.key)) {
       event.preventDefault();
     }
   }
