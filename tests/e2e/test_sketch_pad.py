@@ -145,13 +145,15 @@ def test_decode_reads_what_the_pad_sends() -> None:
 
 def test_a_reload_brings_the_drawing_back_and_clear_forgets_it(page: Page) -> None:
     """Nothing drawn is lost to a reload: the page comes back as drawn (one undoable page, Save
-    ready); a cleared page stays clear."""
+    ready), Follow my lines as it was set; a cleared page stays clear."""
     draw(page, [LINE])
     drawn = pad_pixels(page)
+    page.get_by_label("Follow my lines").check()
     page.reload()
     page.get_by_role("button", name="Brush").wait_for()
     expect(page.get_by_role("button", name="Save", exact=True)).to_be_enabled()
     np.testing.assert_array_equal(pad_pixels(page), drawn)
+    expect(page.get_by_label("Follow my lines")).to_be_checked()
     page.keyboard.press("Control+z")
     assert pad_pixels(page).min() == 255, "the restored drawing is not one undoable page"
     page.keyboard.press("Control+Shift+z")

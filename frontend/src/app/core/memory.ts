@@ -2,12 +2,13 @@ import { InjectionToken } from '@angular/core';
 
 /** What the browser remembers across reloads of the page, each under its key: the garment on
  * show (its id), the garments made in this browser (ids and times), the captured view Save
- * edits from (its camera JSON) and the Sketch Pad's drawing (a PNG data URL and its page
- * size). The garments themselves are kept by the server. */
+ * edits from (its camera JSON), the Sketch Pad's drawing (a PNG data URL and its page size)
+ * and whether Follow my lines is ticked. The garments themselves are kept by the server. */
 export const GARMENT_KEY = 'sketch2cloth.garment';
 export const GARMENTS_KEY = 'sketch2cloth.garments';
 export const VIEW_KEY = 'sketch2cloth.view';
 export const SKETCH_KEY = 'sketch2cloth.sketch';
+export const FIT_KEY = 'sketch2cloth.fit';
 
 /**
  * Where the app remembers them: the browser's localStorage, or null where the browser keeps

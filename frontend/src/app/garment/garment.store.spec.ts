@@ -4,7 +4,7 @@ import { Observable, Subject, of, throwError } from 'rxjs';
 import { ApiError } from '../core/api-error';
 import { CameraJson, EditReport, GarmentInfo, GarmentVersion } from '../core/api.models';
 import { ApiService } from '../core/api.service';
-import { APP_MEMORY, GARMENTS_KEY, GARMENT_KEY, VIEW_KEY } from '../core/memory';
+import { APP_MEMORY, FIT_KEY, GARMENTS_KEY, GARMENT_KEY, VIEW_KEY } from '../core/memory';
 import { TRAINING_FRONT } from '../core/views';
 import { GarmentStore } from './garment.store';
 
@@ -110,12 +110,18 @@ describe('GarmentStore', () => {
     expect(store.error()).toBeNull();
   });
 
-  it('fits new garments to the lines only when told to', async () => {
+  it('fits new garments to the lines only when told to, and remembers being told', async () => {
     await store.save(SKETCH);
     expect(api.createGarment).toHaveBeenCalledWith(SKETCH, false);
     store.fitToLines.set(true);
     await store.save(SKETCH);
     expect(api.createGarment).toHaveBeenLastCalledWith(SKETCH, true);
+    TestBed.tick();
+    expect(memory.get(FIT_KEY)).toBe('true');
+    expect(pageStore().fitToLines()).toBe(true);
+    TestBed.inject(GarmentStore).fitToLines.set(false);
+    TestBed.tick();
+    expect(memory.has(FIT_KEY)).toBe(false);
   });
 
   it('edits with the captured camera once a view was captured', async () => {

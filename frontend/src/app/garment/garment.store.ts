@@ -1,4 +1,4 @@
-import { Injectable, computed, inject, signal } from '@angular/core';
+import { Injectable, computed, effect, inject, signal } from '@angular/core';
 import { firstValueFrom } from 'rxjs';
 
 import { ApiError, describeError } from '../core/api-error';
@@ -6,6 +6,7 @@ import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
 import { ApiService } from '../core/api.service';
 import {
   APP_MEMORY,
+  FIT_KEY,
   GARMENTS_KEY,
   GARMENT_KEY,
   MAX_MADE,
@@ -84,10 +85,16 @@ export class GarmentStore {
   /** What the last edit did, in plain words; cleared whenever an action starts. */
   readonly notice = this.remark.asReadonly();
   /** Whether a new garment's code is also fitted to the drawing's lines after it is generated
-   * (a few seconds more); the Sketch Pad's "Follow my lines" box. Off at first: every garment's
+   * (a few seconds more); the Sketch Pad's "Follow my lines" box, remembered across reloads.
+   * Off at first: every garment's
    * outline already follows the drawing (the server's silhouette warp), and on clean sketches
    * the plain garments lie closer to the truth than fitted ones (models/MODEL_CARD.md). */
-  readonly fitToLines = signal(false);
+  readonly fitToLines = signal(recall(this.memory, FIT_KEY) === 'true');
+
+  constructor() {
+    // Follow my lines stays as the person set it across reloads.
+    effect(() => remember(this.memory, FIT_KEY, this.fitToLines() ? 'true' : null));
+  }
 
   /** Save of the Sketch Pad: generates a garment, or after a Capture edits it from that view.
    * A view captured from the side (the viewer's Side button) holds the front the person drew,
