@@ -117,6 +117,7 @@ export class GarmentStore {
     return this.run(label, async () => {
       const created = await firstValueFrom(this.api.createGarment(sketch, fit));
       await this.show(created, true);
+      this.setEditView(null); // one remembered from a garment a reload could not open
       this.addMade({ id: created.id, created: created.created });
     });
   }
@@ -128,8 +129,7 @@ export class GarmentStore {
     return this.run('Capturing the view', async () => {
       const png = await firstValueFrom(this.api.capture(garment.id, camera));
       this.capturedContour.set(await createImageBitmap(png));
-      this.editView.set(camera);
-      remember(this.memory, VIEW_KEY, JSON.stringify(camera));
+      this.setEditView(camera);
     });
   }
 
@@ -142,14 +142,14 @@ export class GarmentStore {
    * they were made); the next edit starts from it and is stored as a new version. */
   previous(): Promise<void> {
     const garment = this.garment();
-    if (!garment || garment.version <= 1) return Promise.resolve();
+    if (!garment || !this.hasPrevious()) return Promise.resolve();
     return this.goTo(garment.version - 1, `Going back to version ${garment.version - 1}`);
   }
 
   /** Steps on to the version after the one on show. */
   next(): Promise<void> {
     const garment = this.garment();
-    if (!garment || garment.version >= this.newest()) return Promise.resolve();
+    if (!garment || !this.hasNext()) return Promise.resolve();
     return this.goTo(garment.version + 1, `Going on to version ${garment.version + 1}`);
   }
 
@@ -163,11 +163,8 @@ export class GarmentStore {
     const view = recallJson<CameraJson>(this.memory, VIEW_KEY);
     return this.run('Opening your last garment', async () => {
       if (!(await this.load(id))) return;
-      if (view) {
-        // A view captured before the reload: Save edits from it, as the Sketch Pad shows it.
-        this.editView.set(view);
-        remember(this.memory, VIEW_KEY, JSON.stringify(view));
-      }
+      // A view captured before the reload: Save edits from it, as the Sketch Pad shows it.
+      this.setEditView(view);
     });
   }
 
@@ -180,7 +177,7 @@ export class GarmentStore {
         const gone = 'It is no longer on the server, so it was taken off your garments.';
         throw new ApiError(gone, 404, 'not_found');
       }
-      this.editView.set(null); // a view captured of the other garment
+      this.setEditView(null); // a view captured of the other garment
     });
   }
 
@@ -208,14 +205,13 @@ export class GarmentStore {
       this.forget(garment.id);
       this.shownMesh.set(null);
       this.newest.set(0);
-      this.editView.set(null);
+      this.setEditView(null);
     });
   }
 
   /** Leaves editing: the next Save generates a new garment. */
   startNew(): void {
-    this.editView.set(null);
-    remember(this.memory, VIEW_KEY, null);
+    this.setEditView(null);
   }
 
   dismissError(): void {
@@ -280,8 +276,13 @@ export class GarmentStore {
     const same = this.garment()?.id === version.id;
     this.shownMesh.set({ version, glb, frame });
     this.newest.set(same ? Math.max(this.newest(), version.version) : version.version);
-    if (!same) remember(this.memory, VIEW_KEY, null);
     remember(this.memory, GARMENT_KEY, version.id);
+  }
+
+  /** The view Save edits from, remembered with it for a reload. */
+  private setEditView(view: CameraJson | null): void {
+    this.editView.set(view);
+    remember(this.memory, VIEW_KEY, view && JSON.stringify(view));
   }
 
   private async run(label: string, work: () => Promise<void>): Promise<void> {
