@@ -429,6 +429,7 @@ def _lifecycle(api: ApiClient) -> None:
 
     garment = api("GET", f"/api/garments/{gid}").json
     assert garment["current_version"] == 1 and [v["version"] for v in garment["versions"]] == [1]
+    assert garment["name"] is None and body["name"] is None  # none was given
 
     for fmt, url in body["files"].items():
         mesh = api("GET", url)
@@ -531,6 +532,52 @@ def test_reset_to_a_named_version_and_edit_from_it(tmp_path, doc):
         assert api.json("POST", f"/api/garments/{gid}/reset", {"version": 4}).status == 200
         first = api("POST", f"/api/garments/{gid}/reset", body, ctype)
         assert first.status == 200 and first.json["version"] == 1, (body, ctype)
+
+
+def test_a_garment_is_named_when_made_or_later_and_its_downloads_carry_the_name(api):
+    """A name given with the sketch (a form field or JSON) or later (PATCH) is kept, tidied,
+    in every answer about the garment and in its downloads' file names; null removes it; a
+    name that is no text, empty, too long or holds control characters is a 400 that changes
+    nothing."""
+    made = api.upload(sketch_png(), name="  Summer   dress ")
+    assert made.status == 201 and made.json["name"] == "Summer dress"
+    gid = made.json["id"]
+    assert api("GET", f"/api/garments/{gid}").json["name"] == "Summer dress"
+    obj = api("GET", made.json["files"]["obj"]).headers["Content-Disposition"]
+    assert obj == 'attachment; filename="Summer dress-v1.obj"'
+    plain = api.json("POST", "/api/garments",
+                     {"sketch": base64.b64encode(sketch_png()).decode(), "name": None})
+    assert plain.status == 201 and plain.json["name"] is None
+    assert api.upload(sketch_png(), name="").json["name"] is None  # a form's empty field
+
+    renamed = api.json("PATCH", f"/api/garments/{gid}", {"name": "Robe d'été: 2/3"})
+    assert renamed.status == 200 and renamed.json["name"] == "Robe d'été: 2/3"
+    assert renamed.json["current_version"] == 1 and len(renamed.json["versions"]) == 1
+    glb = api("GET", f"/api/garments/{gid}/mesh.glb?version=1").headers["Content-Disposition"]
+    assert glb == ("attachment; filename=\"Robe d'ete- 2-3-v1.glb\"; "
+                   "filename*=UTF-8''Robe%20d%27%C3%A9t%C3%A9-%202-3-v1.glb")
+    front, shot = _front_view_sketch(api, gid)
+    edited = api.json("POST", f"/api/garments/{gid}/edit",
+                      {"sketch": shot, "camera": front, "steps": 3})
+    assert edited.json["name"] == "Robe d'été: 2/3"
+    assert api("POST", f"/api/garments/{gid}/reset").json["name"] == "Robe d'été: 2/3"
+
+    for body, message in [({"name": 3}, "text"), ({"name": " "}, "empty"),
+                          ({"name": "x" * 81}, "at most 80"), ({"name": "a\nb\x07"}, "control"),
+                          ({}, "needs 'name'"), ({"name": "x", "id": "y"}, "only the name")]:
+        bad = api.json("PATCH", f"/api/garments/{gid}", body)
+        assert bad.status == 400 and message in bad.json["error"]["message"], body
+    assert api("PATCH", f"/api/garments/{gid}", b"name=x", "text/plain").status == 415
+    assert api("PATCH", f"/api/garments/{gid}", b"[1]", "application/json").status == 400
+    assert api.json("PATCH", f"/api/garments/{'A' * 22}", {"name": "x"}).status == 404
+    refused = api.upload(sketch_png(), name="\u202egpj.obj")
+    assert refused.status == 400 and "control" in refused.json["error"]["message"]
+    assert api("GET", f"/api/garments/{gid}").json["name"] == "Robe d'été: 2/3"
+
+    cleared = api.json("PATCH", f"/api/garments/{gid}", {"name": None})
+    assert cleared.status == 200 and cleared.json["name"] is None
+    ply = api("GET", f"/api/garments/{gid}/mesh.ply").headers["Content-Disposition"]
+    assert ply == f'attachment; filename="garment-{gid}-v1.ply"'
 
 
 def _front_view_sketch(api: ApiClient, gid: str) -> tuple[dict, str]:

@@ -18,10 +18,12 @@ import pytest
 
 from sketch2cloth.server.store import (
     ID_PATTERN,
+    MAX_NAME_LENGTH,
     GarmentNotFoundError,
     GarmentStore,
     StoreValueError,
     VersionNotFoundError,
+    clean_name,
     is_valid_id,
     new_id,
 )
@@ -97,6 +99,45 @@ def test_a_side_view_is_kept_beside_the_sketch_and_old_records_have_none(store):
     with pytest.raises(StoreValueError, match="side_format"):
         store.create(*_mesh(), side=b"GIF89a", side_format="GIF")
     assert len(list((store.root / "garments").iterdir())) == 2  # nothing of the refused one
+
+
+def test_a_name_is_kept_through_edits_resets_and_reopening_and_can_change(store):
+    record = store.create(*_mesh(), name="  Summer\tdress \n ")
+    assert record.name == "Summer dress"  # as clean_name tidies it
+    store.add_version(record.id, *_mesh(6), source="edit")
+    assert store.set_current(record.id, 1).name == "Summer dress"
+    assert GarmentStore(store.root).get(record.id).name == "Summer dress"
+    renamed = store.rename(record.id, "Robe d'été · 夏")
+    assert renamed.name == "Robe d'été · 夏" and renamed.current == 1
+    assert len(renamed.versions) == 2 and GarmentStore(store.root).get(record.id) == renamed
+    with pytest.raises(StoreValueError, match="empty"):
+        store.rename(record.id, "   ")
+    assert store.get(record.id).name == "Robe d'été · 夏"  # a refused name changes nothing
+    assert store.rename(record.id, None).name is None
+    meta = json.loads((store.root / "garments" / record.id / "meta.json").read_text())
+    assert "name" not in meta  # an unnamed garment's record is as records always were
+    with pytest.raises(GarmentNotFoundError):
+        store.rename(new_id(), "x")
+    with pytest.raises(StoreValueError, match="text"):
+        store.create(*_mesh(), name=5)
+    assert len(list((store.root / "garments").iterdir())) == 1  # nothing of the refused one
+
+
+@pytest.mark.parametrize("raw, message", [
+    (7, "text"), (["a"], "text"), ("", "empty"), (" \t\n", "empty"),
+    ("x" * (MAX_NAME_LENGTH + 1), "at most"), ("a\x00b", "control"), ("a\x1bb", "control"),
+    ("evil\u202egpj.exe", "control"), ("\ud800", "control"),
+])
+def test_names_the_store_refuses(raw, message):
+    with pytest.raises(StoreValueError, match=message):
+        clean_name(raw)
+
+
+def test_names_the_store_keeps():
+    assert clean_name(None) is None
+    assert clean_name("x" * MAX_NAME_LENGTH) == "x" * MAX_NAME_LENGTH
+    assert clean_name("  a " + " " * 200 + "b  ") == "a b"  # tidied before it is measured
+    assert clean_name("👩\u200d🎨 coat") == "👩\u200d🎨 coat"  # an emoji's joiner is no control
 
 
 def test_versions_and_reset(store):

@@ -8,7 +8,10 @@ own, so any number of them can serve one store.
 from __future__ import annotations
 
 import json
+import re
 import time
+import unicodedata
+import urllib.parse
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -34,7 +37,13 @@ from sketch2cloth.server.config import MAX_HELD_VIEWS, MIN_RESOLUTION
 from sketch2cloth.server.errors import ApiError
 from sketch2cloth.server.gate import GateBusyError
 from sketch2cloth.server.openapi import MESH_MEDIA_TYPES, openapi_document
-from sketch2cloth.server.store import GarmentNotFoundError, GarmentRecord, VersionRecord
+from sketch2cloth.server.store import (
+    GarmentNotFoundError,
+    GarmentRecord,
+    StoreValueError,
+    VersionRecord,
+    clean_name,
+)
 from sketch2cloth.server.uploads import (
     json_body,
     json_field,
@@ -85,6 +94,14 @@ def _flag(raw: Any, name: str) -> bool:
     raise ApiError(400, "bad_request", f"{name} must be true or false, got {raw!r}")
 
 
+def _name(raw: Any) -> str | None:
+    """A garment's name as sent (text; None or absent: no name), tidied as the store keeps it."""
+    try:
+        return clean_name(raw)
+    except StoreValueError as error:
+        raise ApiError(400, "bad_request", str(error)) from None
+
+
 def _version_number(raw: str | None) -> int | None:
     if raw is None:
         return None
@@ -109,7 +126,30 @@ def _version_json(garment_id: str, version: VersionRecord) -> dict[str, Any]:
 
 
 def _garment_version_json(record: GarmentRecord, number: int | None = None) -> dict[str, Any]:
-    return {"id": record.id, **_version_json(record.id, record.version(number))}
+    return {"id": record.id, "name": record.name,
+            **_version_json(record.id, record.version(number))}
+
+
+def _garment_json(record: GarmentRecord) -> dict[str, Any]:
+    return {"id": record.id, "name": record.name, "created": record.created,
+            "current_version": record.current,
+            "versions": [_version_json(record.id, v) for v in record.versions],
+            "files": _files(record.id, None)}
+
+
+def _attachment(record: GarmentRecord, number: int, fmt: str) -> str:
+    """The Content-Disposition of a mesh download: the garment's name (characters a file name
+    cannot hold made dashes) and the version, or its id for a garment with no name. A name
+    beyond ASCII is sent as RFC 6266's ``filename*`` beside an ASCII ``filename``."""
+    stem = f"garment-{record.id}" if record.name is None else (
+        re.sub(r'[\\/:*?"<>|%;]+', "-", record.name).strip(" .-") or "garment")
+    full = f"{stem}-v{number}.{fmt}"
+    simple = unicodedata.normalize("NFKD", full).encode("ascii", "ignore").decode()
+    simple = re.sub(r"[^A-Za-z0-9._ '()+,!&-]+", "_", simple)
+    header = f'attachment; filename="{simple}"'
+    if simple != full:
+        header += f"; filename*=UTF-8''{urllib.parse.quote(full, safe='')}"
+    return header
 
 
 @contextmanager
@@ -205,6 +245,8 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
     side = optional_image(request, fields, "side")
     resolution = _resolution(fields.get("resolution"))
     fit = _flag(fields.get("fit"), "fit")
+    name = fields.get("name")
+    name = None if name == "" else _name(name)  # a form's empty field: no name
     with _model_errors("no garment surface could be extracted from this sketch ({}); try a "
                        "clearer drawing"), services.gate.turn() as waited:
         views = {} if side is None else {"side": side.data}  # plain requests pass none
@@ -229,7 +271,8 @@ def create_garment() -> tuple[Response, int, dict[str, str]]:
     record = services.store.create(garment.vertices, garment.faces, garment.latent,
                                    sketch=upload.data, sketch_format=upload.format, info=info,
                                    side=None if side is None else side.data,
-                                   side_format=None if side is None else side.format)
+                                   side_format=None if side is None else side.format,
+                                   name=name)
     body = _garment_version_json(record)
     body["timings"] = {**timings, "store": time.perf_counter() - t,
                        "request": time.perf_counter() - start}
@@ -242,11 +285,30 @@ def get_garment(garment_id: str) -> Response:
         record = _services().store.get(garment_id)
     except GarmentNotFoundError as error:
         raise _not_found(error) from None
-    return jsonify({
-        "id": record.id, "created": record.created, "current_version": record.current,
-        "versions": [_version_json(record.id, v) for v in record.versions],
-        "files": _files(record.id, None),
-    })
+    return jsonify(_garment_json(record))
+
+
+@bp.patch("/garments/<garment_id>")
+def rename_garment(garment_id: str) -> Response:
+    store = _services().store
+    try:
+        store.get(garment_id)
+    except GarmentNotFoundError as error:
+        raise _not_found(error) from None
+    body = json_body(request)
+    if "name" not in body:
+        raise ApiError(400, "bad_request", "the JSON body needs 'name': the garment's new "
+                       "name, or null to remove it")
+    others = sorted(set(body) - {"name"})
+    if others:
+        raise ApiError(400, "bad_request", f"only the name can be changed, not "
+                       f"{', '.join(repr(k) for k in others)}")
+    name = _name(body["name"])
+    try:
+        record = store.rename(garment_id, name)
+    except GarmentNotFoundError as error:  # deleted meanwhile
+        raise _not_found(error) from None
+    return jsonify(_garment_json(record))
 
 
 @bp.delete("/garments/<garment_id>")
@@ -260,13 +322,14 @@ def delete_garment(garment_id: str) -> tuple[str, int]:
 
 def _mesh(garment_id: str, fmt: str) -> Response:
     number = _version_number(request.args.get("version"))
+    store = _services().store
     try:
-        version, data = _services().store.mesh_file(garment_id, fmt, number, export_bytes)
+        version, data = store.mesh_file(garment_id, fmt, number, export_bytes)
+        record = store.get(garment_id)
     except GarmentNotFoundError as error:
         raise _not_found(error) from None
     response = Response(data, mimetype=MESH_MEDIA_TYPES[fmt])
-    response.headers["Content-Disposition"] = (
-        f'attachment; filename="garment-{garment_id}-v{version.number}.{fmt}"')
+    response.headers["Content-Disposition"] = _attachment(record, version.number, fmt)
     # A version never changes: pinned URLs may be cached for good, the current one revalidated.
     response.set_etag(f"{garment_id}-v{version.number}-{fmt}")
     response.cache_control.no_cache = number is None

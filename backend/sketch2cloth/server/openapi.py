@@ -20,7 +20,7 @@ from sketch2cloth.pipeline import (
 )
 from sketch2cloth.render.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE, PROJECTIONS
 from sketch2cloth.server.config import MAX_HELD_VIEWS, MIN_RESOLUTION
-from sketch2cloth.server.store import ID_PATTERN
+from sketch2cloth.server.store import ID_PATTERN, MAX_NAME_LENGTH
 
 MESH_MEDIA_TYPES = {"obj": "model/obj", "glb": "model/gltf-binary",
                     "ply": "application/octet-stream"}
@@ -102,6 +102,13 @@ _PARENT_PROPERTY = {"parent": {
     "type": "integer", "minimum": 1,
     "description": "present for an edit: the version it was made from (the current one when "
                    "it was made; a reset to a version makes edits branch from it)"}}
+_NAME = {"type": ["string", "null"], "maxLength": MAX_NAME_LENGTH,
+         "description": "what the person calls the garment (null: no name): runs of spaces "
+                        "made one, the ends trimmed; it names its downloads"}
+_NAME_FIELD = {"type": ["string", "null"], "maxLength": MAX_NAME_LENGTH,
+               "description": "optional: a name for the garment (at most "
+                              f"{MAX_NAME_LENGTH} characters, no control characters); "
+                              "PATCH /api/garments/{id} changes it later"}
 _VERSION_ALL = {**_VERSION_PROPERTIES, **_PARENT_PROPERTY, **_READING_PROPERTY,
                 **_FIT_PROPERTY, **_SIDE_PROPERTY, **_OPENING_PROPERTY}
 
@@ -164,16 +171,17 @@ SCHEMAS: dict[str, Any] = {
     "Version": {"type": "object", "required": list(_VERSION_PROPERTIES),
                 "additionalProperties": False, "properties": _VERSION_ALL},
     "GarmentVersion": {
-        "type": "object", "required": ["id", *_VERSION_PROPERTIES],
+        "type": "object", "required": ["id", "name", *_VERSION_PROPERTIES],
         "additionalProperties": False,
-        "properties": {"id": _ref("GarmentId"), **_VERSION_ALL},
+        "properties": {"id": _ref("GarmentId"), "name": _NAME, **_VERSION_ALL},
         "description": "one version of a garment, with the garment's id",
     },
     "Garment": {
         "type": "object", "additionalProperties": False,
-        "required": ["id", "created", "current_version", "versions", "files"],
+        "required": ["id", "name", "created", "current_version", "versions", "files"],
         "properties": {
             "id": _ref("GarmentId"),
+            "name": _NAME,
             "created": {"type": "string", "format": "date-time"},
             "current_version": {"type": "integer", "minimum": 1},
             "versions": {"type": "array", "items": _ref("Version"), "minItems": 1},
@@ -227,11 +235,17 @@ SCHEMAS: dict[str, Any] = {
         },
     },
     "EditedVersion": {
-        "type": "object", "required": ["id", *_VERSION_PROPERTIES, "edit"],
+        "type": "object", "required": ["id", "name", *_VERSION_PROPERTIES, "edit"],
         "additionalProperties": False,
-        "properties": {"id": _ref("GarmentId"), **_VERSION_ALL,
+        "properties": {"id": _ref("GarmentId"), "name": _NAME, **_VERSION_ALL,
                        "edit": _ref("EditResult")},
         "description": "the new version an edit made, now current",
+    },
+    "RenameRequest": {
+        "type": "object", "required": ["name"], "additionalProperties": False,
+        "properties": {"name": {**_NAME, "description": "the garment's new name (at most "
+                                f"{MAX_NAME_LENGTH} characters once its spaces are tidied, "
+                                "no control characters), or null to remove it"}},
     },
     "ResetRequest": {
         "type": "object",
@@ -275,7 +289,8 @@ SCHEMAS: dict[str, Any] = {
                        "resolution": _RESOLUTION,
                        "fit": {"type": "boolean", "default": False, "description": _FIT_FLAG},
                        "side": {"type": ["string", "null"], "description": "in base64 or a "
-                                "data URL, " + _SIDE_FIELD}},
+                                "data URL, " + _SIDE_FIELD},
+                       "name": _NAME_FIELD},
     },
     "GenerateMultipart": {
         "type": "object", "required": ["sketch"],
@@ -285,7 +300,8 @@ SCHEMAS: dict[str, Any] = {
                        "fit": {"enum": ["true", "false", "1", "0"], "default": "false",
                                "description": _FIT_FLAG},
                        "side": {"type": "string", "contentMediaType": "image/png",
-                                "description": "the image file, " + _SIDE_FIELD}},
+                                "description": "the image file, " + _SIDE_FIELD},
+                       "name": {**_NAME_FIELD, "type": "string"}},
     },
 }
 
@@ -339,7 +355,7 @@ def openapi_document() -> dict[str, Any]:
                              {"Location": {"description": "the garment's URL",
                                            "schema": {"type": "string"}}}),
                 "400": _error("malformed request: no sketch, bad base64, bad resolution, "
-                              "fit or side"),
+                              "fit, side or name"),
                 "413": _error("the body, the sketch or the side view is over 4 MB, or over "
                               "4096 pixels a side"),
                 "415": _error("not multipart or JSON, or the sketch is not PNG, JPEG or WebP"),
@@ -353,6 +369,21 @@ def openapi_document() -> dict[str, Any]:
                 "operationId": "getGarment", "tags": ["garments"],
                 "summary": "the garment's metadata and its versions", "parameters": [_ID],
                 "responses": {"200": _json("the garment", _ref("Garment")), "404": _NOT_FOUND},
+            },
+            "patch": {
+                "operationId": "renameGarment", "tags": ["garments"],
+                "summary": "name the garment (or remove its name)", "parameters": [_ID],
+                "requestBody": {"required": True, "content": {
+                    "application/json": {"schema": _ref("RenameRequest")}}},
+                "responses": {
+                    "200": _json("the garment, with its new name", _ref("Garment")),
+                    "400": _error("the body is not a JSON object with only 'name', or the name "
+                                  "is not text or null, empty, too long or holds control "
+                                  "characters"),
+                    "404": _NOT_FOUND,
+                    "413": _error("the body is too large"),
+                    "415": _error("the body is not JSON"),
+                },
             },
             "delete": {
                 "operationId": "deleteGarment", "tags": ["garments"],

@@ -2,7 +2,8 @@
 
 Layout under the store folder::
 
-    garments/<id>/meta.json          id, creation time, current version, the versions' records
+    garments/<id>/meta.json          id, creation time, name, current version, the versions'
+                                     records
     garments/<id>/v<N>.npz           version N's mesh: vertices (V, 3) float64, faces (F, 3)
                                      int64, latent (L,) float32
     garments/<id>/v<N>-sketch.<ext>  the sketch version N was made from, as uploaded
@@ -36,9 +37,10 @@ import os
 import re
 import secrets
 import shutil
+import unicodedata
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -52,6 +54,13 @@ SKETCH_EXTENSIONS = {"PNG": "png", "JPEG": "jpg", "WEBP": "webp"}
 
 META_FORMAT = "sketch2cloth-garment"
 META_FORMAT_VERSION = 1
+
+MAX_NAME_LENGTH = 80
+"""The longest name a garment may have, in characters (after its spaces are tidied)."""
+
+_BIDI_CONTROLS = frozenset("\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+"""Characters that reorder the text around them: a name holding one could show (in a list, a
+download's file name) as something else than it says."""
 
 
 class StoreError(Exception):
@@ -103,14 +112,40 @@ class VersionRecord:
                    data["info"], data.get("side"))
 
 
+def clean_name(raw: object) -> str | None:
+    """A garment's name as the store keeps it: the text with its runs of spaces, tabs and line
+    breaks made one space and its ends trimmed; None (no name) stays None.
+
+    Raises:
+        StoreValueError: not text, empty once trimmed, longer than ``MAX_NAME_LENGTH``, or
+            holding control characters.
+    """
+    if raw is None:
+        return None
+    if not isinstance(raw, str):
+        raise StoreValueError(f"a name must be text, got {type(raw).__name__}")
+    name = " ".join(raw.split())
+    if not name:
+        raise StoreValueError("a name must not be empty (null removes it)")
+    if len(name) > MAX_NAME_LENGTH:
+        raise StoreValueError(f"a name must be at most {MAX_NAME_LENGTH} characters, got "
+                              f"{len(name)}")
+    if any(unicodedata.category(c) in ("Cc", "Cs") or c in _BIDI_CONTROLS for c in name):
+        raise StoreValueError("a name must not hold control characters")
+    return name
+
+
 @dataclass(frozen=True)
 class GarmentRecord:
-    """A garment's metadata: its id, creation time, current version and all versions."""
+    """A garment's metadata: its id, creation time, current version and all versions, and
+    the name a person gave it (None: none; records written before names were kept have
+    none)."""
 
     id: str
     created: str
     current: int
     versions: tuple[VersionRecord, ...]
+    name: str | None = None
 
     def version(self, number: int | None = None) -> VersionRecord:
         """Version ``number`` (the current one if None); VersionNotFoundError if absent."""
@@ -121,9 +156,12 @@ class GarmentRecord:
         raise VersionNotFoundError(f"garment {self.id} has no version {number}")
 
     def to_json(self) -> dict:
-        return {"format": META_FORMAT, "format_version": META_FORMAT_VERSION, "id": self.id,
-                "created": self.created, "current_version": self.current,
-                "versions": [v.to_json() for v in self.versions]}
+        out = {"format": META_FORMAT, "format_version": META_FORMAT_VERSION, "id": self.id,
+               "created": self.created, "current_version": self.current,
+               "versions": [v.to_json() for v in self.versions]}
+        if self.name is not None:
+            out["name"] = self.name
+        return out
 
     @classmethod
     def from_json(cls, data: dict) -> GarmentRecord:
@@ -131,7 +169,8 @@ class GarmentRecord:
             raise StoreError(f"unknown garment metadata format {data.get('format')!r} "
                              f"{data.get('format_version')!r}")
         return cls(data["id"], data["created"], int(data["current_version"]),
-                   tuple(VersionRecord.from_json(v) for v in data["versions"]))
+                   tuple(VersionRecord.from_json(v) for v in data["versions"]),
+                   data.get("name"))
 
 
 @dataclass(frozen=True)
@@ -292,7 +331,8 @@ class GarmentStore:
     def create(self, vertices: np.ndarray, faces: np.ndarray, latent: np.ndarray, *,
                sketch: bytes | None = None, sketch_format: str | None = None,
                source: str = "sketch", info: dict | None = None,
-               side: bytes | None = None, side_format: str | None = None) -> GarmentRecord:
+               side: bytes | None = None, side_format: str | None = None,
+               name: str | None = None) -> GarmentRecord:
         """Store a new garment whose version 1 is this mesh; returns its record once durable.
 
         Args:
@@ -302,10 +342,13 @@ class GarmentStore:
             source: how version 1 was made.
             info: JSON-able details kept with version 1.
             side, side_format: the side view drawn with the sketch, as uploaded, and its format.
+            name: what the person calls it (``clean_name`` tidies it), or None.
 
         Raises:
-            StoreValueError: bad arrays, a sketch without a known format, info not JSON-able.
+            StoreValueError: bad arrays, a sketch without a known format, info not JSON-able,
+                a name ``clean_name`` refuses.
         """
+        name = clean_name(name)
         mesh = _mesh_bytes(vertices, faces, latent)
         files = {}
         for kind, data, fmt in (("sketch", sketch, sketch_format), ("side", side, side_format)):
@@ -319,7 +362,7 @@ class GarmentStore:
         created = _now()
         record = GarmentRecord(garment_id, created, 1,
                                (VersionRecord(1, created, source, sketch_name, dict(info or {}),
-                                              side_name),))
+                                              side_name),), name)
         try:
             meta = json.dumps(record.to_json(), allow_nan=False).encode()
         except (TypeError, ValueError) as error:
@@ -377,8 +420,7 @@ class GarmentStore:
             sketch_name = (None if sketch is None
                            else f"v{number}-sketch.{SKETCH_EXTENSIONS[sketch_format]}")
             version = VersionRecord(number, _now(), source, sketch_name, dict(info or {}))
-            updated = GarmentRecord(record.id, record.created, number,
-                                    record.versions + (version,))
+            updated = replace(record, current=number, versions=record.versions + (version,))
             try:
                 meta = json.dumps(updated.to_json(), allow_nan=False).encode()
             except (TypeError, ValueError) as error:
@@ -394,7 +436,21 @@ class GarmentStore:
         with self._locked(garment_id) as folder:
             record = self.get(garment_id)
             record.version(number)
-            updated = GarmentRecord(record.id, record.created, number, record.versions)
+            updated = replace(record, current=number)
+            self._replace_file(folder, "meta.json", json.dumps(updated.to_json()).encode())
+        return updated
+
+    def rename(self, garment_id: str, name: str | None) -> GarmentRecord:
+        """Give the garment a name (``clean_name`` tidies it; None removes it); returns the
+        updated record.
+
+        Raises:
+            GarmentNotFoundError: no such garment. StoreValueError: a name ``clean_name``
+                refuses (the garment keeps its name).
+        """
+        name = clean_name(name)
+        with self._locked(garment_id) as folder:
+            updated = replace(self.get(garment_id), name=name)
             self._replace_file(folder, "meta.json", json.dumps(updated.to_json()).encode())
         return updated
 
