@@ -227,3 +227,47 @@ def test_your_garments_lists_each_garment_made_here_and_opens_it_again(page: Pag
     page.get_by_role("button", name="Brush").wait_for()
     expect(garments.locator("option")).to_have_count(1)
     expect(page.locator(VIEWER)).not_to_have_attribute("data-version", re.compile("."))
+
+
+def test_a_garment_is_named_and_the_list_a_reload_and_its_download_go_by_the_name(
+        page: Page) -> None:
+    """The pencil beside "Your garments" names the garment on show (Enter keeps the name,
+    Escape does not, an empty name removes it): the list shows it, a reload keeps it (the
+    server has it) and Save Model's file is named after it."""
+    draw(page, TSHIRT)
+    with page.expect_response("**/api/garments") as created:
+        page.get_by_role("button", name="Save", exact=True).click()
+    gid = created.value.json()["id"]
+    wait_for_version(page, 1)
+    garments = page.get_by_label("Your garments")
+    rename = page.get_by_role("button", name="Rename this garment")
+
+    rename.click()
+    name = page.get_by_label("Name", exact=True)
+    expect(name).to_be_focused()
+    expect(name).to_have_attribute("placeholder", re.compile(r"^Garment 1 · "))
+    name.fill("Never kept")
+    name.press("Escape")
+    expect(garments.locator("option")).to_have_text([re.compile(r"^\s*Garment 1 · ")])
+
+    rename.click()
+    name.fill("  Summer   tee ")
+    with page.expect_response(f"**/api/garments/{gid}") as renamed:
+        name.press("Enter")
+    assert renamed.value.request.method == "PATCH" and renamed.value.status == 200
+    expect(garments.locator("option")).to_have_text(["Summer tee"])
+    assert page.request.get(f"{page.url.rstrip('/')}/api/garments/{gid}").json()["name"] == (
+        "Summer tee")
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Save Model").click()
+    assert download.value.suggested_filename == "Summer tee-v1.obj"
+
+    page.reload()
+    wait_for_version(page, 1)
+    expect(garments.locator("option")).to_have_text(["Summer tee"])
+    rename.click()
+    expect(name).to_have_value("Summer tee")
+    name.fill("")
+    with page.expect_response(f"**/api/garments/{gid}"):
+        name.press("Enter")
+    expect(garments.locator("option")).to_have_text([re.compile(r"^\s*Garment 1 · ")])

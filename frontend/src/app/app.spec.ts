@@ -110,4 +110,71 @@ describe('App', () => {
     expect(remove).toHaveBeenCalledTimes(1);
     vi.unstubAllGlobals();
   });
+
+  it('names the garment on show in place of the list: Enter keeps it, Escape does not', async () => {
+    const made = [
+      { id: 'g1', created: '2026-12-25T10:00:00Z', name: 'Summer dress' },
+      { id: 'g2', created: '2026-12-25T11:30:00Z' },
+    ];
+    const memory = new Map([[GARMENTS_KEY, JSON.stringify(made)]]);
+    TestBed.overrideProvider(APP_MEMORY, {
+      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
+    });
+    const fixture = TestBed.createComponent(App);
+    const store = TestBed.inject(GarmentStore);
+    const rename = vi.spyOn(store, 'rename').mockResolvedValue();
+    vi.spyOn(store, 'garment').mockReturnValue({ id: 'g2' } as GarmentVersion);
+    await fixture.whenStable();
+    const host = fixture.nativeElement as HTMLElement;
+    const options = () =>
+      [...host.querySelectorAll('label.made option')].map((o) => o.textContent?.trim());
+    expect(options()).toEqual(['Summer dress', expect.stringMatching(/^Garment 2 · Dec 25, /)]);
+    const button = () =>
+      host.querySelector<HTMLButtonElement>('button[aria-label="Rename this garment"]')!;
+    button().click();
+    await fixture.whenStable();
+    const input = host.querySelector<HTMLInputElement>('label.made input')!;
+    expect(host.querySelector('label.made select')).toBeNull();
+    expect(document.activeElement).toBe(input);
+    expect(input.value).toBe('');
+    expect(input.placeholder).toMatch(/^Garment 2 · Dec 25, /);
+    input.value = 'Winter coat';
+    input.dispatchEvent(new KeyboardEvent('keydown', { key: 'Escape' }));
+    await fixture.whenStable();
+    expect(rename).not.toHaveBeenCalled();
+    expect(host.querySelector('label.made select')).not.toBeNull();
+
+    button().click();
+    await fixture.whenStable();
+    const again = host.querySelector<HTMLInputElement>('label.made input')!;
+    again.value = 'Winter coat';
+    again.dispatchEvent(new KeyboardEvent('keydown', { key: 'Enter' }));
+    again.dispatchEvent(new Event('blur')); // the field closing: kept once, not twice
+    await fixture.whenStable();
+    expect(rename).toHaveBeenCalledTimes(1);
+    expect(rename).toHaveBeenCalledWith('Winter coat');
+    expect(host.querySelector('label.made input')).toBeNull();
+  });
+
+  it('asks before deleting a named garment by its name', async () => {
+    const made = [{ id: 'g1', created: '2026-12-25T10:00:00Z', name: 'Summer dress' }];
+    const memory = new Map([[GARMENTS_KEY, JSON.stringify(made)]]);
+    TestBed.overrideProvider(APP_MEMORY, {
+      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
+    });
+    const fixture = TestBed.createComponent(App);
+    const store = TestBed.inject(GarmentStore);
+    vi.spyOn(store, 'garment').mockReturnValue({ id: 'g1' } as GarmentVersion);
+    vi.spyOn(store, 'versions').mockReturnValue(1);
+    const confirm = vi.fn(() => false);
+    vi.stubGlobal('confirm', confirm);
+    await fixture.whenStable();
+    (fixture.nativeElement as HTMLElement)
+      .querySelector<HTMLButtonElement>('button[aria-label="Delete this garment"]')!
+      .click();
+    expect(confirm).toHaveBeenCalledWith(
+      'Delete "Summer dress" and its only version from the server? This cannot be undone.',
+    );
+    vi.unstubAllGlobals();
+  });
 });

@@ -39,6 +39,8 @@ export interface EditReport {
 /** One version of a garment, as create, edit and reset return it. */
 export interface GarmentVersion {
   id: string;
+  /** What the person calls the garment (null: no name). */
+  name: string | null;
   version: number;
   created: string;
   /** How it was made: 'sketch' for version 1. */
@@ -57,9 +59,14 @@ export interface GarmentVersion {
 /** A garment and every version it has, as `GET /api/garments/{id}` returns it. */
 export interface GarmentInfo {
   id: string;
+  /** What the person calls it (null: no name). */
+  name: string | null;
   created: string;
   /** The version the next edit starts from. */
   current_version: number;
-  /** Every version, oldest first; each as a `GarmentVersion` without its `id`. */
-  versions: Omit<GarmentVersion, 'id'>[];
+  /** Every version, oldest first; each as a `GarmentVersion` without its `id` and `name`. */
+  versions: Omit<GarmentVersion, 'id' | 'name'>[];
 }
+
+/** The longest name a garment may have (the server's limit). */
+export const MAX_NAME_LENGTH = 80;

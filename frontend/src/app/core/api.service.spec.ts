@@ -111,6 +111,20 @@ describe('ApiService', () => {
     await expect(reply).resolves.toBeNull();
   });
 
+  it('names a garment, or removes its name', async () => {
+    const info = { id: 'a/b', name: 'Tee', created: 'now', current_version: 1, versions: [] };
+    const named = firstValueFrom(api.renameGarment('a/b', 'Tee'));
+    const request = http.expectOne({ method: 'PATCH', url: '/api/garments/a%2Fb' });
+    expect(request.request.body).toEqual({ name: 'Tee' });
+    request.flush(info);
+    expect((await named).name).toBe('Tee');
+    const unnamed = firstValueFrom(api.renameGarment('a/b', null));
+    const again = http.expectOne({ method: 'PATCH', url: '/api/garments/a%2Fb' });
+    expect(again.request.body).toEqual({ name: null });
+    again.flush({ ...info, name: null });
+    expect((await unnamed).name).toBeNull();
+  });
+
   it('reads a garment with its versions', async () => {
     const info = { id: 'abc', created: 'now', current_version: 2, versions: [VERSION, VERSION] };
     const reply = firstValueFrom(api.garment('abc'));

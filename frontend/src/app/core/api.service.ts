@@ -51,6 +51,12 @@ export class ApiService {
     return this.call(this.http.get<GarmentInfo>(`${API}/garments/${encodeURIComponent(id)}`));
   }
 
+  /** Names a garment (null: removes its name); the server tidies the name's spaces. */
+  renameGarment(id: string, name: string | null): Observable<GarmentInfo> {
+    const url = `${API}/garments/${encodeURIComponent(id)}`;
+    return this.call(this.http.patch<GarmentInfo>(url, { name }));
+  }
+
   /** Removes a garment and all its versions from the server. */
   deleteGarment(id: string): Observable<void> {
     const url = `${API}/garments/${encodeURIComponent(id)}`;

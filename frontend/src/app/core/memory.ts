@@ -62,6 +62,8 @@ export interface MadeGarment {
   readonly id: string;
   /** When it was generated (ISO 8601, the server's `created`). */
   readonly created: string;
+  /** Its name, as the server last gave it (absent or null: none). */
+  readonly name?: string | null;
 }
 
 /** The most garments "Your garments" keeps (the oldest drop off the list, not the server). */
@@ -78,4 +80,9 @@ export function recallMade(memory: Storage | null): MadeGarment[] {
       typeof (g as MadeGarment).id === 'string' &&
       typeof (g as MadeGarment).created === 'string',
   );
+}
+
+/** How "Your garments" names a garment: its name, else its place in the list and its time. */
+export function madeLabel(made: MadeGarment, index: number, time: string): string {
+  return made.name ?? `Garment ${index + 1} · ${time}`;
 }

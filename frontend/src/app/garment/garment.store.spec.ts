@@ -1,5 +1,5 @@
 import { TestBed } from '@angular/core/testing';
-import { Observable, Subject, of, throwError } from 'rxjs';
+import { Observable, Subject, firstValueFrom, of, throwError } from 'rxjs';
 
 import { ApiError } from '../core/api-error';
 import { CameraJson, EditReport, GarmentInfo, GarmentVersion } from '../core/api.models';
@@ -14,6 +14,7 @@ const CAMERA = { position: [2, 0, 0], image_size: [512, 384] } as unknown as Cam
 function version(number: number): GarmentVersion {
   return {
     id: 'g1',
+    name: null,
     version: number,
     created: `2026-12-25T10:0${number}:00Z`,
     source: number === 1 ? 'sketch' : 'edit',
@@ -46,16 +47,20 @@ class FakeApi {
   garment = vi.fn((): Observable<GarmentInfo> =>
     of({
       id: 'g1',
+      name: null,
       created: 'then',
       current_version: 2,
       versions: [1, 2, 3].map((n) => {
-        const { id: _id, ...rest } = version(n);
+        const { id: _id, name: _name, ...rest } = version(n);
         return rest;
       }),
     }),
   );
   meshFile = vi.fn((url: string): Observable<Blob> => of(new Blob([url])));
   deleteGarment = vi.fn((): Observable<void> => of(undefined));
+  renameGarment = vi.fn((id: string, name: string | null): Observable<GarmentInfo> =>
+    of({ id, name, created: version(1).created, current_version: 1, versions: [] }),
+  );
 }
 
 describe('GarmentStore', () => {
@@ -351,8 +356,8 @@ describe('GarmentStore', () => {
     api.createGarment.mockReturnValueOnce(of(second));
     await store.save(SKETCH);
     expect(store.made()).toEqual([
-      { id: 'g1', created: version(1).created },
-      { id: 'g2', created: second.created },
+      { id: 'g1', created: version(1).created, name: null },
+      { id: 'g2', created: second.created, name: null },
     ]);
     expect(JSON.parse(memory.get(GARMENTS_KEY)!)).toEqual(store.made());
     await store.capture(CAMERA);
@@ -458,5 +463,63 @@ describe('GarmentStore', () => {
     expect(link.download).toBe('garment-g1-v1.obj');
     expect(link.getAttribute('href')).toBe('blob:mesh');
     click.mockRestore();
+  });
+
+  it('names the garment on show: the list, a reload and the downloads go by the name', async () => {
+    const click = vi.spyOn(HTMLAnchorElement.prototype, 'click').mockImplementation(() => {});
+    vi.stubGlobal('URL', { createObjectURL: vi.fn(() => 'blob:mesh'), revokeObjectURL: vi.fn() });
+    await store.rename('Summer dress'); // nothing on show: nothing to name
+    expect(api.renameGarment).not.toHaveBeenCalled();
+    await store.save(SKETCH);
+    expect(store.name()).toBeNull();
+    await store.rename('  Summer dress: 2/3 ');
+    expect(api.renameGarment).toHaveBeenCalledWith('g1', 'Summer dress: 2/3');
+    expect(store.name()).toBe('Summer dress: 2/3');
+    expect(store.made()).toEqual([
+      { id: 'g1', created: version(1).created, name: 'Summer dress: 2/3' },
+    ]);
+    await store.download('glb');
+    expect((click.mock.contexts[0] as HTMLAnchorElement).download).toBe('Summer dress- 2-3-v1.glb');
+    await store.rename('Summer dress: 2/3'); // unchanged: the server is not asked
+    expect(api.renameGarment).toHaveBeenCalledTimes(1);
+
+    // Renamed elsewhere (another tab): opening it again lists the server's name.
+    api.garment.mockReturnValueOnce(
+      of({ ...(await firstValueFrom(api.garment())), name: 'Winter dress' }),
+    );
+    const reloaded = pageStore();
+    expect(reloaded.made()[0].name).toBe('Summer dress: 2/3'); // remembered
+    await reloaded.restore();
+    expect(reloaded.name()).toBe('Winter dress');
+    expect(JSON.parse(memory.get(GARMENTS_KEY)!)[0].name).toBe('Winter dress');
+
+    api.renameGarment.mockReturnValueOnce(
+      throwError(() => new ApiError('A name must not hold control characters.', 400, 'bad')),
+    );
+    await reloaded.rename('bad\u0007');
+    expect(reloaded.error()).toBe(
+      'Renaming the garment failed. A name must not hold control characters.',
+    );
+    expect(reloaded.name()).toBe('Winter dress');
+    await reloaded.rename('   '); // blank: the name is removed
+    expect(api.renameGarment).toHaveBeenLastCalledWith('g1', null);
+    expect(reloaded.name()).toBeNull();
+    click.mockRestore();
+  });
+
+  it('names a garment while another action runs, so neither is lost', async () => {
+    await store.save(SKETCH);
+    const edit = new Subject<GarmentVersion>();
+    api.editGarment.mockReturnValueOnce(edit);
+    await store.capture(CAMERA);
+    const saving = store.save(SKETCH);
+    expect(store.busy()).toBe(true);
+    await store.rename('Tee');
+    expect(store.name()).toBe('Tee');
+    edit.next(version(2));
+    edit.complete();
+    await saving;
+    expect(store.garment()?.version).toBe(2);
+    expect(store.name()).toBe('Tee');
   });
 });

@@ -17,7 +17,7 @@ import {
   recallMade,
   remember,
 } from '../core/memory';
-import { saveFile } from '../core/save-file';
+import { meshFileName, saveFile } from '../core/save-file';
 import { TRAINING_FRONT, facesView } from '../core/views';
 
 /** The GLB of the version on show; `frame` asks the viewer to frame it with the camera. */
@@ -60,6 +60,13 @@ export class GarmentStore {
   readonly garment = computed(() => this.shownMesh()?.version ?? null);
   /** The garments made in this browser, oldest first ("Your garments"). */
   readonly made = this.madeHere.asReadonly();
+  /** The name of the garment on show, as the server last gave it (null: none). */
+  readonly name = computed(() => {
+    const garment = this.garment();
+    if (!garment) return null;
+    const made = this.madeHere().find((g) => g.id === garment.id);
+    return (made ? made.name : garment.name) ?? null;
+  });
   /** How many versions the garment on show has (its newest version's number; 0: none). */
   readonly versions = this.newest.asReadonly();
   /** Whether there is an earlier version to step back to, or a later one to step on to. */
@@ -118,7 +125,7 @@ export class GarmentStore {
       const created = await firstValueFrom(this.api.createGarment(sketch, fit));
       await this.show(created, true);
       this.setEditView(null); // one remembered from a garment a reload could not open
-      this.addMade({ id: created.id, created: created.created });
+      this.addMade({ id: created.id, created: created.created, name: created.name });
     });
   }
 
@@ -181,14 +188,30 @@ export class GarmentStore {
     });
   }
 
-  /** Downloads the mesh of the version on show. */
+  /** Downloads the mesh of the version on show, named after the garment. */
   download(format: MeshFormat): Promise<void> {
     const garment = this.garment();
     if (!garment) return Promise.resolve();
     return this.run('Preparing the download', async () => {
       const file = await firstValueFrom(this.api.meshFile(garment.files[format]));
-      saveFile(file, `garment-${garment.id}-v${garment.version}.${format}`);
+      saveFile(file, meshFileName({ id: garment.id, name: this.name() }, garment.version, format));
     });
+  }
+
+  /** Names the garment on show (an empty or blank name removes its name); "Your garments"
+   * and its downloads then go by it. It runs beside any other action (a name touches no mesh,
+   * and a Save pressed as the name field closes must not be lost); a name the server refuses
+   * leaves the old one and says why. */
+  async rename(name: string): Promise<void> {
+    const garment = this.garment();
+    const wanted = name.trim() || null;
+    if (!garment || wanted === this.name()) return;
+    try {
+      const info = await firstValueFrom(this.api.renameGarment(garment.id, wanted));
+      this.addMade({ id: info.id, created: info.created, name: info.name });
+    } catch (error) {
+      this.failure.set(`Renaming the garment failed. ${describeError(error)}`);
+    }
   }
 
   /** Deletes the garment on show from the server, with all its versions, and takes it off
@@ -237,11 +260,10 @@ export class GarmentStore {
     }
     const current = info.versions.find((v) => v.version === info.current_version);
     if (!current) return false;
-    await this.show({ ...current, id: info.id }, true);
+    await this.show({ ...current, id: info.id, name: info.name }, true);
     this.newest.set(Math.max(...info.versions.map((v) => v.version)));
-    if (!this.madeHere().some((g) => g.id === info.id)) {
-      this.addMade({ id: info.id, created: info.created });
-    }
+    // Listed with the name the server has now (it may have been renamed elsewhere).
+    this.addMade({ id: info.id, created: info.created, name: info.name });
     return true;
   }
 
