@@ -156,6 +156,17 @@ describe('App', () => {
     expect(host.querySelector('label.made input')).toBeNull();
   });
 
+  it("names the browser's tab after the garment on show", async () => {
+    const made = { id: 'g1', name: 'Summer tee', version: 1, created: '2026-12-25T10:00:00Z' };
+    const fixture = TestBed.createComponent(App);
+    await fixture.whenStable();
+    expect(document.title).toBe('Sketch2Cloth');
+    api.createGarment.mockReturnValueOnce(of({ ...made, files: { glb: '/g.glb' } }) as never);
+    await TestBed.inject(GarmentStore).save('data:image/png;base64,AA');
+    await fixture.whenStable();
+    expect(document.title).toBe('Summer tee · Sketch2Cloth');
+  });
+
   it('asks before deleting a named garment by its name', async () => {
     const made = [{ id: 'g1', created: '2026-12-25T10:00:00Z', name: 'Summer dress' }];
     const memory = new Map([[GARMENTS_KEY, JSON.stringify(made)]]);

@@ -1,4 +1,5 @@
 import { formatDate } from '@angular/common';
+import { Title } from '@angular/platform-browser';
 import {
   ChangeDetectionStrategy,
   Component,
@@ -118,6 +119,7 @@ import { SketchPad } from './sketch-pad/sketch-pad';
 export class App {
   protected readonly store = inject(GarmentStore);
   private readonly locale = inject(LOCALE_ID);
+  private readonly title = inject(Title);
   protected readonly maxName = MAX_NAME_LENGTH;
   /** Whether the garment's name is being typed (in place of "Your garments"). */
   protected readonly renaming = signal(false);
@@ -126,6 +128,11 @@ export class App {
   constructor() {
     // A reload shows the garment the page showed (the server keeps every garment).
     void this.store.restore();
+    // The browser's tab names the garment on show once it has a name.
+    effect(() => {
+      const name = this.store.name();
+      this.title.setTitle(name ? `${name} · Sketch2Cloth` : 'Sketch2Cloth');
+    });
     // The name field takes the keys as it opens, its text selected to be typed over.
     effect(() => {
       const input = this.nameInput()?.nativeElement;
