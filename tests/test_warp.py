@@ -117,6 +117,42 @@ def test_a_warp_inverts_and_reads_back_exactly():
     assert p.grad is not None and torch.isfinite(p.grad).all()
 
 
+def test_an_edit_s_stretched_decoder_maps_each_query_s_points_as_they_are_now():
+    """The decoder an edit queries sees the field through the stretch and the warp; it keeps
+    the last points' map for the steps that query the same probes with each new code, and
+    must never hand that map to other points: new points, the same ones changed in place,
+    or points that carry gradients."""
+    from sketch2cloth.pipeline import _StretchedDecoder
+
+    class Identity:
+        def prepare(self, z):
+            return z
+
+        def query(self, state, points):
+            return points
+
+    v, f = tube(0.4, 0.4)
+    warp = silhouette_warp(v, f, sketch_of(tube(0.3, 0.5)))
+    scale, offset = np.array([1.1, 0.9, 1.0]), np.array([0.01, -0.02, 0.0])
+    decoder = _StretchedDecoder(Identity(), scale, offset, warp)
+
+    def truth(points):
+        return ((warp.invert_points(points.double()) - torch.from_numpy(offset))
+                / torch.from_numpy(scale)).float()
+
+    probes = torch.from_numpy(np.random.default_rng(1).uniform(-0.8, 0.8, (300, 3))).float()
+    first = decoder.query(None, probes[None])
+    assert decoder.query(None, probes[None]) is first  # the same probes: the map is kept
+    np.testing.assert_allclose(first[0], truth(probes), atol=1e-5)
+    probes.add_(0.03)  # the same tensor, changed in place
+    np.testing.assert_allclose(decoder.query(None, probes[None])[0], truth(probes), atol=1e-5)
+    other = probes + 0.05
+    np.testing.assert_allclose(decoder.query(None, other[None])[0], truth(other), atol=1e-5)
+    moving = probes.clone().requires_grad_(True)
+    decoder.query(None, moving[None]).sum().backward()
+    assert moving.grad is not None and torch.isfinite(moving.grad).all()
+
+
 @pytest.mark.parametrize("bad", [None, 3, {"grid": 32, "dx": "", "dy": ""},
                                  {"grid": GRID, "dx": "not base64!", "dy": ""},
                                  {"grid": GRID, "dx": "AAAA", "dy": "AAAA"}])

@@ -630,14 +630,30 @@ class _StretchedDecoder:
         self.scale = torch.as_tensor(scale, dtype=torch.float32)
         self.offset = torch.as_tensor(offset, dtype=torch.float32)
         self.warp = warp
+        self._last: tuple[torch.Tensor, tuple, torch.Tensor] | None = None
 
     def prepare(self, z: torch.Tensor):
         return self.decoder.prepare(z)
 
     def query(self, state, points: torch.Tensor) -> torch.Tensor:
+        return self.decoder.query(state, self._latent_points(points))
+
+    def _latent_points(self, points: torch.Tensor) -> torch.Tensor:
+        """The points in the latent mesh's space. An edit's gradient steps query the same
+        probes with every new code: the last points' map is kept (with the points, so their
+        memory cannot be reused) and given again for the same data, which spares the warp's
+        inversion (bisection) at every step."""
+        key = (points.data_ptr(), points.shape, points.stride(), points.dtype,
+               points._version, points.requires_grad)
+        if self._last is not None and self._last[1] == key and not points.requires_grad:
+            return self._last[2]
+        local = points
         if self.warp is not None:
-            points = self.warp.invert_points(points).to(points.dtype)
-        return self.decoder.query(state, (points - self.offset) / self.scale)
+            local = self.warp.invert_points(points).to(points.dtype)
+        local = (local - self.offset) / self.scale
+        if not points.requires_grad:
+            self._last = (points, key, local)
+        return local
 
 
 class PipelineError(ValueError):
