@@ -143,24 +143,35 @@ def test_decode_reads_what_the_pad_sends() -> None:
     np.testing.assert_array_equal(np.asarray(decode(url)), pixels)
 
 
-def test_a_reload_brings_the_drawing_back_and_clear_forgets_it(page: Page) -> None:
-    """Nothing drawn is lost to a reload: the page comes back as drawn (one undoable page, Save
-    ready), Follow my lines as it was set; a cleared page stays clear."""
+def test_a_reload_brings_the_drawing_back_with_its_undo_and_redo(page: Page) -> None:
+    """Nothing drawn is lost to a reload: the page comes back as drawn (Save ready), Undo and
+    Redo go on from where they were, Follow my lines is as it was set; a cleared page comes
+    back clear, and Undo brings back what the Clear took."""
     draw(page, [LINE])
-    drawn = pad_pixels(page)
+    one = pad_pixels(page)
+    draw(page, [[(x, y + 0.2) for x, y in LINE]])
+    two = pad_pixels(page)
+    page.keyboard.press("Control+z")
+    np.testing.assert_array_equal(pad_pixels(page), one)
     page.get_by_label("Follow my lines").check()
     page.reload()
     page.get_by_role("button", name="Brush").wait_for()
     expect(page.get_by_role("button", name="Save", exact=True)).to_be_enabled()
-    np.testing.assert_array_equal(pad_pixels(page), drawn)
+    np.testing.assert_array_equal(pad_pixels(page), one)
     expect(page.get_by_label("Follow my lines")).to_be_checked()
-    page.keyboard.press("Control+z")
-    assert pad_pixels(page).min() == 255, "the restored drawing is not one undoable page"
     page.keyboard.press("Control+Shift+z")
-    np.testing.assert_array_equal(pad_pixels(page), drawn)
+    np.testing.assert_array_equal(pad_pixels(page), two)
+    page.keyboard.press("Control+z")
+    page.keyboard.press("Control+z")
+    assert pad_pixels(page).min() == 255, "undo did not go back through the strokes"
+    page.keyboard.press("Control+y")
+    page.keyboard.press("Control+y")
+    np.testing.assert_array_equal(pad_pixels(page), two)
 
     page.keyboard.press("Delete")
     page.reload()
     page.get_by_role("button", name="Brush").wait_for()
     assert pad_pixels(page).min() == 255, "a cleared page came back with ink"
     expect(page.get_by_role("button", name="Save", exact=True)).to_be_disabled()
+    page.keyboard.press("Control+z")
+    np.testing.assert_array_equal(pad_pixels(page), two)

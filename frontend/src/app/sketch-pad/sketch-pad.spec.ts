@@ -1,6 +1,7 @@
 import { ComponentRef } from '@angular/core';
 import { ComponentFixture, TestBed } from '@angular/core/testing';
 
+import { APP_MEMORY, SKETCH_KEY } from '../core/memory';
 import { SketchPad } from './sketch-pad';
 
 /** jsdom has no 2D canvas: a context that accepts every call, and a fixed PNG export. */
@@ -21,6 +22,7 @@ describe('SketchPad', () => {
   let pad: ComponentRef<SketchPad>;
   let host: HTMLElement;
   let saved: string[];
+  let memory: Map<string, string>;
 
   const button = (name: string) =>
     [...host.querySelectorAll('button')].find(
@@ -46,8 +48,32 @@ describe('SketchPad', () => {
     await fixture.whenStable();
   }
 
+  /** A pad on a freshly loaded page: what the browser remembers stays. */
+  async function reload(): Promise<void> {
+    fixture.destroy();
+    fixture = TestBed.createComponent(SketchPad);
+    pad = fixture.componentRef;
+    host = fixture.nativeElement;
+    await fixture.whenStable();
+    await new Promise((resolve) => setTimeout(resolve));
+    await fixture.whenStable();
+  }
+
   beforeEach(async () => {
     stubCanvas();
+    memory = new Map();
+    TestBed.configureTestingModule({
+      providers: [
+        {
+          provide: APP_MEMORY,
+          useValue: {
+            getItem: (k: string) => memory.get(k) ?? null,
+            setItem: (k: string, v: string) => void memory.set(k, v),
+            removeItem: (k: string) => void memory.delete(k),
+          } as Storage,
+        },
+      ],
+    });
     fixture = TestBed.createComponent(SketchPad);
     pad = fixture.componentRef;
     host = fixture.nativeElement;
@@ -114,6 +140,35 @@ describe('SketchPad', () => {
     expect(button('Clear').disabled).toBe(true);
     await key('z', { metaKey: true });
     expect(button('Clear').disabled).toBe(false);
+  });
+
+  it('brings its work back after a reload, Undo and Redo included', async () => {
+    await stroke();
+    await stroke();
+    await key('z', { ctrlKey: true });
+    const remembered = JSON.parse(memory.get(SKETCH_KEY)!);
+    expect([remembered.done.length, remembered.undone.length]).toEqual([1, 1]);
+    await reload();
+    expect([button('Save').disabled, button('Undo').disabled, button('Redo').disabled]).toEqual([
+      false,
+      false,
+      false,
+    ]);
+    await key('z', { ctrlKey: true });
+    expect(button('Save').disabled).toBe(true); // the first stroke was undone too
+    await key('z', { ctrlKey: true, shiftKey: true });
+    await key('z', { ctrlKey: true, shiftKey: true });
+    expect(button('Redo').disabled).toBe(true);
+
+    await key('Delete'); // a cleared pad comes back clear, and its Undo with it
+    await reload();
+    expect([button('Save').disabled, button('Undo').disabled]).toEqual([true, false]);
+    await key('z', { ctrlKey: true });
+    expect(button('Save').disabled).toBe(false);
+
+    memory.set(SKETCH_KEY, '{"format": 2, "images": [], "done": [{"kind": "spray"}]}');
+    await reload();
+    expect(button('Undo').disabled).toBe(true); // what it did not write is not restored
   });
 
   it('takes a captured view as an undoable page of its own size', async () => {

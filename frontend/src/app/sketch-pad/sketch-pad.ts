@@ -17,6 +17,13 @@ import {
 import { APP_MEMORY, SKETCH_KEY, recallJson, remember } from '../core/memory';
 import { Shortcut, findShortcut } from '../core/shortcuts';
 import { paintSketch, paintStroke, pagePoint } from './paint';
+import {
+  MAX_SAVED_CHARS,
+  decodeHistory,
+  encodeHistory,
+  fromLastPage,
+  isSavedHistory,
+} from './saved-drawing';
 import { Point, SketchHistory, Stroke, Tool, clampWidth, MAX_WIDTH, MIN_WIDTH } from './sketch';
 
 type PadCommand = Tool | 'clear' | 'save' | 'undo' | 'redo' | 'thinner' | 'thicker';
@@ -36,7 +43,8 @@ const SHORTCUTS: readonly Shortcut<PadCommand>[] = [
 /** The pointer button a pen's eraser end reports (Pointer Events). */
 const PEN_ERASER_BUTTON = 5;
 
-/** The drawing as the browser remembers it across reloads: the page flattened to a PNG. */
+/** A drawing too large to remember with its history: the page flattened to a PNG (and what
+ * browsers remembered before histories were). */
 interface SavedDrawing {
   readonly width: number;
   readonly height: number;
@@ -87,6 +95,8 @@ export class SketchPad {
   private live: LiveStroke | null = null;
   /** Until the drawing before a reload is back, the blank first page is not remembered over it. */
   private restoring = true;
+  /** Each captured view's image as a PNG data URL, encoded once. */
+  private readonly imageUrls = new WeakMap<CanvasImageSource, string>();
 
   constructor() {
     effect(() => {
@@ -214,21 +224,49 @@ export class SketchPad {
     paintStroke(context, stroke, from);
   }
 
-  /** Remembers the drawing as painted (a reload brings it back); a page with nothing to send
-   * is forgotten. */
+  /** Remembers the pad's work as painted, Undo and Redo included (a reload brings it all
+   * back); a pad with nothing to undo or redo is forgotten. A history too long to keep is
+   * kept from the page on show, and a page too large even then as one flattened image. */
   private rememberDrawing(canvas: HTMLCanvasElement): void {
     if (this.restoring && !this.history.canUndo()) return;
-    if (this.history.blank()) {
+    const done = this.history.doneOps();
+    const undone = this.history.undoneOps();
+    if (done.length === 0 && undone.length === 0) {
       remember(this.memory, SKETCH_KEY, null);
       return;
+    }
+    const url = (image: CanvasImageSource, width: number, height: number) =>
+      this.imageUrl(image, width, height);
+    for (const [ops, redo] of [
+      [done, undone],
+      [fromLastPage(done), []],
+    ] as const) {
+      const text = JSON.stringify(encodeHistory(ops, redo, url));
+      if (text.length <= MAX_SAVED_CHARS) {
+        remember(this.memory, SKETCH_KEY, text);
+        return;
+      }
     }
     const { width, height } = canvas;
     const drawing: SavedDrawing = { width, height, png: canvas.toDataURL('image/png') };
     remember(this.memory, SKETCH_KEY, JSON.stringify(drawing));
   }
 
-  /** The drawing of the page before a reload, as a page of its own (Undo clears it), unless
-   * something was drawn or captured since. */
+  private imageUrl(image: CanvasImageSource, width: number, height: number): string {
+    let url = this.imageUrls.get(image);
+    if (url === undefined) {
+      const canvas = document.createElement('canvas');
+      canvas.width = width;
+      canvas.height = height;
+      canvas.getContext('2d')?.drawImage(image, 0, 0, width, height);
+      url = canvas.toDataURL('image/png');
+      this.imageUrls.set(image, url);
+    }
+    return url;
+  }
+
+  /** The pad's work before a reload, with its Undo and Redo, unless something was drawn or
+   * captured since. */
   private async restoreDrawing(): Promise<void> {
     try {
       await this.bringBack();
@@ -238,24 +276,40 @@ export class SketchPad {
   }
 
   private async bringBack(): Promise<void> {
-    const saved = recallJson<SavedDrawing>(this.memory, SKETCH_KEY);
-    if (!saved || typeof saved.png !== 'string' || !saved.png.startsWith('data:image/png')) {
+    const saved = recallJson<unknown>(this.memory, SKETCH_KEY);
+    if (isSavedHistory(saved)) {
+      const images = await Promise.all(saved.images.map((url) => decodedImage(url)));
+      if (images.includes(null) || this.history.canUndo()) return;
+      const { done, undone } = decodeHistory(saved, images as HTMLImageElement[]);
+      // Their data URLs are known: remembering the work again need not encode them.
+      images.forEach((image, k) => image && this.imageUrls.set(image, saved.images[k]));
+      this.history.restore(done, undone);
       return;
     }
-    const { width, height } = saved;
-    if (![width, height].every((n) => Number.isInteger(n) && n > 0 && n <= 4096)) return;
-    const image = new Image();
-    image.src = saved.png;
-    try {
-      await image.decode();
-    } catch {
-      return; // not an image after all: start afresh
+    const flat = saved as SavedDrawing | null;
+    if (!flat || typeof flat.png !== 'string' || !flat.png.startsWith('data:image/png')) {
+      return;
     }
-    if (this.history.canUndo()) return;
+    const { width, height } = flat;
+    if (![width, height].every((n) => Number.isInteger(n) && n > 0 && n <= 4096)) return;
+    const image = await decodedImage(flat.png);
+    if (!image || this.history.canUndo()) return;
     this.history.push({ kind: 'page', width, height, image });
   }
 
   private context(): CanvasRenderingContext2D | null {
     return this.canvas().nativeElement.getContext('2d');
+  }
+}
+
+/** The image of a PNG data URL, or null when it is not one after all. */
+async function decodedImage(url: string): Promise<HTMLImageElement | null> {
+  const image = new Image();
+  image.src = url;
+  try {
+    await image.decode();
+    return image;
+  } catch {
+    return null;
   }
 }

@@ -69,6 +69,15 @@ export class SketchHistory {
   );
   readonly canUndo = computed(() => this.done().length > 0);
   readonly canRedo = computed(() => this.undone().length > 0);
+  /** The operations done, oldest first, and those undone, the last undone last. */
+  readonly doneOps = this.done.asReadonly();
+  readonly undoneOps = this.undone.asReadonly();
+
+  /** Puts back a history (a reload's): `done` drawn, `undone` to redo. */
+  restore(done: readonly SketchOp[], undone: readonly SketchOp[]): void {
+    this.done.set(done);
+    this.undone.set(undone);
+  }
 
   push(op: SketchOp): void {
     this.done.update((ops) => [...ops, op]);
