@@ -18,7 +18,7 @@ from sketch2cloth.evaluation.metrics import chamfer
 from sketch2cloth.garments.families import FAMILIES
 from sketch2cloth.garments.generate import generate_garment
 from sketch2cloth.geometry.topology import boundary_loops, connected_components
-from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError
+from sketch2cloth.pipeline import DEFAULT_CHECKPOINT, Pipeline, PipelineError, export_bytes
 from sketch2cloth.render.camera import azimuth_camera
 from sketch2cloth.render.contours import render_sketch
 from sketch2cloth.sketch.doodles import load_quickdraw, rasterize_strokes
@@ -1204,3 +1204,44 @@ def test_a_side_view_drawn_with_the_front_sets_the_depth_the_front_cannot_show(p
     assert len(boundary_loops(both.faces)) == len(boundary_loops(alone.faces))
     with pytest.raises(BlankSketchError, match="side view"):
         pipe.generate(front, side=np.full((200, 200), 255, np.uint8))
+
+
+def test_exported_meshes_carry_smooth_normals_and_the_glb_shows_both_sides():
+    """Outside the web app a garment must look as it does inside it: OBJ, GLB and PLY carry
+    one unit normal per vertex, on the side the faces' winding says (a file without normals
+    is shaded flat, faceted, by glTF viewers), and the GLB's cloth is double-sided (one sheet:
+    culled back faces would leave no inside to see through a neckline). The mesh itself is
+    the stored one, vertex for vertex."""
+    import io
+    import struct
+
+    g = generate_garment("tshirt", 2)
+    mesh = trimesh.Trimesh(g.vertices, g.faces, process=False)
+    face_normals = mesh.face_normals
+    for fmt in ("obj", "glb", "ply"):
+        data = export_bytes(g.vertices, g.faces, fmt)
+        back = trimesh.load(io.BytesIO(data), file_type=fmt, force="mesh", process=False)
+        np.testing.assert_allclose(back.vertices, g.vertices, atol=1e-6)
+        np.testing.assert_array_equal(back.faces, g.faces)
+        if fmt == "obj":
+            lines = data.decode().splitlines()
+            normals = np.array([[float(v) for v in line.split()[1:]] for line in lines
+                                if line.startswith("vn ")])
+            assert not any(line.startswith(("mtllib", "usemtl")) for line in lines)
+            assert all("//" in line for line in lines if line.startswith("f "))
+        elif fmt == "glb":
+            size = struct.unpack("<I", data[12:16])[0]
+            gltf = json.loads(data[20:20 + size])
+            assert "NORMAL" in gltf["meshes"][0]["primitives"][0]["attributes"]
+            assert gltf["materials"][0]["doubleSided"] is True
+            normals = back.vertex_normals  # read from the file's NORMAL accessor
+        else:
+            header = data[:data.index(b"end_header")].decode()
+            assert all(f"property float {axis}" in header for axis in ("nx", "ny", "nz"))
+            normals = np.asarray(back.metadata["_ply_raw"]["vertex"]["data"][["nx", "ny", "nz"]]
+                                 .tolist())
+        assert normals.shape == g.vertices.shape, fmt
+        np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-3)
+        # Each face's corners' normals lean the way its winding faces.
+        agree = np.einsum("fcd,fd->fc", normals[g.faces], face_normals)
+        assert (agree.mean(axis=1) > 0).mean() > 0.99, fmt

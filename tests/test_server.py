@@ -42,6 +42,7 @@ from sketch2cloth.edit.optimize import EditResult, EditSettings
 from sketch2cloth.extract.field import EmptySurfaceError
 from sketch2cloth.garments.generate import generate_garment
 from sketch2cloth.pipeline import (
+    EXPORT_REVISION,
     HELD_VIEW_LIMIT,
     HELD_VIEW_WEIGHT,
     KEEP_INSIDE,
@@ -1177,8 +1178,8 @@ def _check_store(root: Path) -> set[str]:
             made = _edited_tshirt() if version.source == "edit" else _tshirt()
             assert mesh.faces.shape == made.faces.shape
             names |= {f"v{version.number}.npz", version.sketch}
-            names |= {f"v{version.number}.{f}" for f in ("obj", "glb", "ply")
-                      if (folder / f"v{version.number}.{f}").exists()}
+            names |= {f"v{version.number}-r{EXPORT_REVISION}.{f}" for f in ("obj", "glb", "ply")
+                      if (folder / f"v{version.number}-r{EXPORT_REVISION}.{f}").exists()}
             with Image.open(io.BytesIO(store.sketch(record.id, version.number))) as image:
                 image.load()
         # A killed edit may leave the complete files of the version it was adding, unreferenced

@@ -203,6 +203,13 @@ def test_mesh_files_are_exported_once_and_kept(store):
     assert (store.garments / record.id / "v1.ply").read_bytes() == b"ply:6"
     with pytest.raises(StoreValueError):
         store.mesh_file(record.id, "../meta.json", None, export)
+    # A new revision of the export is made again, once, beside the old file.
+    for _ in range(2):
+        assert store.mesh_file(record.id, "ply", None, export, revision=2)[1] == b"ply:6"
+    assert calls == ["ply", "ply"]
+    assert (store.garments / record.id / "v1-r2.ply").read_bytes() == b"ply:6"
+    with pytest.raises(StoreValueError, match="revision"):
+        store.mesh_file(record.id, "ply", None, export, revision=0)
     with pytest.raises(VersionNotFoundError):
         store.mesh_file(record.id, "obj", 3, export)
 

@@ -730,14 +730,37 @@ class Garment3D:
         return path
 
 
+EXPORT_REVISION = 2
+"""What ``export_bytes`` writes: 1 the bare mesh, 2 (session 50) with vertex normals and the
+GLB's double-sided cloth. Stored exports of another revision are made again."""
+
+CLOTH_COLOR = (110, 140, 210, 255)
+"""The GLB's cloth colour (sRGB, 0-255): the web app's garment blue."""
+
+
 def export_bytes(vertices: np.ndarray, faces: np.ndarray, file_format: str) -> bytes:
-    """The mesh file's bytes in ``file_format`` (obj, glb or ply), written by trimesh."""
+    """The mesh file's bytes in ``file_format`` (obj, glb or ply), written by trimesh.
+
+    Every format carries smooth vertex normals (from the faces' consistent orientation):
+    without them glTF viewers must shade flat (the glTF spec) and OBJ importers mostly do,
+    so the garment looks faceted outside the web app. The GLB's material is double-sided:
+    the cloth is one sheet, and a viewer culling back faces would show no inside through a
+    neckline or a hem. The OBJ names no material (a single file has no .mtl beside it).
+    """
     import trimesh
 
     if file_format not in EXPORT_FORMATS:
         raise PipelineError(f"unknown mesh format {file_format!r}; use one of {EXPORT_FORMATS}")
     mesh = trimesh.Trimesh(vertices, faces, process=False)
-    data = mesh.export(file_type=file_format)
+    if file_format == "glb":
+        mesh.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
+            name="cloth", baseColorFactor=list(CLOTH_COLOR), metallicFactor=0.0,
+            roughnessFactor=0.85, doubleSided=True))
+        data = mesh.export(file_type="glb", include_normals=True)
+    elif file_format == "ply":
+        data = mesh.export(file_type="ply", vertex_normal=True)
+    else:
+        data = mesh.export(file_type="obj", include_normals=True)
     return data.encode() if isinstance(data, str) else bytes(data)
 
 

@@ -25,6 +25,7 @@ from sketch2cloth.edit.optimize import MAX_EDIT_STEPS, EditSettings
 from sketch2cloth.extract.field import EmptySurfaceError
 from sketch2cloth.pipeline import (
     EXPORT_FORMATS,
+    EXPORT_REVISION,
     KEEP_INSIDE,
     MAX_RESOLUTION,
     PipelineError,
@@ -324,14 +325,15 @@ def _mesh(garment_id: str, fmt: str) -> Response:
     number = _version_number(request.args.get("version"))
     store = _services().store
     try:
-        version, data = store.mesh_file(garment_id, fmt, number, export_bytes)
+        version, data = store.mesh_file(garment_id, fmt, number, export_bytes,
+                                        EXPORT_REVISION)
         record = store.get(garment_id)
     except GarmentNotFoundError as error:
         raise _not_found(error) from None
     response = Response(data, mimetype=MESH_MEDIA_TYPES[fmt])
     response.headers["Content-Disposition"] = _attachment(record, version.number, fmt)
     # A version never changes: pinned URLs may be cached for good, the current one revalidated.
-    response.set_etag(f"{garment_id}-v{version.number}-{fmt}")
+    response.set_etag(f"{garment_id}-v{version.number}-r{EXPORT_REVISION}-{fmt}")
     response.cache_control.no_cache = number is None
     if number is not None:
         response.cache_control.max_age = 31536000

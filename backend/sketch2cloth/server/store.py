@@ -8,7 +8,9 @@ Layout under the store folder::
                                      int64, latent (L,) float32
     garments/<id>/v<N>-sketch.<ext>  the sketch version N was made from, as uploaded
     garments/<id>/v1-side.<ext>      the side view drawn with the first sketch, if one was
-    garments/<id>/v<N>.<obj|glb|ply> mesh files exported on request (a cache, made once)
+    garments/<id>/v<N>[-r<R>].<obj|glb|ply>
+                                     mesh files exported on request (a cache, made once per
+                                     revision R of the export; none: revision 1)
     staging/<token>.lock             held (flock) by the writer of staging/<token>/
     staging/<token>/                 a write in progress
 
@@ -483,7 +485,7 @@ class GarmentStore:
         return version, mesh
 
     def mesh_file(self, garment_id: str, file_format: str, number: int | None,
-                  export: Callable[[np.ndarray, np.ndarray, str], bytes]
+                  export: Callable[[np.ndarray, np.ndarray, str], bytes], revision: int = 1
                   ) -> tuple[VersionRecord, bytes]:
         """A version's mesh file in ``file_format``, exported once and then kept.
 
@@ -492,12 +494,17 @@ class GarmentStore:
             file_format: "obj", "glb" or "ply".
             number: the version (the current one if None).
             export: ``export(vertices, faces, file_format) -> bytes`` for the first request.
+            revision: what ``export`` writes (raised when its files change): files kept
+                from another revision are not served, the version is exported again.
         """
         if file_format not in ("obj", "glb", "ply"):
             raise StoreValueError(f"unknown mesh format {file_format!r}")
+        if isinstance(revision, bool) or not isinstance(revision, int) or revision < 1:
+            raise StoreValueError(f"revision must be a positive integer, got {revision!r}")
         version, mesh = self.mesh(garment_id, number)
         folder = self._folder(garment_id)
-        name = f"v{version.number}.{file_format}"
+        suffix = "" if revision == 1 else f"-r{revision}"
+        name = f"v{version.number}{suffix}.{file_format}"
         try:
             return version, (folder / name).read_bytes()
         except FileNotFoundError:
