@@ -1242,6 +1242,32 @@ class Pipeline:
             fitted.vertices, fitted.box_scale, fitted.box_offset = own, np.ones(3), np.zeros(3)
         return fitted
 
+    def capture(self, garment: Garment3D, camera: Camera) -> np.ndarray:
+        """The contour sketch of ``garment`` seen from ``camera``: (H, W) uint8, dark strokes
+        on white, as the web app's Capture (and ``POST .../capture``) draws it; redraw it and
+        give it to ``edit_garment`` with the same camera."""
+        return render_sketch(garment.vertices, garment.faces, camera)
+
+    def edit_garment(self, garment: Garment3D, sketch, camera: Camera, *,
+                     hold: tuple[Camera, ...] = (), settings: EditSettings | None = None,
+                     resolution: int = 128) -> Garment3D:
+        """Edit a garment this pipeline made (``generate``, ``fit`` or an earlier edit) so its
+        contour from ``camera`` follows ``sketch``, as the web app's Save after a Capture does:
+        the garment's stretch, silhouette warp and opening are kept (``edit`` with them), and
+        with ``hold`` (e.g. ``(azimuth_camera(0),)`` for a redrawn side view) those views
+        stay as the garment draws them, the lines the redrawn view leaves out kept
+        (``KEEP_INSIDE``), as ``POST /api/garments/{id}/edit`` with ``hold`` does.
+
+        Returns:
+            the edited ``Garment3D``, which can be edited again the same way.
+        """
+        if hold:
+            settings = held_settings(settings or EditSettings(), KEEP_INSIDE)
+        box = None if garment.box_scale is None else (garment.box_scale, garment.box_offset)
+        return self.edit(garment.latent, sketch, camera, mesh=(garment.vertices, garment.faces),
+                         settings=settings, resolution=resolution, box=box,
+                         opening=garment.opening, warp=garment.warp, hold=tuple(hold))
+
     def edit(self, latent: np.ndarray, sketch, camera: Camera, *,
              mesh: tuple[np.ndarray, np.ndarray] | None = None,
              settings: EditSettings | None = None, resolution: int = 128,
