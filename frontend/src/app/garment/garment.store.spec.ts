@@ -6,7 +6,7 @@ import { CameraJson, EditReport, GarmentInfo, GarmentVersion } from '../core/api
 import { ApiService } from '../core/api.service';
 import { APP_MEMORY, FIT_KEY, GARMENTS_KEY, GARMENT_KEY, VIEW_KEY } from '../core/memory';
 import { TRAINING_FRONT } from '../core/views';
-import { GarmentStore } from './garment.store';
+import { GarmentStore, NOTICE_MS } from './garment.store';
 
 const SKETCH = 'data:image/png;base64,AAAA';
 const CAMERA = { position: [2, 0, 0], image_size: [512, 384] } as unknown as CameraJson;
@@ -172,6 +172,21 @@ describe('GarmentStore', () => {
     await store.save(SKETCH);
     expect(store.notice()).toContain('unchanged');
     store.dismissNotice();
+    expect(store.notice()).toBeNull();
+  });
+
+  it("takes what an edit did off the screen after a while, a second edit's words afresh", async () => {
+    vi.useFakeTimers();
+    api.editGarment.mockReturnValue(of(edited({})));
+    await store.save(SKETCH);
+    await store.capture(CAMERA);
+    await store.save(SKETCH);
+    vi.advanceTimersByTime(NOTICE_MS - 1000);
+    expect(store.notice()).toContain('4.6 px');
+    await store.save(SKETCH); // the next edit's words get their own time
+    vi.advanceTimersByTime(NOTICE_MS - 1000);
+    expect(store.notice()).toContain('4.6 px');
+    vi.advanceTimersByTime(1000);
     expect(store.notice()).toBeNull();
   });
 

@@ -34,6 +34,10 @@ interface Task {
 
 const TICK_MS = 100;
 
+/** How long what an edit did stays on show (it sits over the Model Viewer's foot, where the
+ * version line is): long enough to read twice. Any new action clears it sooner. */
+export const NOTICE_MS = 12_000;
+
 /**
  * The garment being made and everything the server is asked about it. One action runs at a
  * time; while it runs, `task` names it and `elapsed` counts its seconds. A failed action leaves
@@ -45,6 +49,7 @@ export class GarmentStore {
   private readonly memory = inject(APP_MEMORY);
   private readonly now = signal(Date.now());
   private ticker: ReturnType<typeof setInterval> | undefined;
+  private noticeTimer: ReturnType<typeof setTimeout> | undefined;
 
   private readonly shownMesh = signal<ShownMesh | null>(null);
   private readonly capturedContour = signal<ImageBitmap | null>(null);
@@ -116,7 +121,7 @@ export class GarmentStore {
           this.api.editGarment(garment.id, sketch, camera, hold),
         );
         await this.show(version, false);
-        this.remark.set(editNotice(version));
+        this.tell(editNotice(version));
       });
     }
     const fit = this.fitToLines();
@@ -242,7 +247,7 @@ export class GarmentStore {
   }
 
   dismissNotice(): void {
-    this.remark.set(null);
+    this.tell(null);
   }
 
   /** Shows garment `id` at its current version, framed; false (and forgets the garment) when
@@ -301,6 +306,15 @@ export class GarmentStore {
     remember(this.memory, GARMENT_KEY, version.id);
   }
 
+  /** Shows what an edit did, for ``NOTICE_MS``. */
+  private tell(message: string | null): void {
+    clearTimeout(this.noticeTimer);
+    this.remark.set(message);
+    if (message !== null) {
+      this.noticeTimer = setTimeout(() => this.remark.set(null), NOTICE_MS);
+    }
+  }
+
   /** The view Save edits from, remembered with it for a reload. */
   private setEditView(view: CameraJson | null): void {
     this.editView.set(view);
@@ -310,7 +324,7 @@ export class GarmentStore {
   private async run(label: string, work: () => Promise<void>): Promise<void> {
     if (this.running()) return;
     this.failure.set(null);
-    this.remark.set(null);
+    this.tell(null);
     this.now.set(Date.now());
     this.running.set({ label, started: this.now() });
     this.ticker = setInterval(() => this.now.set(Date.now()), TICK_MS);
