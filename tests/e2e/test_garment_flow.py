@@ -271,3 +271,12 @@ def test_a_garment_is_named_and_the_list_a_reload_and_its_download_go_by_the_nam
     with page.expect_response(f"**/api/garments/{gid}"):
         name.press("Enter")
     expect(garments.locator("option")).to_have_text([re.compile(r"^\s*Garment 1 · ")])
+
+    # A long name is cut short on a phone's screen: the page never grows wider than it.
+    page.set_viewport_size({"width": 390, "height": 844})
+    rename.click()
+    name.fill("A rather long name for the summer tee, with a print on the back " * 2)
+    with page.expect_response(f"**/api/garments/{gid}"):
+        name.press("Enter")
+    expect(garments.locator("option")).to_have_text([re.compile(r"^\s*A rather long name")])
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390
