@@ -280,3 +280,25 @@ def test_a_garment_is_named_and_the_list_a_reload_and_its_download_go_by_the_nam
         name.press("Enter")
     expect(garments.locator("option")).to_have_text([re.compile(r"^\s*A rather long name")])
     assert page.evaluate("document.documentElement.scrollWidth") <= 390
+
+
+def test_an_example_goes_on_the_pad_and_saves_as_a_garment_of_its_kind(page: Page) -> None:
+    """The empty viewer offers the example sketches: one chosen goes on the Sketch Pad as a
+    page of its own (Undo takes it off), Save generates it (a skirt: a waist and a hem), and
+    the examples leave the viewer once a garment is on show."""
+    skirt = page.get_by_role("button", name="Put the Skirt example on the Sketch Pad")
+    expect(skirt.locator("img")).to_have_js_property("naturalWidth", 256)  # served
+    with page.expect_response("**/examples/skirt.png") as served:
+        skirt.click()
+    assert served.value.status == 200
+    expect(page.get_by_role("button", name="Save", exact=True)).to_be_enabled()
+    inked = pad_pixels(page) < 128
+    assert inked.mean() > 0.005, "the example is not on the pad"
+    page.keyboard.press("Control+z")
+    assert pad_pixels(page).min() == 255, "Undo did not take the example off"
+    page.keyboard.press("Control+Shift+z")
+    with page.expect_response("**/api/garments") as created:
+        page.get_by_role("button", name="Save", exact=True).click()
+    wait_for_version(page, 1)
+    assert created.value.json()["stats"]["boundary_loops"] == 2
+    expect(page.get_by_role("button", name="Put the Skirt example on the Sketch Pad")).to_have_count(0)

@@ -106,6 +106,7 @@ import { SketchPad } from './sketch-pad/sketch-pad';
         [elapsed]="store.elapsed()"
         [versions]="store.versions()"
         (capture)="store.capture($event)"
+        (example)="store.startFromExample($event)"
         (reset)="store.reset()"
         (previous)="store.previous()"
         (next)="store.next()"

@@ -63,7 +63,8 @@ export class ApiService {
     return this.call(this.http.delete<void>(url));
   }
 
-  /** A mesh file, by one of the URLs in `GarmentVersion.files`. */
+  /** A file by its URL: a mesh (one of the URLs in `GarmentVersion.files`) or an example
+   * sketch. */
   meshFile(url: string): Observable<Blob> {
     return this.call(this.http.get(url, { responseType: 'blob' }));
   }

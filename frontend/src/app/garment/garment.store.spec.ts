@@ -537,4 +537,29 @@ describe('GarmentStore', () => {
     expect(store.garment()?.version).toBe(2);
     expect(store.name()).toBe('Tee');
   });
+
+  it('puts an example sketch on the Sketch Pad at its size, for Save to generate from', async () => {
+    await store.startFromExample('examples/skirt.png');
+    expect(api.meshFile).toHaveBeenCalledWith('examples/skirt.png');
+    expect(createImageBitmap).toHaveBeenCalledWith(expect.any(Blob), {
+      resizeWidth: 512,
+      resizeHeight: 512,
+      resizeQuality: 'high',
+    });
+    expect(store.contour()).toBe(bitmap);
+    expect(store.editing()).toBe(false);
+    await store.save(SKETCH);
+    expect(api.createGarment).toHaveBeenCalledTimes(1);
+
+    await store.capture(CAMERA); // an example chosen while editing: Save generates again
+    expect(store.editing()).toBe(true);
+    api.meshFile.mockReturnValueOnce(
+      throwError(() => new ApiError('The server cannot be reached.', 0, 'network')),
+    );
+    await store.startFromExample('examples/skirt.png');
+    expect(store.error()).toBe('Opening the example failed. The server cannot be reached.');
+    expect(store.editing()).toBe(true); // a failure changes nothing
+    await store.startFromExample('examples/skirt.png');
+    expect(store.editing()).toBe(false);
+  });
 });

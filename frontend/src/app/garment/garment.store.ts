@@ -34,6 +34,9 @@ interface Task {
 
 const TICK_MS = 100;
 
+/** The side of an example's page on the Sketch Pad (pixels): a blank page's. */
+const EXAMPLE_SIZE = 512;
+
 /** How long what an edit did stays on show (it sits over the Model Viewer's foot, where the
  * version line is): long enough to read twice. Any new action clears it sooner. */
 export const NOTICE_MS = 12_000;
@@ -80,7 +83,8 @@ export class GarmentStore {
     const garment = this.garment();
     return garment !== null && garment.version < this.newest();
   });
-  /** The latest captured view as a contour sketch; the Sketch Pad takes each new one. */
+  /** The latest page for the Sketch Pad, which takes each new one: a captured view as a
+   * contour sketch (Save then edits from its camera), or an example sketch (Save generates). */
   readonly contour = this.capturedContour.asReadonly();
   /** Whether Save edits the garment (after a Capture) rather than generating a new one. */
   readonly editing = computed(() => this.editView() !== null && this.garment() !== null);
@@ -142,6 +146,17 @@ export class GarmentStore {
       const png = await firstValueFrom(this.api.capture(garment.id, camera));
       this.capturedContour.set(await createImageBitmap(png));
       this.setEditView(camera);
+    });
+  }
+
+  /** Puts the example sketch at `url` on the Sketch Pad as a page of its own (undoable), at
+   * the pad's size; the next Save generates a garment from it (or from what is drawn over). */
+  startFromExample(url: string): Promise<void> {
+    return this.run('Opening the example', async () => {
+      const png = await firstValueFrom(this.api.meshFile(url));
+      const size = { resizeWidth: EXAMPLE_SIZE, resizeHeight: EXAMPLE_SIZE };
+      this.capturedContour.set(await createImageBitmap(png, { ...size, resizeQuality: 'high' }));
+      this.setEditView(null);
     });
   }
 

@@ -50,7 +50,9 @@ describe('ModelViewer', () => {
   }
 
   it('has Front, Side, Capture, the versions and Save Model, idle until a garment is shown', () => {
-    const names = [...host.querySelectorAll('button')].map(nameOf);
+    const names = [...host.querySelectorAll('header button')]
+      .filter((b) => !b.closest('.examples'))
+      .map((b) => nameOf(b as HTMLButtonElement));
     expect(names).toEqual([
       'Front',
       'Side',
@@ -106,6 +108,29 @@ describe('ModelViewer', () => {
     fixture.componentRef.setInput('task', 'Editing the garment');
     await fixture.whenStable();
     expect(button('Previous version').disabled).toBe(true);
+  });
+
+  it('offers the example sketches while it is empty, and says which one was chosen', async () => {
+    const chosen: string[] = [];
+    fixture.componentInstance.example.subscribe((url) => chosen.push(url));
+    const examples = () => [...host.querySelectorAll<HTMLButtonElement>('.examples button')];
+    expect(examples().map((b) => b.textContent?.trim())).toEqual([
+      'T-shirt',
+      'Long sleeve',
+      'Tank top',
+      'Jacket',
+      'Dress',
+      'Skirt',
+      'Trousers',
+      'Shorts',
+      'T-shirt doodle',
+      'Skirt doodle',
+    ]);
+    expect(examples()[5].querySelector('img')?.getAttribute('src')).toBe('examples/skirt.png');
+    button('Put the Skirt example on the Sketch Pad').click();
+    expect(chosen).toEqual(['examples/skirt.png']);
+    await show(1);
+    expect(examples()).toEqual([]); // a garment on show: the examples go
   });
 
   it('is empty again when the garment is taken away (deleted)', async () => {

@@ -16,6 +16,7 @@ import {
 } from '@angular/core';
 
 import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
+import { EXAMPLES, Example, exampleUrl } from '../core/examples';
 import { Shortcut, findShortcut } from '../core/shortcuts';
 import { NamedView, VIEW_KEYS } from '../core/views';
 import { ShownMesh } from '../garment/garment.store';
@@ -65,6 +66,10 @@ export class ModelViewer {
 
   /** The camera of the view on screen, for the server to render as a sketch. */
   readonly capture = output<CameraJson>();
+  /** An example sketch chosen (from the empty viewer) to start from, by its URL. */
+  readonly example = output<string>();
+  protected readonly examples = EXAMPLES;
+  protected readonly exampleUrl = exampleUrl;
   readonly reset = output<void>();
   /** Step to the version before or after the one on show. */
   readonly previous = output<void>();
