@@ -251,6 +251,10 @@ def test_a_garment_is_named_and_the_list_a_reload_and_its_download_go_by_the_nam
     expect(garments.locator("option")).to_have_text([re.compile(r"^\s*Garment 1 · ")])
 
     rename.click()
+    drawn = pad_pixels(page)
+    name.fill("Summer")
+    name.press("Control+z")  # the field's own undo, not the pad's
+    np.testing.assert_array_equal(pad_pixels(page), drawn)
     name.fill("  Summer   tee ")
     with page.expect_response(f"**/api/garments/{gid}") as renamed:
         name.press("Enter")

@@ -34,6 +34,15 @@ describe('findShortcut', () => {
     expect(press('b', {}, text)).toBeNull();
     expect(press('b', {}, document.createElement('select'))).toBeNull();
     expect(press('b', {}, slider)).toBe('brush');
-    expect(press('z', { ctrlKey: true }, text)).toBe('undo');
+    expect(press('z', { ctrlKey: true }, document.createElement('select'))).toBe('undo');
+    expect(press('z', { ctrlKey: true }, slider)).toBe('undo');
+  });
+
+  it("leaves a text field's own undo and redo to it", () => {
+    const text = document.createElement('input');
+    expect(press('z', { ctrlKey: true }, text)).toBeNull();
+    expect(
+      press('Z', { ctrlKey: true, shiftKey: true }, document.createElement('textarea')),
+    ).toBeNull();
   });
 });

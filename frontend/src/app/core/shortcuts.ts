@@ -16,12 +16,21 @@ export function isTextField(target: EventTarget | null): boolean {
   return target instanceof HTMLInputElement && !NON_TEXT_INPUTS.has(target.type);
 }
 
+/** Ctrl keys a field that takes typing keeps for its own text: undo, redo, select all, copy,
+ * paste, cut (a garment's name field must not undo a stroke on the pad). */
+const FIELD_EDIT_KEYS = new Set(['z', 'y', 'a', 'c', 'v', 'x']);
+
+function takesTyping(target: EventTarget | null): boolean {
+  return isTextField(target) && !(target instanceof HTMLSelectElement);
+}
+
 /** The command of the first shortcut in `table` that `event` presses, or null. */
 export function findShortcut<C>(event: KeyboardEvent, table: readonly Shortcut<C>[]): C | null {
   if (event.altKey || event.isComposing) return null;
   const ctrl = event.ctrlKey || event.metaKey;
   if (!ctrl && isTextField(event.target)) return null;
   const key = event.key.toLowerCase();
+  if (ctrl && FIELD_EDIT_KEYS.has(key) && takesTyping(event.target)) return null;
   const hit = table.find(
     (s) =>
       s.key.toLowerCase() === key &&
