@@ -175,3 +175,22 @@ def test_a_reload_brings_the_drawing_back_with_its_undo_and_redo(page: Page) -> 
     expect(page.get_by_role("button", name="Save", exact=True)).to_be_disabled()
     page.keyboard.press("Control+z")
     np.testing.assert_array_equal(pad_pixels(page), two)
+
+
+def test_mirror_draws_each_stroke_on_both_sides_of_the_page_s_middle(page: Page) -> None:
+    """With Mirror on (M), a stroke on one half of the page is drawn on the other too: the
+    page is symmetric about its middle, and one Undo takes both lines off."""
+    page.keyboard.press("m")
+    expect(page.get_by_role("button", name="Mirror")).to_have_attribute("aria-pressed", "true")
+    draw(page, [[(0.2, 0.3), (0.35, 0.6), (0.3, 0.8)]])
+    ink = pad_pixels(page) < 128
+    left, right = ink[:, :ink.shape[1] // 2], ink[:, ink.shape[1] // 2:]
+    assert left.sum() > 200 and right.sum() > 200, "the stroke was not mirrored"
+    overlap = (left & right[:, ::-1]).sum() / left.sum()
+    assert overlap > 0.9, f"the two halves differ: {overlap:.2f} of the ink matches"
+    page.keyboard.press("Control+z")
+    assert pad_pixels(page).min() == 255, "one Undo did not take both lines off"
+    page.get_by_role("button", name="Mirror").click()  # off again: drawn once
+    draw(page, [[(0.2, 0.3), (0.35, 0.6), (0.3, 0.8)]])
+    ink = pad_pixels(page) < 128
+    assert ink[:, :ink.shape[1] // 2].sum() > 200 and not ink[:, ink.shape[1] // 2:].any()

@@ -77,3 +77,28 @@ describe('paintStroke', () => {
     expect(calls).toContain('fill()');
   });
 });
+
+describe('a mirrored stroke', () => {
+  it('is painted as drawn and reflected about the middle of the page', () => {
+    const { context, calls } = recorder();
+    (context as unknown as { canvas: { width: number } }).canvas = { width: 512 };
+    paintStroke(context, { ...line, mirror: true });
+    expect(calls.filter((c) => c.startsWith('moveTo') || c.startsWith('lineTo'))).toEqual([
+      'moveTo(0,0)',
+      'lineTo(10,0)',
+      'lineTo(10,5)',
+      'moveTo(512,0)',
+      'lineTo(502,0)',
+      'lineTo(502,5)',
+    ]);
+    const live = recorder();
+    (live.context as unknown as { canvas: { width: number } }).canvas = { width: 512 };
+    paintStroke(live.context, { ...line, mirror: true }, 2); // its newest points, both sides
+    expect(live.calls.filter((c) => c.startsWith('moveTo') || c.startsWith('lineTo'))).toEqual([
+      'moveTo(10,0)',
+      'lineTo(10,5)',
+      'moveTo(502,0)',
+      'lineTo(502,5)',
+    ]);
+  });
+});

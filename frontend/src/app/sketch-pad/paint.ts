@@ -16,9 +16,26 @@ export function paintSketch(
   strokes.forEach((stroke) => paintStroke(context, stroke));
 }
 
-/** Paints `stroke`, or only its points from `from` on (joined to the point before them). */
+/** Paints `stroke`, or only its points from `from` on (joined to the point before them); a
+ * mirrored stroke also reflected about the middle of the canvas (its page). */
 export function paintStroke(context: CanvasRenderingContext2D, stroke: Stroke, from = 0): void {
   const points = stroke.points.slice(Math.max(0, from - 1));
+  paintPoints(context, stroke, points);
+  if (stroke.mirror) {
+    const width = context.canvas.width;
+    paintPoints(
+      context,
+      stroke,
+      points.map((p) => ({ x: width - p.x, y: p.y })),
+    );
+  }
+}
+
+function paintPoints(
+  context: CanvasRenderingContext2D,
+  stroke: Stroke,
+  points: readonly Point[],
+): void {
   if (points.length === 0) return;
   const colour = stroke.tool === 'brush' ? INK : PAPER;
   context.lineCap = 'round';

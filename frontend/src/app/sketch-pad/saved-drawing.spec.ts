@@ -24,7 +24,7 @@ const line = (x: number): Stroke => ({
 describe('saved drawing', () => {
   it('keeps every operation, done and undone, and each captured image once', () => {
     const done: SketchOp[] = [line(1), captured, line(2), blank, captured];
-    const undone: SketchOp[] = [{ ...line(3), tool: 'eraser', width: 18 }];
+    const undone: SketchOp[] = [{ ...line(3), tool: 'eraser', width: 18, mirror: true }];
     const urls: CanvasImageSource[] = [];
     const saved = encodeHistory(done, undone, (image, width, height) => {
       urls.push(image);
@@ -71,6 +71,7 @@ describe('saved drawing', () => {
       { ...good, done: [{ ...stroke, points: [] }] },
       { ...good, done: [{ ...stroke, points: [1, 'x'] }] },
       { ...good, done: [{ ...stroke, width: 0 }] },
+      { ...good, done: [{ ...stroke, mirror: 'yes' }] },
       { ...good, undone: [{ ...page, width: 5000 }] },
       { ...good, undone: [{ ...page, image: 0 }] }, // no such image
       { ...good, undone: 'none' },

@@ -19,6 +19,8 @@ type SavedOp =
       readonly width: number;
       /** x0, y0, x1, y1, ... in page pixels. */
       readonly points: readonly number[];
+      /** Only for a mirrored stroke. */
+      readonly mirror?: true;
     }
   | {
       readonly kind: 'page';
@@ -50,6 +52,7 @@ export function encodeHistory(
         tool: op.tool,
         width: op.width,
         points: op.points.flatMap((p) => [p.x, p.y]),
+        ...(op.mirror && { mirror: true as const }),
       };
     }
     let image: number | null = null;
@@ -86,7 +89,8 @@ function isSavedOp(op: unknown, images: number): op is SavedOp {
       Array.isArray(points) &&
       points.length >= 2 &&
       points.length % 2 === 0 &&
-      points.every((v) => typeof v === 'number' && Number.isFinite(v))
+      points.every((v) => typeof v === 'number' && Number.isFinite(v)) &&
+      (o['mirror'] === undefined || o['mirror'] === true)
     );
   }
   return (
@@ -134,6 +138,7 @@ export function decodeHistory(
     for (let i = 0; i < op.points.length; i += 2)
       points.push({ x: op.points[i], y: op.points[i + 1] });
     const stroke: Stroke = { kind: 'stroke', tool: op.tool, width: op.width, points };
+    if (op.mirror) return { ...stroke, mirror: true };
     return stroke;
   };
   return { done: saved.done.map(decode), undone: saved.undone.map(decode) };

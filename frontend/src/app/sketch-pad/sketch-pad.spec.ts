@@ -88,7 +88,7 @@ describe('SketchPad', () => {
     const names = [...host.querySelectorAll('button')].map((b) =>
       (b.getAttribute('aria-label') ?? b.textContent ?? '').trim(),
     );
-    expect(names).toEqual(['Brush', 'Eraser', 'Clear', 'Save', 'Undo', 'Redo']);
+    expect(names).toEqual(['Brush', 'Eraser', 'Clear', 'Save', 'Undo', 'Redo', 'Mirror']);
   });
 
   it('switches tools by button and by B and E, each with its own width', async () => {
@@ -140,6 +140,29 @@ describe('SketchPad', () => {
     expect(button('Clear').disabled).toBe(true);
     await key('z', { metaKey: true });
     expect(button('Clear').disabled).toBe(false);
+  });
+
+  it('mirrors strokes about the page while Mirror is on (button or M), one Undo each', async () => {
+    const mirror = button('Mirror');
+    expect(mirror.getAttribute('aria-pressed')).toBe('false');
+    await stroke();
+    mirror.click();
+    await fixture.whenStable();
+    expect(mirror.getAttribute('aria-pressed')).toBe('true');
+    expect(host.querySelector('.surface')?.classList).toContain('mirrored'); // the guide
+    await stroke();
+    await key('m');
+    expect(mirror.getAttribute('aria-pressed')).toBe('false');
+    await stroke();
+    const strokes = JSON.parse(memory.get(SKETCH_KEY)!).done;
+    expect(strokes.map((s: { mirror?: boolean }) => s.mirror ?? false)).toEqual([
+      false,
+      true,
+      false,
+    ]);
+    await key('z', { ctrlKey: true });
+    await key('z', { ctrlKey: true });
+    expect(JSON.parse(memory.get(SKETCH_KEY)!).done).toHaveLength(1);
   });
 
   it('brings its work back after a reload, Undo and Redo included', async () => {

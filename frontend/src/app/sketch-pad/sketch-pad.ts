@@ -26,11 +26,12 @@ import {
 } from './saved-drawing';
 import { Point, SketchHistory, Stroke, Tool, clampWidth, MAX_WIDTH, MIN_WIDTH } from './sketch';
 
-type PadCommand = Tool | 'clear' | 'save' | 'undo' | 'redo' | 'thinner' | 'thicker';
+type PadCommand = Tool | 'clear' | 'save' | 'undo' | 'redo' | 'thinner' | 'thicker' | 'mirror';
 
 const SHORTCUTS: readonly Shortcut<PadCommand>[] = [
   { key: 'b', command: 'brush' },
   { key: 'e', command: 'eraser' },
+  { key: 'm', command: 'mirror' },
   { key: 'Delete', command: 'clear' },
   { key: 'Enter', ctrl: true, command: 'save' },
   { key: 'z', ctrl: true, shift: false, command: 'undo' },
@@ -55,6 +56,7 @@ interface LiveStroke {
   readonly pointerId: number;
   readonly tool: Tool;
   readonly width: number;
+  readonly mirror: boolean;
   readonly points: Point[];
 }
 
@@ -84,6 +86,9 @@ export class SketchPad {
 
   protected readonly history = new SketchHistory();
   protected readonly tool = signal<Tool>('brush');
+  /** Whether each stroke is also drawn reflected about the page's middle (a garment's other
+   * half); the page's middle shows as a guide while it is on. */
+  protected readonly mirror = signal(false);
   private readonly widths = signal<Record<Tool, number>>({ brush: 3, eraser: 18 });
   protected readonly width = computed(() => this.widths()[this.tool()]);
   protected readonly canSave = computed(() => !this.busy() && !this.history.blank());
@@ -125,6 +130,10 @@ export class SketchPad {
     this.tool.set(tool);
   }
 
+  protected toggleMirror(): void {
+    this.mirror.update((on) => !on);
+  }
+
   protected setWidth(width: number): void {
     this.widths.update((widths) => ({ ...widths, [this.tool()]: clampWidth(width) }));
   }
@@ -160,6 +169,7 @@ export class SketchPad {
       pointerId: event.pointerId,
       tool,
       width: this.widths()[tool],
+      mirror: this.mirror(),
       points: [this.point(event)],
     };
     this.paintLive(0);
@@ -179,7 +189,14 @@ export class SketchPad {
     const live = this.live;
     if (!live || event.pointerId !== live.pointerId) return;
     this.live = null;
-    this.history.push({ kind: 'stroke', tool: live.tool, width: live.width, points: live.points });
+    const { tool, width, points } = live;
+    this.history.push({
+      kind: 'stroke',
+      tool,
+      width,
+      points,
+      ...(live.mirror && { mirror: true }),
+    });
   }
 
   protected onShortcut(event: KeyboardEvent): void {
@@ -190,6 +207,8 @@ export class SketchPad {
       case 'brush':
       case 'eraser':
         return this.setTool(command);
+      case 'mirror':
+        return this.toggleMirror();
       case 'clear':
         return this.clear();
       case 'save':
@@ -220,6 +239,7 @@ export class SketchPad {
       tool: live.tool,
       width: live.width,
       points: live.points,
+      mirror: live.mirror,
     };
     paintStroke(context, stroke, from);
   }

@@ -16,12 +16,15 @@ export interface Rect {
   readonly height: number;
 }
 
-/** A line drawn with a tool; points and width are in page pixels. */
+/** A line drawn with a tool; points and width are in page pixels. A mirrored stroke is drawn
+ * twice: as drawn and reflected about the page's middle (x -> width - x), as the two halves of
+ * a garment are; it is one operation (one Undo). */
 export interface Stroke {
   readonly kind: 'stroke';
   readonly tool: Tool;
   readonly width: number;
   readonly points: readonly Point[];
+  readonly mirror?: boolean;
 }
 
 /** A fresh page: blank (Clear, a new garment) or a captured view to redraw. */
