@@ -36,7 +36,8 @@ def test_every_control_has_a_name_and_the_paper_order(page: Page) -> None:
     for control in page.locator("button, select, input, canvas").all():
         expect(control).to_have_accessible_name(re.compile(r"\w"))
     pad = page.get_by_role("toolbar", name="Sketch tools").get_by_role("button")
-    expect(pad).to_have_text(["Brush", "Eraser", "Clear", "Save", "", ""])
+    expect(pad).to_have_text(["Brush", "Eraser", "Clear", "Save", "", "", ""])
+    expect(pad.nth(6)).to_have_accessible_name("Mirror")
     model = page.get_by_role("toolbar", name="Model tools").get_by_role("button")
     expect(model).to_have_text(["Front", "Side", "Capture", "", "", "Reset", "Save Model"])
     expect(model.nth(3)).to_have_accessible_name("Previous version")
@@ -46,8 +47,9 @@ def test_every_control_has_a_name_and_the_paper_order(page: Page) -> None:
 def test_the_keyboard_reaches_every_enabled_control_in_order(page: Page) -> None:
     draw(page, [LINE])
     page.locator("h1").click()  # sequential focus starts at the top again
-    expected = ["Brush", "Eraser", "Clear", "Save", "Undo", "", "Follow my lines",
-                "Model file format", "3D view of the garment"]
+    expected = ["Brush", "Eraser", "Clear", "Save", "Undo", "Mirror", "", "Follow my lines",
+                "Model file format", "3D view of the garment", "Put the T-shirt example on the "
+                "Sketch Pad"]
     reached = []
     for _ in expected:
         page.keyboard.press("Tab")

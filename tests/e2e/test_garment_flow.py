@@ -305,4 +305,4 @@ def test_an_example_goes_on_the_pad_and_saves_as_a_garment_of_its_kind(page: Pag
         page.get_by_role("button", name="Save", exact=True).click()
     wait_for_version(page, 1)
     assert created.value.json()["stats"]["boundary_loops"] == 2
-    expect(page.get_by_role("button", name="Put the Skirt example on the Sketch Pad")).to_have_count(0)
+    expect(skirt).to_have_count(0)
