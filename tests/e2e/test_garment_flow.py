@@ -265,6 +265,17 @@ def test_a_garment_is_named_and_the_list_a_reload_and_its_download_go_by_the_nam
     with page.expect_download() as download:
         page.get_by_role("button", name="Save Model").click()
     assert download.value.suggested_filename == "Summer tee-v1.obj"
+    # ... and a picture of the view on screen, as the viewer draws it.
+    page.get_by_label("Model file format").select_option("png")
+    with page.expect_download() as picture:
+        page.get_by_role("button", name="Save Model").click()
+    assert picture.value.suggested_filename == "Summer tee-v1.png"
+    with Image.open(picture.value.path()) as image:
+        shot = np.asarray(image.convert("RGB"))
+    size = page.evaluate(f"() => {{ const c = document.querySelector('{VIEWER}');"
+                         " return [c.width, c.height]; }")
+    assert [shot.shape[1], shot.shape[0]] == size
+    assert garment_mask(shot).mean() > 0.01, "the picture shows no garment"
 
     page.reload()
     wait_for_version(page, 1)

@@ -111,6 +111,7 @@ import { SketchPad } from './sketch-pad/sketch-pad';
         (previous)="store.previous()"
         (next)="store.next()"
         (saveModel)="store.download($event)"
+        (saveImage)="store.saveImage($event)"
       />
     </main>
   `,

@@ -495,6 +495,8 @@ describe('GarmentStore', () => {
     ]);
     await store.download('glb');
     expect((click.mock.contexts[0] as HTMLAnchorElement).download).toBe('Summer dress- 2-3-v1.glb');
+    store.saveImage(new Blob(['png'], { type: 'image/png' })); // a picture of the view
+    expect((click.mock.contexts[1] as HTMLAnchorElement).download).toBe('Summer dress- 2-3-v1.png');
     await store.rename('Summer dress: 2/3'); // unchanged: the server is not asked
     expect(api.renameGarment).toHaveBeenCalledTimes(1);
 

@@ -218,6 +218,14 @@ export class GarmentStore {
     });
   }
 
+  /** Downloads a picture of the view on screen (a PNG the viewer drew), named as the
+   * garment's mesh files are. */
+  saveImage(png: Blob): void {
+    const garment = this.garment();
+    if (garment)
+      saveFile(png, meshFileName({ id: garment.id, name: this.name() }, garment.version, 'png'));
+  }
+
   /** Names the garment on show (an empty or blank name removes its name); "Your garments"
    * and its downloads then go by it. It runs beside any other action (a name touches no mesh,
    * and a Save pressed as the name field closes must not be lost); a name the server refuses

@@ -139,6 +139,16 @@ export class GarmentScene implements ViewerScene {
     return true;
   }
 
+  snapshot(): Promise<Blob> {
+    this.render();
+    return new Promise((resolve, reject) =>
+      this.canvas.toBlob(
+        (png) => (png ? resolve(png) : reject(new Error('the view could not be drawn as PNG'))),
+        'image/png',
+      ),
+    );
+  }
+
   clear(): void {
     this.latest++;
     if (this.garment) {

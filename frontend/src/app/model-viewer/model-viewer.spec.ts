@@ -34,6 +34,7 @@ describe('ModelViewer', () => {
       key: vi.fn((key: string) => key === 'ArrowLeft'),
       view: vi.fn(),
       clear: vi.fn(),
+      snapshot: vi.fn(async () => new Blob(['png'], { type: 'image/png' })),
       dispose: vi.fn(),
     };
     TestBed.configureTestingModule({
@@ -163,6 +164,16 @@ describe('ModelViewer', () => {
     select.dispatchEvent(new Event('change'));
     document.dispatchEvent(new KeyboardEvent('keydown', { key: 's', ctrlKey: true }));
     expect(formats).toEqual(['obj', 'glb']);
+
+    const pictures: Blob[] = [];
+    fixture.componentInstance.saveImage.subscribe((png) => pictures.push(png));
+    select.value = 'png';
+    select.dispatchEvent(new Event('change'));
+    button('Save Model').click();
+    await fixture.whenStable();
+    expect(scene.snapshot).toHaveBeenCalledTimes(1);
+    expect(pictures.map((png) => png.type)).toEqual(['image/png']);
+    expect(formats).toEqual(['obj', 'glb']); // a picture is no mesh download
   });
 
   it('shows the running task with its seconds and waits for it', async () => {

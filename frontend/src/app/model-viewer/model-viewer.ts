@@ -40,9 +40,13 @@ const VIEWS: readonly { name: NamedView; label: string; key: string; title: stri
   },
 ];
 
-const FORMATS: readonly { value: MeshFormat; label: string }[] = [
+/** What Save Model saves: the mesh in a file format, or a picture of the view on screen. */
+type SaveFormat = MeshFormat | 'png';
+
+const FORMATS: readonly { value: SaveFormat; label: string }[] = [
   { value: 'obj', label: 'OBJ' },
   { value: 'glb', label: 'GLB' },
+  { value: 'png', label: 'PNG image' },
 ];
 
 /** The right half of the app: the garment in 3D, with Front and Side views, Capture, the
@@ -75,10 +79,12 @@ export class ModelViewer {
   readonly previous = output<void>();
   readonly next = output<void>();
   readonly saveModel = output<MeshFormat>();
+  /** A picture of the view on screen (Save Model with "PNG image"), to download. */
+  readonly saveImage = output<Blob>();
 
   protected readonly views = VIEWS;
   protected readonly formats = FORMATS;
-  protected readonly format = signal<MeshFormat>('obj');
+  protected readonly format = signal<SaveFormat>('obj');
   /** The version drawn on the canvas (the one in `mesh` once it is parsed and shown). */
   protected readonly shown = signal<GarmentVersion | null>(null);
   protected readonly problem = signal<string | null>(null);
@@ -129,7 +135,16 @@ export class ModelViewer {
   }
 
   protected requestSave(): void {
-    if (this.ready()) this.saveModel.emit(this.format());
+    const format = this.format();
+    if (!this.ready()) return;
+    if (format !== 'png') {
+      this.saveModel.emit(format);
+      return;
+    }
+    this.scene()
+      ?.snapshot()
+      .then((png) => this.saveImage.emit(png))
+      .catch(() => this.problem.set('This browser could not draw the view as a PNG image.'));
   }
 
   protected requestReset(): void {
@@ -145,7 +160,7 @@ export class ModelViewer {
   }
 
   protected chooseFormat(event: Event): void {
-    this.format.set((event.target as HTMLSelectElement).value as MeshFormat);
+    this.format.set((event.target as HTMLSelectElement).value as SaveFormat);
   }
 
   protected onCanvasKey(event: KeyboardEvent): void {
