@@ -144,12 +144,14 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
     assert indices.shape[1] == 3 and indices.min() >= 1 and indices.max() <= vertices
 
     # The versions: back to the first garment and on to the edit again, each made current.
-    facts = page.locator(".facts")
-    expect(facts).to_contain_text("Version 2 of 2 (edit of 1)")
+    listed = page.get_by_label("Version", exact=True)
+    expect(listed.locator("option")).to_have_text(["Version 1 of 2 (sketch)",
+                                                   "Version 2 of 2 (edit of 1)"])
+    expect(listed).to_have_value("2")
     expect(page.get_by_role("button", name="Next version")).to_be_disabled()
     page.get_by_role("button", name="Previous version").click()
     wait_for_version(page, 1)
-    expect(facts).to_contain_text("Version 1 of 2 (sketch)")
+    expect(listed).to_have_value("1")
     expect(page.get_by_role("button", name="Previous version")).to_be_disabled()
     page.get_by_role("button", name="Next version").click()
     wait_for_version(page, 2)
@@ -161,13 +163,18 @@ def test_draw_generate_turn_capture_edit_download(page: Page, tmp_path: Path) ->
     page.keyboard.press("PageDown")
     wait_for_version(page, 2)
     assert [p.post_data_json for p in posts[-2:]] == [{"version": 1}, {"version": 2}]
+    listed.select_option("1")  # and by the list of versions
+    wait_for_version(page, 1)
+    listed.select_option("2")
+    wait_for_version(page, 2)
+    assert [p.post_data_json for p in posts[-2:]] == [{"version": 1}, {"version": 2}]
 
     # A reload of the page opens the same garment at the version on show.
     with page.expect_request(f"**/api/garments/{edited_version['id']}") as opened:
         page.reload()
     assert opened.value.method == "GET"
     wait_for_version(page, 2)
-    expect(facts).to_contain_text("Version 2 of 2 (edit of 1)")
+    expect(listed).to_have_value("2")
     assert garment_mask(viewer_pixels(page)).mean() > 0.01, "the reloaded garment is not drawn"
     # ... with the redrawn view on the pad, and Save still editing from the captured camera.
     expect(page.get_by_text("Redraw the captured view")).to_be_visible()

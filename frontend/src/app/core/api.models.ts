@@ -56,6 +56,9 @@ export interface GarmentVersion {
   edit?: EditReport;
 }
 
+/** A version as the list of a garment's versions shows it: its number and how it was made. */
+export type VersionEntry = Pick<GarmentVersion, 'version' | 'source' | 'parent'>;
+
 /** A garment and every version it has, as `GET /api/garments/{id}` returns it. */
 export interface GarmentInfo {
   id: string;

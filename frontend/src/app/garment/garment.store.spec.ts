@@ -564,4 +564,31 @@ describe('GarmentStore', () => {
     await store.startFromExample('examples/skirt.png');
     expect(store.editing()).toBe(false);
   });
+
+  it('keeps the list of versions and goes to the one chosen', async () => {
+    await store.save(SKETCH);
+    expect(store.history()).toEqual([{ version: 1, source: 'sketch' }]);
+    await store.capture(CAMERA);
+    api.editGarment.mockReturnValueOnce(of({ ...version(2), parent: 1 }));
+    await store.save(SKETCH);
+    expect(store.history()).toEqual([
+      { version: 1, source: 'sketch' },
+      { version: 2, source: 'edit', parent: 1 },
+    ]);
+    await store.goToVersion(1);
+    expect(api.reset).toHaveBeenLastCalledWith('g1', 1);
+    expect(store.garment()?.version).toBe(1);
+    expect(store.history()).toHaveLength(2); // going back keeps every version
+    await store.goToVersion(1); // on show already
+    await store.goToVersion(7); // no such version
+    expect(api.reset).toHaveBeenCalledTimes(1);
+
+    store.startNew();
+    api.createGarment.mockReturnValueOnce(of({ ...version(1), id: 'g2' }));
+    await store.save(SKETCH); // another garment: its own list
+    expect(store.history()).toEqual([{ version: 1, source: 'sketch' }]);
+    await store.open('g1'); // the server's list
+    expect(store.history().map((v) => v.version)).toEqual([1, 2, 3]);
+    expect(store.versions()).toBe(3);
+  });
 });

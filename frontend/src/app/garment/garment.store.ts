@@ -2,7 +2,7 @@ import { Injectable, computed, effect, inject, signal } from '@angular/core';
 import { firstValueFrom } from 'rxjs';
 
 import { ApiError, describeError } from '../core/api-error';
-import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
+import { CameraJson, GarmentVersion, MeshFormat, VersionEntry } from '../core/api.models';
 import { ApiService } from '../core/api.service';
 import {
   APP_MEMORY,
@@ -60,7 +60,7 @@ export class GarmentStore {
   private readonly running = signal<Task | null>(null);
   private readonly failure = signal<string | null>(null);
   private readonly remark = signal<string | null>(null);
-  private readonly newest = signal(0);
+  private readonly entries = signal<readonly VersionEntry[]>([]);
   private readonly madeHere = signal<readonly MadeGarment[]>(recallMade(this.memory));
 
   /** The version on show, with its mesh. */
@@ -75,13 +75,15 @@ export class GarmentStore {
     const made = this.madeHere().find((g) => g.id === garment.id);
     return (made ? made.name : garment.name) ?? null;
   });
+  /** The versions of the garment on show, oldest first (each with how it was made). */
+  readonly history = this.entries.asReadonly();
   /** How many versions the garment on show has (its newest version's number; 0: none). */
-  readonly versions = this.newest.asReadonly();
+  readonly versions = computed(() => Math.max(0, ...this.entries().map((v) => v.version)));
   /** Whether there is an earlier version to step back to, or a later one to step on to. */
   readonly hasPrevious = computed(() => (this.garment()?.version ?? 1) > 1);
   readonly hasNext = computed(() => {
     const garment = this.garment();
-    return garment !== null && garment.version < this.newest();
+    return garment !== null && garment.version < this.versions();
   });
   /** The latest page for the Sketch Pad, which takes each new one: a captured view as a
    * contour sketch (Save then edits from its camera), or an example sketch (Save generates). */
@@ -158,6 +160,15 @@ export class GarmentStore {
       this.capturedContour.set(await createImageBitmap(png, { ...size, resizeQuality: 'high' }));
       this.setEditView(null);
     });
+  }
+
+  /** Makes version `number` of the garment on show current (the versions list): the next
+   * edit starts from it and is stored as a new version. */
+  goToVersion(number: number): Promise<void> {
+    const garment = this.garment();
+    if (!garment || garment.version === number) return Promise.resolve();
+    if (!this.entries().some((v) => v.version === number)) return Promise.resolve();
+    return this.goTo(number, `Going to version ${number}`);
   }
 
   /** Back to the garment generated from the first sketch. */
@@ -255,7 +266,7 @@ export class GarmentStore {
       }
       this.forget(garment.id);
       this.shownMesh.set(null);
-      this.newest.set(0);
+      this.entries.set([]);
       this.setEditView(null);
     });
   }
@@ -289,7 +300,7 @@ export class GarmentStore {
     const current = info.versions.find((v) => v.version === info.current_version);
     if (!current) return false;
     await this.show({ ...current, id: info.id, name: info.name }, true);
-    this.newest.set(Math.max(...info.versions.map((v) => v.version)));
+    this.entries.set(info.versions.map(entryOf));
     // Listed with the name the server has now (it may have been renamed elsewhere).
     this.addMade({ id: info.id, created: info.created, name: info.name });
     return true;
@@ -325,7 +336,8 @@ export class GarmentStore {
     const glb = await (await firstValueFrom(this.api.meshFile(version.files.glb))).arrayBuffer();
     const same = this.garment()?.id === version.id;
     this.shownMesh.set({ version, glb, frame });
-    this.newest.set(same ? Math.max(this.newest(), version.version) : version.version);
+    const known = same && this.entries().some((v) => v.version === version.version);
+    if (!known) this.entries.set([...(same ? this.entries() : []), entryOf(version)]);
     remember(this.memory, GARMENT_KEY, version.id);
   }
 
@@ -382,4 +394,10 @@ export function editNotice(version: GarmentVersion): string | null {
     `Edited: the contour now keeps within ${after.toFixed(1)} px of your lines on average ` +
     `(it was ${before.toFixed(1)} px).${limited}`
   );
+}
+
+/** A version's entry in the list of versions. */
+function entryOf(version: VersionEntry): VersionEntry {
+  const { version: number, source, parent } = version;
+  return parent === undefined ? { version: number, source } : { version: number, source, parent };
 }

@@ -79,13 +79,44 @@ describe('ModelViewer', () => {
     expect(button('Reset').disabled).toBe(false);
   });
 
+  const HISTORY = [
+    { version: 1, source: 'sketch' },
+    { version: 2, source: 'edit', parent: 1 },
+    { version: 3, source: 'edit', parent: 1 },
+  ];
+  const versionList = () => host.querySelector<HTMLSelectElement>('select[aria-label="Version"]')!;
+  const chosen = () => versionList().selectedOptions[0]?.textContent?.trim();
+
+  it('lists the versions, each with what it was made from, to choose one', async () => {
+    const chosenVersions: number[] = [];
+    fixture.componentInstance.goTo.subscribe((n) => chosenVersions.push(n));
+    await show(1);
+    expect(host.querySelector('select[aria-label="Version"]')).toBeNull(); // one version
+    expect(host.querySelector('.facts')?.textContent).toContain('Version 1 (sketch)');
+    fixture.componentRef.setInput('history', HISTORY);
+    await fixture.whenStable();
+    expect([...versionList().options].map((o) => o.textContent?.trim())).toEqual([
+      'Version 1 of 3 (sketch)',
+      'Version 2 of 3 (edit of 1)',
+      'Version 3 of 3 (edit of 1)',
+    ]);
+    versionList().value = '3';
+    versionList().dispatchEvent(new Event('change'));
+    expect(chosenVersions).toEqual([3]);
+    expect(versionList().value).toBe('1'); // the version drawn, until the chosen one is
+    fixture.componentRef.setInput('task', 'Going to version 3');
+    await fixture.whenStable();
+    expect(versionList().disabled).toBe(true);
+  });
+
   it('steps back and on through the versions it is told there are', async () => {
     const steps: string[] = [];
     fixture.componentInstance.previous.subscribe(() => steps.push('previous'));
     fixture.componentInstance.next.subscribe(() => steps.push('next'));
-    fixture.componentRef.setInput('versions', 3);
+    fixture.componentRef.setInput('history', HISTORY);
     await show(1);
-    expect(host.querySelector('.facts')?.textContent).toContain('Version 1 of 3 (sketch)');
+    expect(versionList().value).toBe('1');
+    expect(chosen()).toBe('Version 1 of 3 (sketch)');
     expect(button('Previous version').disabled).toBe(true);
     expect(button('Next version').disabled).toBe(false);
     button('Previous version').click();
@@ -95,7 +126,7 @@ describe('ModelViewer', () => {
       version: { ...shown(3).version, source: 'edit', parent: 1 },
     });
     await fixture.whenStable();
-    expect(host.querySelector('.facts')?.textContent).toContain('Version 3 of 3 (edit of 1)');
+    expect(chosen()).toBe('Version 3 of 3 (edit of 1)');
     expect(button('Previous version').disabled).toBe(false);
     expect(button('Next version').disabled).toBe(true);
     button('Previous version').click();

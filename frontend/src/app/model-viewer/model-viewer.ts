@@ -15,7 +15,7 @@ import {
   viewChild,
 } from '@angular/core';
 
-import { CameraJson, GarmentVersion, MeshFormat } from '../core/api.models';
+import { CameraJson, GarmentVersion, MeshFormat, VersionEntry } from '../core/api.models';
 import { EXAMPLES, Example, exampleUrl } from '../core/examples';
 import { Shortcut, findShortcut } from '../core/shortcuts';
 import { NamedView, VIEW_KEYS } from '../core/views';
@@ -65,8 +65,12 @@ export class ModelViewer {
   /** What the server is doing, if anything, and for how many seconds so far. */
   readonly task = input<string | null>(null);
   readonly elapsed = input(0);
+  /** The garment's versions, oldest first (the footer lists them to choose from). */
+  readonly history = input<readonly VersionEntry[]>([]);
   /** How many versions the garment has (the newest one's number). */
-  readonly versions = input(0);
+  protected readonly versions = computed(() =>
+    Math.max(0, ...this.history().map((v) => v.version)),
+  );
 
   /** The camera of the view on screen, for the server to render as a sketch. */
   readonly capture = output<CameraJson>();
@@ -79,6 +83,8 @@ export class ModelViewer {
   readonly previous = output<void>();
   readonly next = output<void>();
   readonly saveModel = output<MeshFormat>();
+  /** A version chosen from the list, to make current. */
+  readonly goTo = output<number>();
   /** A picture of the view on screen (Save Model with "PNG image"), to download. */
   readonly saveImage = output<Blob>();
 
@@ -90,13 +96,10 @@ export class ModelViewer {
   protected readonly problem = signal<string | null>(null);
   protected readonly ready = computed(() => this.shown() !== null && this.task() === null);
   protected readonly canReset = computed(() => this.ready() && this.shown()?.version !== 1);
-  /** "Version 1 (sketch)", or "Version 4 of 4 (edit of 2)" once there are several. */
+  /** "Version 1 (sketch)" for the version drawn, while it is the only one. */
   protected readonly versionLabel = computed(() => {
     const shown = this.shown();
-    if (!shown) return '';
-    const of = this.versions() > 1 ? ` of ${this.versions()}` : '';
-    const made = shown.parent ? `${shown.source} of ${shown.parent}` : shown.source;
-    return `Version ${shown.version}${of} (${made})`;
+    return shown ? this.label(shown) : '';
   });
   protected readonly canGoBack = computed(() => this.ready() && (this.shown()?.version ?? 1) > 1);
   protected readonly canGoOn = computed(
@@ -157,6 +160,21 @@ export class ModelViewer {
 
   protected requestNext(): void {
     if (this.canGoOn()) this.next.emit();
+  }
+
+  /** "Version 1 (sketch)", or "Version 4 of 4 (edit of 2)" once there are several. */
+  protected label(entry: VersionEntry): string {
+    const of = this.versions() > 1 ? ` of ${this.versions()}` : '';
+    const made = entry.parent ? `${entry.source} of ${entry.parent}` : entry.source;
+    return `Version ${entry.version}${of} (${made})`;
+  }
+
+  protected chooseVersion(event: Event): void {
+    const select = event.target as HTMLSelectElement;
+    const number = Number(select.value);
+    // The list names the version drawn until the chosen one is (if it cannot be, it stays).
+    select.value = String(this.shown()?.version ?? '');
+    if (this.ready() && number !== this.shown()?.version) this.goTo.emit(number);
   }
 
   protected chooseFormat(event: Event): void {
