@@ -27,6 +27,14 @@ describe('App', () => {
 
   afterEach(() => vi.restoreAllMocks());
 
+  /** A page whose browser remembers `made` as the garments made in it. */
+  function madeInThisBrowser(made: readonly object[]): void {
+    const memory = new Map([[GARMENTS_KEY, JSON.stringify(made)]]);
+    TestBed.overrideProvider(APP_MEMORY, {
+      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
+    });
+  }
+
   it('puts the Sketch Pad on the left and the Model Viewer on the right', async () => {
     const fixture = TestBed.createComponent(App);
     await fixture.whenStable();
@@ -55,10 +63,7 @@ describe('App', () => {
       { id: 'g1', created: '2026-12-25T10:00:00Z' },
       { id: 'g2', created: '2026-12-25T11:30:00Z' },
     ];
-    const memory = new Map([[GARMENTS_KEY, JSON.stringify(made)]]);
-    TestBed.overrideProvider(APP_MEMORY, {
-      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
-    });
+    madeInThisBrowser(made);
     const fixture = TestBed.createComponent(App);
     const open = vi.spyOn(TestBed.inject(GarmentStore), 'open').mockResolvedValue();
     await fixture.whenStable();
@@ -83,12 +88,7 @@ describe('App', () => {
   });
 
   it('deletes the garment on show only once the person confirms it', async () => {
-    const memory = new Map([
-      [GARMENTS_KEY, JSON.stringify([{ id: 'g1', created: '2026-12-25T10:00:00Z' }])],
-    ]);
-    TestBed.overrideProvider(APP_MEMORY, {
-      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
-    });
+    madeInThisBrowser([{ id: 'g1', created: '2026-12-25T10:00:00Z' }]);
     const fixture = TestBed.createComponent(App);
     const store = TestBed.inject(GarmentStore);
     vi.spyOn(store, 'garment').mockReturnValue({ id: 'g1' } as GarmentVersion);
@@ -116,10 +116,7 @@ describe('App', () => {
       { id: 'g1', created: '2026-12-25T10:00:00Z', name: 'Summer dress' },
       { id: 'g2', created: '2026-12-25T11:30:00Z' },
     ];
-    const memory = new Map([[GARMENTS_KEY, JSON.stringify(made)]]);
-    TestBed.overrideProvider(APP_MEMORY, {
-      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
-    });
+    madeInThisBrowser(made);
     const fixture = TestBed.createComponent(App);
     const store = TestBed.inject(GarmentStore);
     const rename = vi.spyOn(store, 'rename').mockResolvedValue();
@@ -169,10 +166,7 @@ describe('App', () => {
 
   it('asks before deleting a named garment by its name', async () => {
     const made = [{ id: 'g1', created: '2026-12-25T10:00:00Z', name: 'Summer dress' }];
-    const memory = new Map([[GARMENTS_KEY, JSON.stringify(made)]]);
-    TestBed.overrideProvider(APP_MEMORY, {
-      useValue: { getItem: (k: string) => memory.get(k) ?? null } as Storage,
-    });
+    madeInThisBrowser(made);
     const fixture = TestBed.createComponent(App);
     const store = TestBed.inject(GarmentStore);
     vi.spyOn(store, 'garment').mockReturnValue({ id: 'g1' } as GarmentVersion);
