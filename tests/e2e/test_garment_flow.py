@@ -274,15 +274,18 @@ def test_a_garment_is_named_and_the_list_a_reload_and_its_download_go_by_the_nam
     assert download.value.suggested_filename == "Summer tee-v1.obj"
     # ... and a picture of the view on screen, as the viewer draws it.
     page.get_by_label("Model file format").select_option("png")
+    screen = viewer_pixels(page)
     with page.expect_download() as picture:
         page.get_by_role("button", name="Save Model").click()
     assert picture.value.suggested_filename == "Summer tee-v1.png"
     with Image.open(picture.value.path()) as image:
         shot = np.asarray(image.convert("RGB"))
     size = page.evaluate(f"() => {{ const c = document.querySelector('{VIEWER}');"
-                         " return [c.width, c.height]; }")
-    assert [shot.shape[1], shot.shape[0]] == size
+                         " return [c.clientWidth, c.clientHeight]; }")
+    assert max(shot.shape[:2]) == 1600  # a picture to share: 1,600 pixels on its longer side
+    assert abs(shot.shape[1] / shot.shape[0] - size[0] / size[1]) < 0.01  # the view's shape
     assert garment_mask(shot).mean() > 0.01, "the picture shows no garment"
+    np.testing.assert_array_equal(viewer_pixels(page), screen)  # the screen drawn as it was
 
     page.reload()
     wait_for_version(page, 1)

@@ -29,6 +29,8 @@ const CLOTH = new Color(0x6a8fd0);
 const DEFAULT_SPHERE = new Sphere(new Vector3(), 0.8 * Math.sqrt(3));
 const TURN = (10 * Math.PI) / 180;
 const ZOOM_STEP = 1.15;
+/** The longer side of a PNG image of the view (Save Model's "PNG image"), in pixels. */
+export const SNAPSHOT_SIDE = 1600;
 
 /** The one mesh of a parsed GLB, in world coordinates; everything else is disposed. */
 function firstGeometry(root: Object3D): BufferGeometry {
@@ -140,13 +142,22 @@ export class GarmentScene implements ViewerScene {
   }
 
   snapshot(): Promise<Blob> {
-    this.render();
-    return new Promise((resolve, reject) =>
+    // Drawn afresh at SNAPSHOT_SIDE pixels on its longer side (a picture to share, not the
+    // screen's size), then the screen's buffer is drawn again; toBlob copies the pixels as
+    // they are when it is called.
+    const ratio = this.renderer.getPixelRatio();
+    const side = Math.max(this.canvas.clientWidth, this.canvas.clientHeight, 1);
+    this.renderer.setPixelRatio(Math.max(ratio, SNAPSHOT_SIDE / side));
+    this.fit();
+    const picture = new Promise<Blob>((resolve, reject) =>
       this.canvas.toBlob(
         (png) => (png ? resolve(png) : reject(new Error('the view could not be drawn as PNG'))),
         'image/png',
       ),
     );
+    this.renderer.setPixelRatio(ratio);
+    this.fit();
+    return picture;
   }
 
   clear(): void {
