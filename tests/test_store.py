@@ -372,3 +372,50 @@ def test_metadata_is_replaced_never_rewritten_in_place(store):
     stop.set()
     reader.join()
     assert seen and set(seen) == {1}
+
+
+def test_the_store_s_owner_lists_its_garments_and_exports_one(store, tmp_path, capsys):
+    """``sketch2cloth store list`` prints every garment oldest first (the API lists none);
+    ``store export`` writes a version's mesh in the format its file's suffix names; a folder
+    that is no store, a garment or version it lacks and an unknown format are errors (2)."""
+    import trimesh
+
+    from sketch2cloth.cli import main
+
+    first = store.create(*_mesh(), name="Summer tee")
+    second = store.create(*_mesh(6))
+    store.add_version(second.id, *_mesh(5), source="edit")
+    gone = store.create(*_mesh())
+    store.delete(gone.id)
+    assert [r.id for r in store.records()] == [first.id, second.id]
+
+    assert main(["store", "list", "--store", str(store.root)]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert rows == [
+        {"id": first.id, "name": "Summer tee", "created": first.created, "versions": 1,
+         "current_version": 1},
+        {"id": second.id, "name": None, "created": second.created, "versions": 2,
+         "current_version": 2}]
+
+    out = tmp_path / "out" / "second.glb"
+    assert main(["store", "export", second.id, "-o", str(out), "--version", "1",
+                 "--store", str(store.root)]) == 0
+    assert json.loads(capsys.readouterr().out)["version"] == 1
+    mesh = trimesh.load(out, force="mesh", process=False)
+    assert len(mesh.faces) == len(_mesh(6)[1])
+    assert main(["store", "export", second.id, "-o", str(tmp_path / "now.obj"),
+                 "--store", str(store.root)]) == 0
+    now = trimesh.load(tmp_path / "now.obj", force="mesh", process=False)
+    assert len(now.faces) == len(_mesh(5)[1])  # the current version
+
+    for argv, message in [
+        (["store", "list", "--store", str(tmp_path / "none")], "no garment store"),
+        (["store", "export", gone.id, "-o", str(tmp_path / "g.obj")], "no garment"),
+        (["store", "export", first.id, "-o", str(tmp_path / "g.obj"), "--version", "3"],
+         "no version 3"),
+        (["store", "export", first.id, "-o", str(tmp_path / "g.stl")], "must end in"),
+    ]:
+        if "--store" not in argv:
+            argv += ["--store", str(store.root)]
+        assert main(argv) == 2, argv
+        assert message in capsys.readouterr().err

@@ -71,6 +71,45 @@ def _garment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _open_store(folder: Path | None):
+    """The garment store at ``folder``, else where ``serve`` keeps it (SKETCH2CLOTH_STORE, else
+    the user's data folder); a folder that is no store is an error, not a new store."""
+    from sketch2cloth.server.config import Settings
+    from sketch2cloth.server.store import GarmentStore
+
+    root = Settings.from_mapping({} if folder is None else {"STORE": str(folder)}).store
+    if not (root / "garments").is_dir():
+        raise ValueError(f"no garment store at {root} (serve makes one; --store names another)")
+    return GarmentStore(root)
+
+
+def _store_list(args: argparse.Namespace) -> int:
+    for record in _open_store(args.store).records():
+        print(json.dumps({"id": record.id, "name": record.name, "created": record.created,
+                          "versions": len(record.versions),
+                          "current_version": record.current}))
+    return 0
+
+
+def _store_export(args: argparse.Namespace) -> int:
+    from sketch2cloth.pipeline import EXPORT_FORMATS, export_bytes
+    from sketch2cloth.server.store import GarmentNotFoundError
+
+    fmt = args.out.suffix.lstrip(".").lower()
+    if fmt not in EXPORT_FORMATS:
+        raise ValueError(f"the output must end in one of {', '.join(EXPORT_FORMATS)}, got "
+                         f"{args.out.name!r}")
+    try:
+        version, mesh = _open_store(args.store).mesh(args.id, args.version)
+    except GarmentNotFoundError as error:
+        raise ValueError(str(error)) from None
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_bytes(export_bytes(mesh.vertices, mesh.faces, fmt))
+    print(json.dumps({"id": args.id, "version": version.number, "output": str(args.out),
+                      "faces": len(mesh.faces)}))
+    return 0
+
+
 def _combine_encoders(args: argparse.Namespace) -> int:
     from sketch2cloth.model.checkpoint import combine_encoders, load_model
 
@@ -450,6 +489,23 @@ def build_parser() -> argparse.ArgumentParser:
                     help="take the decoder of this model, trained further with the codes kept "
                          "(train --stage decoder --init-from M --freeze-codes)")
     ce.set_defaults(func=_combine_encoders)
+
+    st = sub.add_parser("store", help="the garments a server keeps: list them, export one")
+    st_sub = st.add_subparsers(dest="store_command", required=True)
+    store_help = ("garment store folder (default: $SKETCH2CLOTH_STORE, else "
+                  "~/.local/share/sketch2cloth/store, as serve)")
+    ls = st_sub.add_parser("list", help="one JSON line per garment, oldest first: id, name, "
+                           "created, versions, current version")
+    ls.add_argument("--store", type=Path, help=store_help)
+    ls.set_defaults(func=_store_list)
+    ex = st_sub.add_parser("export", help="write a garment's mesh (its current version, or "
+                           "--version N) as OBJ, GLB or PLY")
+    ex.add_argument("id", help="the garment's id (store list shows them)")
+    ex.add_argument("-o", "--out", required=True, type=Path,
+                    help="file to write; its suffix (.obj, .glb, .ply) is the format")
+    ex.add_argument("--version", type=int, help="the version (default: the current one)")
+    ex.add_argument("--store", type=Path, help=store_help)
+    ex.set_defaults(func=_store_export)
 
     g = sub.add_parser("garment", help="make one procedural garment as OBJ + JSON")
     g.add_argument("family", choices=sorted(FAMILIES))

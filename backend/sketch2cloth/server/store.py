@@ -473,6 +473,18 @@ class GarmentStore:
             raise GarmentNotFoundError(f"no garment {garment_id!r}") from None
         return GarmentRecord.from_json(json.loads(data))
 
+    def records(self) -> list[GarmentRecord]:
+        """Every garment's record, oldest first (one deleted while they are read is left out).
+        For the store's owner (``sketch2cloth store list``): the REST API lists none, since a
+        garment's id is what gives access to it."""
+        records = []
+        for folder in self.garments.iterdir():
+            try:
+                records.append(self.get(folder.name))
+            except GarmentNotFoundError:
+                continue
+        return sorted(records, key=lambda record: (record.created, record.id))
+
     def mesh(self, garment_id: str, number: int | None = None) -> tuple[VersionRecord, StoredMesh]:
         """A version's record and mesh (the current version if ``number`` is None)."""
         version = self.get(garment_id).version(number)
