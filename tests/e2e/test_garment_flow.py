@@ -279,7 +279,9 @@ def test_a_garment_is_named_and_the_list_a_reload_and_its_download_go_by_the_nam
         page.get_by_role("button", name="Save Model").click()
     assert picture.value.suggested_filename == "Summer tee-v1.png"
     with Image.open(picture.value.path()) as image:
-        shot = np.asarray(image.convert("RGB"))
+        rgba = np.asarray(image.convert("RGBA"))
+    shot = rgba[..., :3]
+    assert rgba[2, 2, 3] == 0 and rgba[..., 3].max() == 255  # the garment on a clear background
     size = page.evaluate(f"() => {{ const c = document.querySelector('{VIEWER}');"
                          " return [c.clientWidth, c.clientHeight]; }")
     assert max(shot.shape[:2]) == 1600  # a picture to share: 1,600 pixels on its longer side

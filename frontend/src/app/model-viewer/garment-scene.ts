@@ -73,7 +73,12 @@ export class GarmentScene implements ViewerScene {
   private latest = 0;
 
   constructor(private readonly canvas: HTMLCanvasElement) {
-    this.renderer = new WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+    this.renderer = new WebGLRenderer({
+      canvas,
+      antialias: true,
+      alpha: true, // a picture of the view (snapshot) leaves its background transparent
+      preserveDrawingBuffer: true,
+    });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.scene.background = BACKGROUND;
     this.scene.add(new HemisphereLight(0xffffff, 0x3d4350, 0.8));
@@ -145,8 +150,10 @@ export class GarmentScene implements ViewerScene {
     // Drawn afresh at SNAPSHOT_SIDE pixels on its longer side (a picture to share, not the
     // screen's size), then the screen's buffer is drawn again; toBlob copies the pixels as
     // they are when it is called.
+    // The garment alone, on a transparent background, to place on any page.
     const ratio = this.renderer.getPixelRatio();
     const side = Math.max(this.canvas.clientWidth, this.canvas.clientHeight, 1);
+    this.scene.background = null;
     this.renderer.setPixelRatio(Math.max(ratio, SNAPSHOT_SIDE / side));
     this.fit();
     const picture = new Promise<Blob>((resolve, reject) =>
@@ -155,6 +162,7 @@ export class GarmentScene implements ViewerScene {
         'image/png',
       ),
     );
+    this.scene.background = BACKGROUND;
     this.renderer.setPixelRatio(ratio);
     this.fit();
     return picture;

@@ -15,8 +15,8 @@ export interface ViewerScene {
   key(key: string): boolean;
   /** Turns the camera to a named view of the garment (the front, or its left side), framed. */
   view(which: NamedView): void;
-  /** A PNG of the view on screen as drawn (the garment, lit, on the viewer's background), at
-   * 1,600 pixels on its longer side or the screen's, whichever is more. */
+  /** A PNG of the view on screen as drawn (the garment, lit, on a transparent background),
+   * at 1,600 pixels on its longer side or the screen's, whichever is more. */
   snapshot(): Promise<Blob>;
   /** Takes the garment off the screen (it was deleted); a show still loading is dropped. */
   clear(): void;
