@@ -419,3 +419,7 @@ def test_the_store_s_owner_lists_its_garments_and_exports_one(store, tmp_path, c
             argv += ["--store", str(store.root)]
         assert main(argv) == 2, argv
         assert message in capsys.readouterr().err
+    meta = store.garments / first.id / "meta.json"
+    meta.write_text(meta.read_text().replace('"format_version": 1', '"format_version": 9'))
+    assert main(["store", "list", "--store", str(store.root)]) == 2  # said, not a traceback
+    assert "unknown garment metadata format" in capsys.readouterr().err

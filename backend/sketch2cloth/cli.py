@@ -84,7 +84,13 @@ def _open_store(folder: Path | None):
 
 
 def _store_list(args: argparse.Namespace) -> int:
-    for record in _open_store(args.store).records():
+    from sketch2cloth.server.store import StoreError
+
+    try:
+        records = _open_store(args.store).records()
+    except StoreError as error:  # a record this version cannot read
+        raise ValueError(str(error)) from None
+    for record in records:
         print(json.dumps({"id": record.id, "name": record.name, "created": record.created,
                           "versions": len(record.versions),
                           "current_version": record.current}))
