@@ -642,18 +642,18 @@ class _StretchedDecoder:
         """The points in the latent mesh's space. An edit's gradient steps query the same
         probes with every new code: the last points' map is kept (with the points, so their
         memory cannot be reused) and given again for the same data, which spares the warp's
-        inversion (bisection) at every step."""
-        key = (points.data_ptr(), points.shape, points.stride(), points.dtype,
-               points._version, points.requires_grad)
-        if self._last is not None and self._last[1] == key and not points.requires_grad:
-            return self._last[2]
-        local = points
+        inversion (bisection) at every step. Points that carry gradients are mapped afresh."""
+        if points.requires_grad:
+            return self._mapped(points)
+        key = (points.data_ptr(), points.shape, points.stride(), points.dtype, points._version)
+        if self._last is None or self._last[1] != key:
+            self._last = (points, key, self._mapped(points))
+        return self._last[2]
+
+    def _mapped(self, points: torch.Tensor) -> torch.Tensor:
         if self.warp is not None:
-            local = self.warp.invert_points(points).to(points.dtype)
-        local = (local - self.offset) / self.scale
-        if not points.requires_grad:
-            self._last = (points, key, local)
-        return local
+            points = self.warp.invert_points(points).to(points.dtype)
+        return (points - self.offset) / self.scale
 
 
 class PipelineError(ValueError):
