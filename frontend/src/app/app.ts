@@ -12,7 +12,7 @@ import {
 } from '@angular/core';
 
 import { MAX_NAME_LENGTH } from './core/api.models';
-import { MadeGarment, madeLabel } from './core/memory';
+import { MadeGarment } from './core/memory';
 import { GarmentStore } from './garment/garment.store';
 import { ModelViewer } from './model-viewer/model-viewer';
 import { SketchPad } from './sketch-pad/sketch-pad';
@@ -146,7 +146,9 @@ export class App {
 
   /** How "Your garments" lists a garment: its name, else "Garment 2 · Dec 25, 14:30". */
   protected label(made: MadeGarment, index: number): string {
-    return madeLabel(made, index, formatDate(made.created, 'MMM d, HH:mm', this.locale));
+    return (
+      made.name ?? `Garment ${index + 1} · ${formatDate(made.created, 'MMM d, HH:mm', this.locale)}`
+    );
   }
 
   /** The list's label of the garment on show. */

@@ -81,8 +81,3 @@ export function recallMade(memory: Storage | null): MadeGarment[] {
       typeof (g as MadeGarment).created === 'string',
   );
 }
-
-/** How "Your garments" names a garment: its name, else its place in the list and its time. */
-export function madeLabel(made: MadeGarment, index: number, time: string): string {
-  return made.name ?? `Garment ${index + 1} · ${time}`;
-}
